@@ -1,0 +1,43 @@
+cmake_minimum_required(VERSION 3.25)
+project(pbgi VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+    set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(PBGI_BUILD_TESTS "Build the test suite" ON)
+option(PBGI_BUILD_SERVER "Build the pbgid daemon" ON)
+option(PBGI_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
+
+# Warnings live in one interface target that every pbgi target links.
+add_library(pbgi_warnings INTERFACE)
+target_compile_options(pbgi_warnings INTERFACE -Wall -Wextra -Wno-unused-parameter)
+if(PBGI_SANITIZE)
+    add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
+                        -fno-sanitize-recover=undefined)
+    add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(embree 3 REQUIRED)
+find_package(TBB REQUIRED)
+find_package(glm REQUIRED)
+find_package(OpenImageIO REQUIRED)
+find_package(TinyGLTF REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+
+add_subdirectory(core)
+add_subdirectory(client)
+if(PBGI_BUILD_SERVER)
+    add_subdirectory(server)
+endif()
+if(PBGI_BUILD_TESTS)
+    enable_testing()
+    add_subdirectory(tests)
+endif()
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
+    add_subdirectory(bench)
+endif()

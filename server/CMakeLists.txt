@@ -1,0 +1,1 @@
+# pbgid: the render daemon (filled in by the daemon issue).
