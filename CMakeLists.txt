@@ -25,6 +25,11 @@ find_package(embree 3 REQUIRED)
 find_package(TBB REQUIRED)
 find_package(glm REQUIRED)
 find_package(OpenImageIO REQUIRED)
+# Debian 12's OpenImageIO config names /usr/include/opencv4, which exists only with OpenCV's
+# headers installed; drop it rather than install OpenCV.
+get_target_property(_oiio_inc OpenImageIO::OpenImageIO INTERFACE_INCLUDE_DIRECTORIES)
+list(FILTER _oiio_inc EXCLUDE REGEX "opencv")
+set_target_properties(OpenImageIO::OpenImageIO PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${_oiio_inc}")
 find_package(TinyGLTF REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)

@@ -1,0 +1,706 @@
+openapi: 3.0.3
+info:
+  title: pbgid, the pbgi render daemon
+  version: 0.1.0
+  description: |
+    POST a glTF scene, get an image back. Every further shot of a scene reuses its baked point
+    cloud (Step I of point-based global illumination): the cache key is the scene's SHA-256 plus
+    only the settings Step I depends on, so camera, resolution and gather settings never
+    invalidate it.
+
+    Limits enforced before any body is read: uploads up to `--max-upload-bytes` (default 256 MiB,
+    413 and the connection closed above it), job bodies up to 64 KiB and 64 levels of JSON
+    nesting, glTF JSON up to 128 levels, paths up to 256 bytes (414), 64 headers (431), no
+    chunked bodies (411), no Content-Encoding (415), a Host that is the listen address (400).
+    Ids are checked against their exact format before any lookup: scenes `^[0-9a-f]{64}$`,
+    jobs `^[0-9a-f]{32}$`.
+
+    With `--token-file`, every request except `/livez` and `/readyz` needs
+    `Authorization: Bearer <token>` (401 otherwise).
+
+    Every error is `{"error": {"code", "message", "where"}}` with its status.
+servers:
+  - url: http://127.0.0.1:8642
+security:
+  - {}
+  - bearer: []
+tags:
+  - name: scenes
+  - name: jobs
+  - name: render
+  - name: cache
+  - name: health
+
+paths:
+  /livez:
+    get:
+      tags: [health]
+      summary: The process answers (no token needed).
+      operationId: livez
+      security: [{}]
+      responses:
+        "200":
+          description: Alive.
+          content:
+            application/json:
+              example: {status: alive}
+  /readyz:
+    get:
+      tags: [health]
+      summary: Ready to take work (no token needed); 503 while starting or stopping.
+      operationId: readyz
+      security: [{}]
+      responses:
+        "200":
+          description: Ready.
+          content:
+            application/json:
+              example: {status: ready}
+        "503":
+          $ref: "#/components/responses/Unavailable"
+  /metrics:
+    get:
+      tags: [health]
+      summary: Prometheus text (jobs by state, render seconds, cache hits/misses/bytes, queue).
+      operationId: metrics
+      responses:
+        "200":
+          description: Prometheus exposition format 0.0.4.
+          content:
+            text/plain:
+              example: |
+                # HELP pbgid_jobs Jobs by state.
+                # TYPE pbgid_jobs gauge
+                pbgid_jobs{state="completed"} 12
+                pbgid_jobs{state="queued"} 1
+                # TYPE pbgid_queue_length gauge
+                pbgid_queue_length 1
+                # TYPE pbgid_cache_hits_total counter
+                pbgid_cache_hits_total 11
+                # TYPE pbgid_render_seconds histogram
+                pbgid_render_seconds_bucket{le="0.5"} 9
+                pbgid_render_seconds_bucket{le="+Inf"} 12
+                pbgid_render_seconds_sum 4.2
+                pbgid_render_seconds_count 12
+  /v1/version:
+    get:
+      tags: [health]
+      summary: Daemon, API and cache-format versions.
+      operationId: version
+      responses:
+        "200":
+          description: Versions.
+          content:
+            application/json:
+              example: {name: pbgid, version: 0.1.0, api: v1, cache_format: 1, httplib: 0.11.4}
+
+  /v1/scenes:
+    post:
+      tags: [scenes]
+      summary: Upload a scene (GLB, or glTF JSON with data URIs only).
+      operationId: uploadScene
+      description: |
+        The id is the SHA-256 of the body. Uploading the same bytes again answers 200 with the
+        same body. The scene is fully validated (every accessor, bufferView and index) before it
+        is stored.
+      requestBody:
+        required: true
+        content:
+          model/gltf-binary:
+            schema: {type: string, format: binary}
+            example: "(binary GLB)"
+          model/gltf+json:
+            schema: {type: string}
+            example: '{"asset": {"version": "2.0"}, "buffers": [{"uri": "data:application/octet-stream;base64,..."}]}'
+      responses:
+        "201":
+          description: Stored.
+          headers:
+            Location: {schema: {type: string}, example: /v1/scenes/9f2c...}
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Scene"}
+              example:
+                id: 9f2c1e7a4b0d3c5e6f8091a2b3c4d5e6f708192a3b4c5d6e7f8091a2b3c4d5e6
+                format: glb
+                bytes: 4588
+                triangles: 22
+                dropped_degenerate: 0
+                lights: 0
+                emitters: 2
+                cameras: 2
+                materials: 4
+                bounds: {min: [0, 0, 0], max: [1, 1, 1]}
+                warnings: []
+        "200":
+          description: Already stored; the same body as the first upload.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Scene"}
+              example: {id: 9f2c1e7a4b0d3c5e6f8091a2b3c4d5e6f708192a3b4c5d6e7f8091a2b3c4d5e6, triangles: 22}
+        "400": {$ref: "#/components/responses/BadRequest"}
+        "411": {$ref: "#/components/responses/LengthRequired"}
+        "413": {$ref: "#/components/responses/TooLarge"}
+        "415": {$ref: "#/components/responses/UnsupportedMediaType"}
+        "422": {$ref: "#/components/responses/InvalidScene"}
+        "503": {$ref: "#/components/responses/Unavailable"}
+    get:
+      tags: [scenes]
+      summary: List stored scenes.
+      operationId: listScenes
+      responses:
+        "200":
+          description: Scenes, oldest first.
+          content:
+            application/json:
+              schema:
+                type: object
+                properties:
+                  scenes: {type: array, items: {$ref: "#/components/schemas/Scene"}}
+              example: {scenes: [{id: 9f2c1e7a4b0d3c5e6f8091a2b3c4d5e6f708192a3b4c5d6e7f8091a2b3c4d5e6, triangles: 22}]}
+  /v1/scenes/{id}:
+    parameters:
+      - $ref: "#/components/parameters/SceneId"
+    get:
+      tags: [scenes]
+      summary: A stored scene's summary.
+      operationId: getScene
+      responses:
+        "200":
+          description: The upload answer.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Scene"}
+              example: {id: 9f2c1e7a4b0d3c5e6f8091a2b3c4d5e6f708192a3b4c5d6e7f8091a2b3c4d5e6, triangles: 22}
+        "400": {$ref: "#/components/responses/BadRequest"}
+        "404": {$ref: "#/components/responses/NotFound"}
+    head:
+      tags: [scenes]
+      summary: Does the server have this scene? (the client skips the upload when it does)
+      operationId: headScene
+      responses:
+        "200":
+          description: Stored (headers only).
+          headers:
+            Content-Length: {schema: {type: integer}, example: 300}
+        "404": {description: Not stored.}
+    delete:
+      tags: [scenes]
+      summary: Delete a scene and its cached point clouds.
+      operationId: deleteScene
+      responses:
+        "204": {description: Deleted.}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "409":
+          description: Queued or running jobs still use the scene.
+          content:
+            application/json:
+              example: {error: {code: conflict, message: "1 queued or running jobs use this scene", where: id}}
+
+  /v1/jobs:
+    post:
+      tags: [jobs]
+      summary: Submit a render job.
+      operationId: submitJob
+      parameters:
+        - name: Idempotency-Key
+          in: header
+          description: A replay with the same key returns the first job (200) instead of a new one.
+          schema: {type: string, maxLength: 128}
+          example: shot-0042
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: "#/components/schemas/JobRequest"}
+            examples:
+              camera_index:
+                value:
+                  scene: 9f2c1e7a4b0d3c5e6f8091a2b3c4d5e6f708192a3b4c5d6e7f8091a2b3c4d5e6
+                  camera: 0
+                  width: 256
+                  height: 256
+                  settings: {preset: preview, bounces: 1}
+                  outputs: [exr, png]
+                  priority: 50
+              look_at:
+                value:
+                  scene: 9f2c1e7a4b0d3c5e6f8091a2b3c4d5e6f708192a3b4c5d6e7f8091a2b3c4d5e6
+                  camera: {position: [0.5, 0.5, 2.3], look_at: [0.5, 0.4, 0], up: [0, 1, 0], yfov_deg: 40}
+                  width: 128
+                  height: 128
+      responses:
+        "202":
+          description: Accepted (on disk before this answer).
+          headers:
+            Location: {schema: {type: string}, example: /v1/jobs/4be1f0c2a9d84e7f9b1c3d5e7f9a1b3c}
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Job"}
+              example: {id: 4be1f0c2a9d84e7f9b1c3d5e7f9a1b3c, state: queued, phase: null, progress: 0, attempt: 0}
+        "200":
+          description: Idempotent replay; the first job.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Job"}
+              example: {id: 4be1f0c2a9d84e7f9b1c3d5e7f9a1b3c, state: running}
+        "400": {$ref: "#/components/responses/BadRequest"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "411": {$ref: "#/components/responses/LengthRequired"}
+        "413": {$ref: "#/components/responses/TooLarge"}
+        "415": {$ref: "#/components/responses/UnsupportedMediaType"}
+        "422": {$ref: "#/components/responses/LimitExceeded"}
+        "429": {$ref: "#/components/responses/QueueFull"}
+        "503": {$ref: "#/components/responses/Unavailable"}
+    get:
+      tags: [jobs]
+      summary: List jobs, newest first.
+      operationId: listJobs
+      parameters:
+        - name: state
+          in: query
+          schema: {type: string, enum: [queued, running, completed, failed, canceled]}
+          example: running
+        - name: limit
+          in: query
+          schema: {type: integer, minimum: 1, maximum: 1000, default: 100}
+          example: 20
+      responses:
+        "200":
+          description: Jobs.
+          content:
+            application/json:
+              example: {jobs: [{id: 4be1f0c2a9d84e7f9b1c3d5e7f9a1b3c, state: completed}]}
+        "400": {$ref: "#/components/responses/BadRequest"}
+  /v1/jobs/{job_id}:
+    parameters:
+      - $ref: "#/components/parameters/JobId"
+    get:
+      tags: [jobs]
+      summary: A job's state, phase, progress, cache status and timings.
+      operationId: getJob
+      responses:
+        "200":
+          description: The job.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Job"}
+              example:
+                id: 4be1f0c2a9d84e7f9b1c3d5e7f9a1b3c
+                scene: 9f2c1e7a4b0d3c5e6f8091a2b3c4d5e6f708192a3b4c5d6e7f8091a2b3c4d5e6
+                state: completed
+                phase: null
+                progress: 1
+                attempt: 1
+                priority: 50
+                cache: {point_cloud: hit, source: memory}
+                phases: [loading, gathering, encoding]
+                timings_ms: {queued: 1, load: 0.01, bake: 0, gather: 438, encode: 3.4, total: 442}
+                error: null
+        "400": {$ref: "#/components/responses/BadRequest"}
+        "404": {$ref: "#/components/responses/NotFound"}
+    patch:
+      tags: [jobs]
+      summary: Change a queued job's priority.
+      operationId: patchJob
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              type: object
+              required: [priority]
+              additionalProperties: false
+              properties:
+                priority: {type: integer, minimum: 0, maximum: 100}
+            example: {priority: 90}
+      responses:
+        "200":
+          description: The job with its new priority.
+          content:
+            application/json:
+              example: {id: 4be1f0c2a9d84e7f9b1c3d5e7f9a1b3c, state: queued, priority: 90}
+        "400": {$ref: "#/components/responses/BadRequest"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "409": {$ref: "#/components/responses/Conflict"}
+  /v1/jobs/{job_id}/cancel:
+    parameters:
+      - $ref: "#/components/parameters/JobId"
+    post:
+      tags: [jobs]
+      summary: Cancel a queued job (at once) or a running one (it stops within a tile).
+      operationId: cancelJob
+      responses:
+        "200":
+          description: The job, canceled (or still stopping).
+          content:
+            application/json:
+              example: {id: 4be1f0c2a9d84e7f9b1c3d5e7f9a1b3c, state: canceled, error: {code: canceled, message: "canceled by request"}}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "409": {$ref: "#/components/responses/Conflict"}
+  /v1/jobs/{job_id}/events:
+    parameters:
+      - $ref: "#/components/parameters/JobId"
+    get:
+      tags: [jobs]
+      summary: Server-sent progress events until the job ends.
+      operationId: jobEvents
+      description: |
+        `event: progress` carries {id, state, phase, progress, attempt, cache} whenever one of
+        them changes; the last event is named after the final state (`completed`, `failed`,
+        `canceled`) and carries the whole job.
+      responses:
+        "200":
+          description: An event stream.
+          content:
+            text/event-stream:
+              example: |
+                event: progress
+                data: {"id":"4be1...","state":"running","phase":"gathering","progress":0.52,"attempt":1,"cache":{"point_cloud":"hit"}}
+
+                event: completed
+                data: {"id":"4be1...","state":"completed", ...}
+        "404": {$ref: "#/components/responses/NotFound"}
+  /v1/jobs/{job_id}/output.exr:
+    parameters:
+      - $ref: "#/components/parameters/JobId"
+    get:
+      tags: [jobs]
+      summary: The EXR (beauty plus direct, indirect, albedo, normal, depth AOVs).
+      operationId: outputExr
+      responses:
+        "200":
+          description: OpenEXR.
+          content:
+            image/x-exr:
+              example: "(binary EXR)"
+        "404": {$ref: "#/components/responses/NotFound"}
+        "409": {$ref: "#/components/responses/NotCompleted"}
+  /v1/jobs/{job_id}/output.png:
+    parameters:
+      - $ref: "#/components/parameters/JobId"
+    get:
+      tags: [jobs]
+      summary: The 8-bit sRGB PNG.
+      operationId: outputPng
+      responses:
+        "200":
+          description: PNG.
+          content:
+            image/png:
+              example: "(binary PNG)"
+        "404": {$ref: "#/components/responses/NotFound"}
+        "409": {$ref: "#/components/responses/NotCompleted"}
+
+  /v1/render:
+    post:
+      tags: [render]
+      summary: One call for curl - the scene in the body, the job in the query, the image back.
+      operationId: render
+      description: |
+        `curl --data-binary @scene.glb -H 'Content-Type: model/gltf-binary'
+        'localhost:8642/v1/render?format=png' -o out.png`. Query keys width, height, camera,
+        format (png, exr; default png) and priority shape the job; every other key is a render
+        setting (`bounces=1&preset=preview&surfel_count=30000`). Waits up to `--sync-timeout`
+        seconds, then answers 202 with the job instead.
+      parameters:
+        - {name: width, in: query, schema: {type: integer, default: 256}, example: 256}
+        - {name: height, in: query, schema: {type: integer, default: 256}, example: 256}
+        - {name: camera, in: query, schema: {type: integer}, example: 0}
+        - {name: format, in: query, schema: {type: string, enum: [png, exr], default: png}, example: png}
+        - {name: priority, in: query, schema: {type: integer, minimum: 0, maximum: 100}, example: 50}
+        - name: settings
+          in: query
+          description: Any render setting as its own key (see Settings).
+          style: form
+          explode: true
+          schema: {$ref: "#/components/schemas/Settings"}
+          example: {bounces: 1, preset: preview}
+      requestBody:
+        required: true
+        content:
+          model/gltf-binary:
+            schema: {type: string, format: binary}
+            example: "(binary GLB)"
+          model/gltf+json:
+            schema: {type: string}
+            example: '{"asset": {"version": "2.0"}}'
+      responses:
+        "200":
+          description: The image.
+          headers:
+            X-Pbgi-Scene: {schema: {type: string}, example: 9f2c1e7a4b0d3c5e6f8091a2b3c4d5e6f708192a3b4c5d6e7f8091a2b3c4d5e6}
+            X-Pbgi-Job: {schema: {type: string}, example: 4be1f0c2a9d84e7f9b1c3d5e7f9a1b3c}
+            X-Pbgi-Cache: {schema: {type: string, enum: [hit, miss, not_needed]}, example: hit}
+          content:
+            image/png:
+              example: "(binary PNG)"
+            image/x-exr:
+              example: "(binary EXR)"
+        "202":
+          description: Still rendering after --sync-timeout; poll the job.
+          content:
+            application/json:
+              example: {id: 4be1f0c2a9d84e7f9b1c3d5e7f9a1b3c, state: running}
+        "400": {$ref: "#/components/responses/BadRequest"}
+        "411": {$ref: "#/components/responses/LengthRequired"}
+        "413": {$ref: "#/components/responses/TooLarge"}
+        "415": {$ref: "#/components/responses/UnsupportedMediaType"}
+        "422": {$ref: "#/components/responses/InvalidScene"}
+        "429": {$ref: "#/components/responses/QueueFull"}
+        "503": {$ref: "#/components/responses/Unavailable"}
+
+  /v1/cache:
+    get:
+      tags: [cache]
+      summary: Point-cloud cache figures.
+      operationId: getCache
+      responses:
+        "200":
+          description: Counters (hits count memory, disk and shared in-flight bakes).
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/CacheStats"}
+              example: {entries: 2, bytes: 1214000, hits: 5, misses: 2, memory_hits: 4, disk_hits: 1, shared_hits: 0, bakes: 2, evictions: 0, corrupt_files: 0, disk_write_failures: 0, disk_entries: 2, disk_bytes: 1220000, max_bytes: 2147483648, max_disk_bytes: 8589934592}
+    delete:
+      tags: [cache]
+      summary: Empty the cache, in memory and on disk.
+      operationId: clearCache
+      responses:
+        "200":
+          description: The figures after clearing.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/CacheStats"}
+              example: {entries: 0, bytes: 0, disk_entries: 0}
+
+components:
+  securitySchemes:
+    bearer: {type: http, scheme: bearer}
+  parameters:
+    SceneId:
+      name: id
+      in: path
+      required: true
+      schema: {type: string, pattern: "^[0-9a-f]{64}$"}
+      example: 9f2c1e7a4b0d3c5e6f8091a2b3c4d5e6f708192a3b4c5d6e7f8091a2b3c4d5e6
+    JobId:
+      name: job_id
+      in: path
+      required: true
+      schema: {type: string, pattern: "^[0-9a-f]{32}$"}
+      example: 4be1f0c2a9d84e7f9b1c3d5e7f9a1b3c
+  schemas:
+    Error:
+      type: object
+      required: [error]
+      properties:
+        error:
+          type: object
+          required: [code, message]
+          properties:
+            code:
+              type: string
+              description: >-
+                invalid_json, invalid_request, invalid_id, invalid_settings, invalid_glb,
+                invalid_path, invalid_host, unauthorized, not_found, conflict, not_completed,
+                request_timeout, length_required, payload_too_large, uri_too_long,
+                unsupported_media_type, invalid_scene, limit_exceeded, queue_full,
+                headers_too_large, insufficient_storage, not_ready, shutting_down, internal
+            message: {type: string}
+            where: {type: string, description: "glTF path, setting key or request field"}
+      example: {error: {code: invalid_scene, message: "reads 48 bytes past the end of bufferViews[3]", where: "accessors[7]"}}
+    Scene:
+      type: object
+      properties:
+        id: {type: string}
+        format: {type: string, enum: [glb, gltf]}
+        bytes: {type: integer}
+        triangles: {type: integer}
+        dropped_degenerate: {type: integer}
+        lights: {type: integer, description: KHR_lights_punctual lights}
+        emitters: {type: integer, description: emissive triangles}
+        cameras: {type: integer}
+        materials: {type: integer}
+        bounds:
+          type: object
+          nullable: true
+          properties:
+            min: {type: array, items: {type: number}}
+            max: {type: array, items: {type: number}}
+        warnings: {type: array, items: {type: string}}
+    Settings:
+      type: object
+      description: Render settings (core's parse_settings rejects unknown keys and bad values).
+      additionalProperties: false
+      properties:
+        preset: {type: string, enum: [draft, preview, final]}
+        method: {type: string, enum: [pbgi, pathtrace]}
+        spp: {type: integer, minimum: 1, maximum: 65536}
+        direct_samples: {type: integer, minimum: 1, maximum: 4096}
+        bounces: {type: integer, minimum: 0, maximum: 100}
+        seed: {type: integer, minimum: 0}
+        surfel_spacing: {type: number, minimum: 0}
+        surfel_count: {type: integer, minimum: 0, maximum: 50000000}
+        leaf_size: {type: integer, minimum: 1, maximum: 256}
+        cluster_sh: {type: boolean}
+        sh_tolerance: {type: number, minimum: 0, maximum: 10}
+        max_solid_angle: {type: number, minimum: 0.000001, maximum: 12.566}
+        microbuffer_res: {type: integer, minimum: 1, maximum: 128}
+        area_lights: {type: string, enum: [sampled, surfels]}
+        half_float: {type: boolean}
+        aovs: {type: boolean}
+      example: {preset: preview, bounces: 1}
+    Camera:
+      oneOf:
+        - type: integer
+          description: index into the scene's cameras
+        - type: object
+          required: [position, look_at]
+          additionalProperties: false
+          properties:
+            position: {type: array, items: {type: number}, minItems: 3, maxItems: 3}
+            look_at: {type: array, items: {type: number}, minItems: 3, maxItems: 3}
+            up: {type: array, items: {type: number}, minItems: 3, maxItems: 3}
+            yfov_deg: {type: number, default: 45}
+      example: 0
+    JobRequest:
+      type: object
+      required: [scene]
+      additionalProperties: false
+      properties:
+        scene: {type: string, pattern: "^[0-9a-f]{64}$"}
+        camera: {$ref: "#/components/schemas/Camera"}
+        width: {type: integer, minimum: 1, maximum: 8192, default: 256}
+        height: {type: integer, minimum: 1, maximum: 8192, default: 256}
+        settings: {$ref: "#/components/schemas/Settings"}
+        outputs: {type: array, items: {type: string, enum: [exr, png]}, default: [exr, png]}
+        priority: {type: integer, minimum: 0, maximum: 100, default: 50}
+    Job:
+      type: object
+      properties:
+        id: {type: string}
+        scene: {type: string}
+        state: {type: string, enum: [queued, running, completed, failed, canceled]}
+        phase: {type: string, nullable: true, enum: [loading, baking, gathering, encoding]}
+        progress: {type: number, minimum: 0, maximum: 1}
+        attempt: {type: integer, description: "runs started; a job interrupted by a crash runs again, and fails after 3"}
+        priority: {type: integer}
+        width: {type: integer}
+        height: {type: integer}
+        camera: {$ref: "#/components/schemas/Camera"}
+        settings: {$ref: "#/components/schemas/Settings"}
+        outputs: {type: array, items: {type: string}}
+        cache:
+          type: object
+          properties:
+            point_cloud: {type: string, nullable: true, enum: [hit, miss, not_needed]}
+            source: {type: string, enum: [memory, disk, shared, baked]}
+            key: {type: string}
+        phases: {type: array, items: {type: string}, description: phases this run went through}
+        timings_ms:
+          type: object
+          properties:
+            queued: {type: number}
+            load: {type: number}
+            bake: {type: number}
+            gather: {type: number}
+            encode: {type: number}
+            total: {type: number}
+        stats: {type: object, description: "core's render counts and timings"}
+        error:
+          nullable: true
+          allOf: [{$ref: "#/components/schemas/Error/properties/error"}]
+        created_at: {type: string, format: date-time}
+        started_at: {type: string, format: date-time, nullable: true}
+        finished_at: {type: string, format: date-time, nullable: true}
+        links: {type: object}
+    CacheStats:
+      type: object
+      properties:
+        entries: {type: integer}
+        bytes: {type: integer}
+        hits: {type: integer}
+        misses: {type: integer}
+        memory_hits: {type: integer}
+        disk_hits: {type: integer}
+        shared_hits: {type: integer}
+        bakes: {type: integer}
+        evictions: {type: integer}
+        corrupt_files: {type: integer}
+        disk_write_failures: {type: integer}
+        disk_entries: {type: integer}
+        disk_bytes: {type: integer}
+        max_bytes: {type: integer}
+        max_disk_bytes: {type: integer}
+  responses:
+    BadRequest:
+      description: Malformed JSON, an unknown field, a bad setting, a bad id or a broken GLB header.
+      content:
+        application/json:
+          schema: {$ref: "#/components/schemas/Error"}
+          example: {error: {code: invalid_settings, message: "unknown setting (known: ...)", where: bounce}}
+    NotFound:
+      description: No such scene, job or route.
+      content:
+        application/json:
+          schema: {$ref: "#/components/schemas/Error"}
+          example: {error: {code: not_found, message: "job 4be1f0c2a9d84e7f9b1c3d5e7f9a1b3c not found", where: id}}
+    Conflict:
+      description: The job is not in a state that allows this.
+      content:
+        application/json:
+          schema: {$ref: "#/components/schemas/Error"}
+          example: {error: {code: conflict, message: "job 4be1... already completed", where: state}}
+    NotCompleted:
+      description: The job has not completed.
+      content:
+        application/json:
+          schema: {$ref: "#/components/schemas/Error"}
+          example: {error: {code: not_completed, message: "job is running; no output yet", where: state}}
+    LengthRequired:
+      description: No Content-Length, or a chunked body.
+      content:
+        application/json:
+          schema: {$ref: "#/components/schemas/Error"}
+          example: {error: {code: length_required, message: "chunked bodies are not accepted; send Content-Length", where: Transfer-Encoding}}
+    TooLarge:
+      description: Body over the cap; answered before the body is read, connection closed.
+      content:
+        application/json:
+          schema: {$ref: "#/components/schemas/Error"}
+          example: {error: {code: payload_too_large, message: "body of 2147483648 bytes is over the cap of 268435456", where: Content-Length}}
+    UnsupportedMediaType:
+      description: Wrong Content-Type, or a Content-Encoding.
+      content:
+        application/json:
+          schema: {$ref: "#/components/schemas/Error"}
+          example: {error: {code: unsupported_media_type, message: "scenes are model/gltf-binary or model/gltf+json", where: Content-Type}}
+    InvalidScene:
+      description: The scene is well-formed but invalid (or exceeds a load limit).
+      content:
+        application/json:
+          schema: {$ref: "#/components/schemas/Error"}
+          example: {error: {code: invalid_scene, message: "reads past the end of bufferViews[0]", where: "accessors[0]"}}
+    LimitExceeded:
+      description: The job exceeds a configured limit (width x height x spp).
+      content:
+        application/json:
+          schema: {$ref: "#/components/schemas/Error"}
+          example: {error: {code: limit_exceeded, message: "width x height x spp = 1000000 exceeds the limit of 100000 samples", where: width}}
+    QueueFull:
+      description: The queue is at --max-queue.
+      headers:
+        Retry-After: {schema: {type: integer}, example: 5}
+      content:
+        application/json:
+          schema: {$ref: "#/components/schemas/Error"}
+          example: {error: {code: queue_full, message: "the queue holds 1000 jobs (--max-queue)"}}
+    Unavailable:
+      description: Starting, stopping, or the data folder is below --min-free-disk.
+      headers:
+        Retry-After: {schema: {type: integer}, example: 60}
+      content:
+        application/json:
+          schema: {$ref: "#/components/schemas/Error"}
+          example: {error: {code: insufficient_storage, message: "the data folder has 12 MiB free, below --min-free-disk"}}

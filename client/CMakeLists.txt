@@ -1,0 +1,5 @@
+# pbgi: the command-line client (render locally; talk to pbgid).
+file(GLOB PBGI_CLIENT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_executable(pbgi ${PBGI_CLIENT_SOURCES})
+target_link_libraries(pbgi PRIVATE pbgi::core pbgi_warnings CLI11::CLI11
+                      nlohmann_json::nlohmann_json)

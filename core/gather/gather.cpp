@@ -1,0 +1,149 @@
+#include "gather/gather.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace pbgi {
+namespace {
+
+// True when every surfel of the node faces away from p: the normal cone, widened by the angle the
+// bounding sphere subtends, lies entirely beyond 90 degrees from the direction to p.
+bool back_facing(const OctreeNode& node, const Vec3& p) {
+    if (node.cone_cos <= 0.0f) return false;
+    Vec3 v = p - node.centroid;
+    float d = glm::length(v);
+    if (d <= node.radius) return false;
+    float beta = std::acos(std::clamp(glm::dot(node.normal, v) / d, -1.0f, 1.0f));
+    float alpha = std::acos(node.cone_cos);
+    return beta - alpha - std::asin(node.radius / d) > 0.5f * kPi;
+}
+
+// True when the node's box lies entirely on or below the receiver's tangent plane.
+bool below_horizon(const Bounds3& b, const Vec3& p, const Vec3& n) {
+    Vec3 c = b.center() - p, h = 0.5f * b.extent();
+    return glm::dot(n, c) + glm::dot(glm::abs(n), h) <= 0.0f;
+}
+
+}  // namespace
+
+Gatherer::Gatherer(const Octree& octree, const PointCloud& cloud, const GatherOptions& options)
+    : octree_(octree), cloud_(cloud), options_(options), buffer_(options.microbuffer_res) {
+    stack_.reserve(256);
+    splats_.reserve(4096);
+}
+
+Color Gatherer::irradiance(const Vec3& p, const Vec3& n, GatherStats* stats) {
+    if (octree_.empty()) return Color(0.0f);
+    GatherStats local;
+    const Frame frame = Frame::from_normal(n);
+    splats_.clear();
+    stack_.clear();
+    stack_.push_back(0);
+    while (!stack_.empty()) {
+        const uint32_t k = stack_.back();
+        stack_.pop_back();
+        const OctreeNode& node = octree_.nodes[k];
+        ++local.nodes_visited;
+        if (below_horizon(node.bounds, p, n) || back_facing(node, p)) continue;
+        const Vec3 v = node.centroid - p;
+        const float d2 = glm::dot(v, v);
+        const float d = std::sqrt(d2);
+        // The cut: a whole cluster when it is small in solid angle and the receiver is well
+        // outside it (Christensen's d > 1.5 r refinement guard, after Buchholz 2012).
+        // Curved clusters (SH) are approximate in their projected area, planar ones exact, so
+        // curved ones are cut finer.
+        // Clusters whose normals span more than a hemisphere (two-sided and thin objects) are
+        // cut finer still, and their leaves are never merged: SH ringing would let the lit side's
+        // light leak through to the dark side.
+        const bool opposed = node.cone_cos < 0.0f;
+        const float limit = options_.max_solid_angle * (node.model == ClusterModel::Disk ? 1.0f
+                                                        : opposed ? kOpposedCutScale
+                                                                  : kCurvedCutScale);
+        if (d > 1.5f * node.radius && node.area < limit * d2 && !(opposed && node.leaf())) {
+            const Vec3 w = -v / d;  // from the cluster towards the receiver
+            float projected;
+            Color radiance;
+            if (node.model == ClusterModel::Disk) {
+                projected = node.area * std::max(0.0f, glm::dot(node.normal, w));
+                radiance = octree_.power[k] / node.area;
+            } else {
+                Sh9 basis = sh_basis(w);
+                projected = sh_eval(octree_.sh_area[size_t(node.sh_area)].data(), basis);
+                if (node.model == ClusterModel::ShArea) {
+                    radiance = octree_.power[k] / node.area;
+                } else {
+                    const auto& sp = octree_.sh_power[size_t(node.sh_power)];
+                    float inv = projected > 0.0f ? 1.0f / projected : 0.0f;
+                    radiance = glm::max(Color(sh_eval(sp[0].data(), basis),
+                                              sh_eval(sp[1].data(), basis),
+                                              sh_eval(sp[2].data(), basis)) *
+                                            inv,
+                                        Color(0.0f));
+                }
+            }
+            if (projected > 0.0f) {
+                splats_.push_back({d, k, 0, projected / d2, frame.to_local(v / d), radiance});
+            }
+            continue;
+        }
+        if (!node.leaf()) {
+            for (uint32_t c = node.first_child; c < node.first_child + node.child_count; ++c)
+                stack_.push_back(c);
+            continue;
+        }
+        for (uint32_t i = node.begin; i < node.end; ++i) {
+            const Vec3 q = cloud_.positions[i] - p;
+            const float qd2 = glm::dot(q, q);
+            if (!(qd2 > 0.0f)) continue;
+            const float qd = std::sqrt(qd2);
+            const float cos_e = -glm::dot(cloud_.normals[i], q) / qd;
+            if (cos_e <= 0.0f) continue;  // back-facing or edge-on
+            const float area = cloud_.areas[i];
+            const Color radiance = octree_.gathered_radiance(cloud_, i);
+            const float r = std::sqrt(area * kInvPi);
+            const bool exact = qd < kExactDiskDistance * r || area > kExactDiskSolidAngle * qd2;
+            // Depth tolerance: the surfel's own size plus how far its surface recedes across one
+            // microbuffer pixel when seen obliquely, so a receding surface stays one surface.
+            splats_.push_back({qd, i, uint8_t(exact ? 2 : 1), area * cos_e / qd2,
+                               frame.to_local(q / qd), radiance});
+        }
+    }
+
+    // Nearest first, so coverage compositing lets near surfaces hide far ones.
+    std::sort(splats_.begin(), splats_.end(), [](const Splat& a, const Splat& b) {
+        return a.distance < b.distance || (a.distance == b.distance && a.index < b.index);
+    });
+    buffer_.clear();
+    for (const Splat& s : splats_) {
+        if (s.kind == 2) {
+            const uint32_t i = s.index;
+            const Vec3 c = frame.to_local(cloud_.positions[i] - p);
+            const Vec3 e1 = frame.to_local(cloud_.edge1[i]), e2 = frame.to_local(cloud_.edge2[i]);
+            buffer_.splat_triangle(c - (e1 + e2) / 3.0f, c + (2.0f * e1 - e2) / 3.0f,
+                                   c + (2.0f * e2 - e1) / 3.0f, s.radiance);
+            ++local.disks_rasterized;
+        } else {
+            SplatDepth where;
+            where.point = s.dir * s.distance;
+            where.distance = s.distance;
+            if (s.kind == 0) {
+                const OctreeNode& node = octree_.nodes[s.index];
+                where.radius = node.radius;
+                where.planar = node.model == ClusterModel::Disk;
+                where.normal = frame.to_local(node.normal);
+            } else {
+                where.radius = std::sqrt(cloud_.areas[s.index] * kInvPi);
+                where.planar = true;
+                where.normal = frame.to_local(cloud_.normals[s.index]);
+            }
+            buffer_.splat_solid_angle(s.dir, s.solid_angle, s.radiance, where);
+            if (s.kind == 0) ++local.clusters_splatted;
+            else ++local.surfels_splatted;
+        }
+    }
+    local.gathers = 1;
+    if (stats) stats->add(local);
+    return buffer_.irradiance();
+}
+
+}  // namespace pbgi

@@ -1,0 +1,74 @@
+#pragma once
+/// Step II of PBGI (Christensen 2008, sec. 5): the indirect irradiance at a receiver from a cut of
+/// the clustered cloud, rasterised into a microbuffer so near surfaces hide far ones.
+#include <cstdint>
+#include <vector>
+
+#include "microbuffer/microbuffer.h"
+#include "octree/octree.h"
+#include "pointcloud/point_cloud.h"
+
+namespace pbgi {
+
+/// The gather's accuracy knobs.
+struct GatherOptions {
+    float max_solid_angle = 0.03f;  ///< splat a cluster when area / d^2 is below this
+    int microbuffer_res = 8;
+};
+
+/// Counters summed over gathers, for the stats report.
+struct GatherStats {
+    int64_t gathers = 0;
+    int64_t nodes_visited = 0;
+    int64_t clusters_splatted = 0;
+    int64_t surfels_splatted = 0;
+    int64_t disks_rasterized = 0;
+    void add(const GatherStats& o) {
+        gathers += o.gathers;
+        nodes_visited += o.nodes_visited;
+        clusters_splatted += o.clusters_splatted;
+        surfels_splatted += o.surfels_splatted;
+        disks_rasterized += o.disks_rasterized;
+    }
+};
+
+/// Gathers irradiance; holds per-thread scratch (microbuffer, stack), so use one per thread.
+class Gatherer {
+public:
+    Gatherer(const Octree& octree, const PointCloud& cloud, const GatherOptions& options);
+
+    /// Irradiance at p from the cloud, over the hemisphere of unit normal n.
+    Color irradiance(const Vec3& p, const Vec3& n, GatherStats* stats = nullptr);
+
+    /// The microbuffer of the last gather (tests, debugging).
+    const Microbuffer& microbuffer() const { return buffer_; }
+
+    /// Surfels nearer than this many radii, or subtending more than kExactDiskSolidAngle, are
+    /// rasterised exactly (Christensen's near-field case), as their sub-triangle footprints,
+    /// which tile the surface where disks leave gaps.
+    static constexpr float kExactDiskDistance = 2.0f;
+    static constexpr float kExactDiskSolidAngle = 0.05f;
+    /// Curved (SH) clusters are splatted only below this fraction of max_solid_angle: order-2 SH
+    /// of projected area errs by a few percent, so they are cut finer than planar ones.
+    static constexpr float kCurvedCutScale = 0.25f;
+    /// The same for clusters whose normals span more than a hemisphere.
+    static constexpr float kOpposedCutScale = 1.0f / 16.0f;
+
+private:
+    struct Splat {
+        float distance;
+        uint32_t index;   ///< node or surfel
+        uint8_t kind;     ///< 0 cluster, 1 surfel square, 2 surfel disk
+        float solid_angle;
+        Vec3 dir;         ///< unit, local frame
+        Color radiance;
+    };
+    const Octree& octree_;
+    const PointCloud& cloud_;
+    GatherOptions options_;
+    Microbuffer buffer_;
+    std::vector<uint32_t> stack_;
+    std::vector<Splat> splats_;
+};
+
+}  // namespace pbgi

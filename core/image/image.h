@@ -1,0 +1,60 @@
+#pragma once
+/// Render output: a linear RGB beauty image plus named AOV layers.
+#include <string>
+#include <vector>
+
+#include "math/vecmath.h"
+
+namespace pbgi {
+
+/// One extra output layer, `channels` floats per pixel (e.g. "direct" RGB, "depth" Z).
+struct Aov {
+    std::string name;
+    std::vector<std::string> channel_names;  ///< e.g. {"R","G","B"} or {"Z"}
+    std::vector<float> data;                  ///< width x height x channels, row-major, top row first
+};
+
+/// Linear Rec.709 RGB image, row-major, top row first.
+struct Image {
+    int width = 0, height = 0;
+    std::vector<Color> pixels;
+    std::vector<Aov> aovs;
+
+    Image() = default;
+    Image(int w, int h) : width(w), height(h), pixels(size_t(w) * size_t(h), Color(0.0f)) {}
+    Color& at(int x, int y) { return pixels[size_t(y) * size_t(width) + size_t(x)]; }
+    const Color& at(int x, int y) const { return pixels[size_t(y) * size_t(width) + size_t(x)]; }
+    /// Adds an AOV of the image's size filled with zeros and returns it.
+    Aov& add_aov(const std::string& name, std::vector<std::string> channel_names);
+    const Aov* find_aov(const std::string& name) const;
+};
+
+/// Output file formats.
+enum class ImageFormat { Exr, Png };
+
+/// How to encode an image.
+struct EncodeOptions {
+    ImageFormat format = ImageFormat::Exr;
+    bool half = false;       ///< EXR: 16-bit half floats instead of 32-bit float
+    bool write_aovs = true;  ///< EXR: include AOV layers as `name.R` ... channels
+};
+
+/// What encoding had to change; values a half can't hold saturate at 65504.
+struct EncodeReport {
+    long long nonfinite_replaced = 0;  ///< NaN/Inf pixels written as 0 (should never happen)
+    long long saturated = 0;           ///< half channels clamped to 65504
+};
+
+/// Encodes to memory (for the daemon). Throws OutputError.
+std::vector<unsigned char> encode_image(const Image& image, const EncodeOptions& options,
+                                        EncodeReport* report = nullptr);
+/// Writes to a file through a temporary file and rename, so no partial file is ever visible.
+void write_image(const Image& image, const std::string& path, const EncodeOptions& options,
+                 EncodeReport* report = nullptr);
+/// Picks the format from the file extension (.exr, .png); throws OutputError otherwise.
+ImageFormat format_from_path(const std::string& path);
+
+/// Reads an EXR written by pbgi (our own outputs only; uploads are never opened with OIIO).
+Image read_exr(const std::string& path);
+
+}  // namespace pbgi

@@ -1,0 +1,131 @@
+#include "lighting/direct.h"
+
+#include "math/spherical_polygon.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace pbgi {
+float spot_falloff(const PunctualLight& light, float cos_angle) {
+    float cos_outer = std::cos(light.outer_cone);
+    float cos_inner = std::cos(light.inner_cone);
+    float scale = 1.0f / std::max(0.001f, cos_inner - cos_outer);
+    float offset = -cos_outer * scale;
+    float att = std::clamp(cos_angle * scale + offset, 0.0f, 1.0f);
+    return att * att;
+}
+
+DirectLighting::DirectLighting(const Scene& scene, const RayTracer& tracer)
+    : scene_(scene), tracer_(tracer) {
+    for (uint32_t tri : scene.emissive_triangle_indices()) {
+        const Material& m = scene.materials[scene.triangle_material[tri]];
+        const glm::uvec3& t = scene.triangles[tri];
+        Emitter e;
+        e.triangle = tri;
+        e.v0 = scene.positions[t.x];
+        e.v1 = scene.positions[t.y];
+        e.v2 = scene.positions[t.z];
+        e.normal = glm::normalize(scene.triangle_cross(tri));
+        e.double_sided = m.double_sided;
+        e.textured = m.emissive_texture >= 0;
+        e.radiance = m.emissive;
+        emitters_.push_back(e);
+    }
+}
+
+Color DirectLighting::irradiance(const Vec3& p, const Vec3& n, const DirectOptions& options,
+                                 uint32_t stream) const {
+    Color e(0.0f);
+    if (options.punctual) e += punctual_irradiance(p, n);
+    if (options.area_lights && !emitters_.empty())
+        e += area_irradiance(p, n, options.samples, stream);
+    return e;
+}
+
+Color DirectLighting::punctual_irradiance(const Vec3& p, const Vec3& n) const {
+    Color e(0.0f);
+    for (const PunctualLight& light : scene_.lights) {
+        if (light.type == LightType::Directional) {
+            Vec3 l = -light.direction;
+            float cos_r = glm::dot(n, l);
+            if (cos_r <= 0.0f) continue;
+            // Shadow ray to a point beyond the scene's bounds.
+            float far = 2.0f * scene_.bounds.diagonal() + glm::length(p - scene_.bounds.center());
+            if (tracer_.occluded(p, n, p + far * l)) continue;
+            e += light.intensity * cos_r;
+            continue;
+        }
+        Vec3 d = light.position - p;
+        float dist2 = glm::dot(d, d);
+        if (!(dist2 > 0.0f)) continue;
+        float dist = std::sqrt(dist2);
+        Vec3 l = d / dist;
+        float cos_r = glm::dot(n, l);
+        if (cos_r <= 0.0f) continue;
+        float att = 1.0f / dist2;
+        if (light.range > 0.0f) {
+            float r = dist / light.range;
+            att *= std::clamp(1.0f - r * r * r * r, 0.0f, 1.0f);
+        }
+        if (light.type == LightType::Spot) att *= spot_falloff(light, glm::dot(light.direction, -l));
+        if (att <= 0.0f) continue;
+        if (tracer_.occluded(p, n, light.position)) continue;
+        e += light.intensity * (cos_r * att);
+    }
+    return e;
+}
+
+Color DirectLighting::area_irradiance(const Vec3& p, const Vec3& n, int samples,
+                                      uint32_t stream) const {
+    Color total(0.0f);
+    const int grid = std::max(1, int(std::ceil(std::sqrt(float(std::max(samples, 1))))));
+    for (size_t j = 0; j < emitters_.size(); ++j) {
+        const Emitter& em = emitters_[j];
+        // One-sided emitters light only the half-space in front of them.
+        float side = glm::dot(em.normal, p - em.v0);
+        if (!em.double_sided && side <= 0.0f) continue;
+        Vec3 verts[3] = {em.v0, em.v1, em.v2};
+        float geometric = polygon_irradiance(p, n, verts, 3);
+        if (!(geometric > 0.0f)) continue;
+        // Visible fraction, weighted by the geometry term: exact when unoccluded and untextured.
+        double weight_sum = 0.0;
+        glm::dvec3 visible_sum(0.0);
+        uint32_t seed = hash_u32(stream * 0x9E3779B9u ^ uint32_t(j) * 0x85EBCA6Bu);
+        for (int sy = 0; sy < grid; ++sy) {
+            for (int sx = 0; sx < grid; ++sx) {
+                seed = hash_u32(seed + 0x632BE5ABu);
+                float u = (float(sx) + u32_to_unit(seed)) / float(grid);
+                float v = (float(sy) + u32_to_unit(hash_u32(seed ^ 0xA511E9B3u))) / float(grid);
+                float su = std::sqrt(u);
+                float b0 = 1.0f - su, b1 = v * su, b2 = 1.0f - b0 - b1;
+                Vec3 x = b0 * em.v0 + b1 * em.v1 + b2 * em.v2;
+                Vec3 d = x - p;
+                float dist2 = glm::dot(d, d);
+                if (!(dist2 > 0.0f)) continue;
+                Vec3 l = d / std::sqrt(dist2);
+                float cos_r = glm::dot(n, l);
+                float cos_e = std::abs(glm::dot(em.normal, l));
+                if (cos_r <= 0.0f) continue;
+                double w = double(cos_r) * double(cos_e) / double(dist2);
+                weight_sum += w;
+                Color le = em.radiance;
+                if (em.textured) {
+                    const glm::uvec3& t = scene_.triangles[em.triangle];
+                    Vec2 uv = b0 * scene_.uvs[t.x] + b1 * scene_.uvs[t.y] + b2 * scene_.uvs[t.z];
+                    le = evaluate_material(scene_, em.triangle, uv).emission;
+                }
+                if (!tracer_.occluded(p, n, x)) visible_sum += w * glm::dvec3(le);
+            }
+        }
+        if (weight_sum > 0.0) {
+            total += geometric * Color(visible_sum / weight_sum);
+        } else {
+            // Only a sliver is above the horizon: judge its visibility by the centroid.
+            Vec3 c = (em.v0 + em.v1 + em.v2) / 3.0f;
+            if (!tracer_.occluded(p, n, c)) total += geometric * em.radiance;
+        }
+    }
+    return total;
+}
+
+}  // namespace pbgi

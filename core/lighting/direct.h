@@ -1,0 +1,54 @@
+#pragma once
+/// Direct lighting at a surface point: exact shadowed punctual lights, and emissive triangles as
+/// area lights. Camera points and surfels share this code, so Step I and the image agree.
+#include <cstdint>
+#include <vector>
+
+#include "raytrace/raytracer.h"
+#include "scene/scene.h"
+
+namespace pbgi {
+
+/// Which light sources direct lighting includes.
+struct DirectOptions {
+    int samples = 16;           ///< shadow-ray samples per emissive triangle (stratified)
+    bool punctual = true;       ///< KHR_lights_punctual lights
+    bool area_lights = true;    ///< emissive triangles sampled with shadow rays
+};
+
+/// Precomputed emitter data plus the queries.
+class DirectLighting {
+public:
+    DirectLighting(const Scene& scene, const RayTracer& tracer);
+
+    /// Irradiance (W/m^2 per channel) arriving at p on the side of unit normal n. `stream` selects
+    /// the deterministic sample pattern (a pixel or surfel id).
+    Color irradiance(const Vec3& p, const Vec3& n, const DirectOptions& options,
+                     uint32_t stream) const;
+    /// Punctual lights only.
+    Color punctual_irradiance(const Vec3& p, const Vec3& n) const;
+    /// Emissive triangles only: analytic unoccluded irradiance (Lambert's polygon formula on the
+    /// part above the receiver's horizon) times a shadow-ray estimate of the visible fraction.
+    Color area_irradiance(const Vec3& p, const Vec3& n, int samples, uint32_t stream) const;
+
+    bool has_area_lights() const { return !emitters_.empty(); }
+    size_t emitter_count() const { return emitters_.size(); }
+
+private:
+    struct Emitter {
+        uint32_t triangle;
+        Vec3 v0, v1, v2;
+        Vec3 normal;  ///< unit front normal
+        bool double_sided;
+        bool textured;
+        Color radiance;  ///< constant part (emissive factor x strength)
+    };
+    const Scene& scene_;
+    const RayTracer& tracer_;
+    std::vector<Emitter> emitters_;
+};
+
+/// glTF KHR_lights_punctual spot falloff for the angle whose cosine is `cos_angle`.
+float spot_falloff(const PunctualLight& light, float cos_angle);
+
+}  // namespace pbgi

@@ -1,0 +1,259 @@
+#include "microbuffer/microbuffer.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <memory>
+#include <mutex>
+
+#include "math/spherical_polygon.h"
+
+namespace pbgi {
+namespace {
+
+// Face f, face coordinates (u, v) in [-1, 1]: the local direction (not normalised).
+// Faces: 0 = +z, 1 = +x, 2 = -x, 3 = +y, 4 = -y. Side faces use v as z.
+Vec3 face_point(int face, float u, float v) {
+    switch (face) {
+        case 0: return Vec3(u, v, 1.0f);
+        case 1: return Vec3(1.0f, u, v);
+        case 2: return Vec3(-1.0f, u, v);
+        case 3: return Vec3(u, 1.0f, v);
+        default: return Vec3(u, -1.0f, v);
+    }
+}
+
+std::unique_ptr<MicrobufferLayout> make_layout(int res) {
+    auto L = std::make_unique<MicrobufferLayout>();
+    L->res = res;
+    L->pixel_count = 5 * res * res;
+    const int n = L->pixel_count;
+    const int s = MicrobufferLayout::kSubsamples;
+    L->direction.resize(n);
+    L->solid_angle.resize(n);
+    L->cos_weight.resize(n);
+    L->radius.resize(n);
+    L->subsamples.resize(size_t(n) * s * s);
+    const double step = 2.0 / res;
+    for (int f = 0; f < 5; ++f) {
+        for (int j = 0; j < res; ++j) {
+            for (int i = 0; i < res; ++i) {
+                const int px = (f * res + j) * res + i;
+                double u0 = -1.0 + i * step, u1 = u0 + step;
+                double v0 = -1.0 + j * step, v1 = v0 + step;
+                L->direction[px] = glm::normalize(face_point(f, float(0.5 * (u0 + u1)),
+                                                             float(0.5 * (v0 + v1))));
+                // Every face is congruent to the z = 1 plane, so the +z formula serves all.
+                L->solid_angle[px] = float(rectangle_solid_angle(u0, v0, u1, v1));
+                Vec3 corners[4] = {face_point(f, float(u0), float(v0)),
+                                   face_point(f, float(u1), float(v0)),
+                                   face_point(f, float(u1), float(v1)),
+                                   face_point(f, float(u0), float(v1))};
+                L->cos_weight[px] = polygon_irradiance(Vec3(0.0f), Vec3(0, 0, 1), corners, 4);
+                L->radius[px] = std::sqrt(L->solid_angle[px] / kPi);
+                for (int b = 0; b < s; ++b)
+                    for (int a = 0; a < s; ++a)
+                        L->subsamples[size_t(px) * s * s + size_t(b * s + a)] =
+                            glm::normalize(face_point(f, float(u0 + (a + 0.5) * step / s),
+                                                      float(v0 + (b + 0.5) * step / s)));
+            }
+        }
+    }
+    L->max_radius = *std::max_element(L->radius.begin(), L->radius.end());
+    return L;
+}
+
+}  // namespace
+
+const MicrobufferLayout& MicrobufferLayout::get(int res) {
+    static std::mutex mutex;
+    static std::array<std::unique_ptr<MicrobufferLayout>, 129> cache;
+    res = std::clamp(res, 1, 128);
+    std::lock_guard<std::mutex> lock(mutex);
+    if (!cache[size_t(res)]) cache[size_t(res)] = make_layout(res);
+    return *cache[size_t(res)];
+}
+
+bool MicrobufferLayout::face_coords(const Vec3& d, int& face, float& u, float& v) const {
+    const float ax = std::abs(d.x), ay = std::abs(d.y), az = d.z;
+    if (az >= ax && az >= ay && az > 0.0f) {
+        face = 0;
+        u = d.x / az;
+        v = d.y / az;
+    } else if (ax >= ay) {
+        if (!(ax > 0.0f) || -d.z > ax) return false;
+        face = d.x > 0 ? 1 : 2;
+        u = d.y / ax;
+        v = d.z / ax;
+    } else {
+        if (!(ay > 0.0f) || -d.z > ay) return false;
+        face = d.y > 0 ? 3 : 4;
+        u = d.x / ay;
+        v = d.z / ay;
+    }
+    return true;
+}
+
+int MicrobufferLayout::pixel_of(const Vec3& d) const {
+    int face;
+    float u, v;
+    if (!face_coords(d, face, u, v)) return -1;
+    int i = std::clamp(int((u + 1.0f) * 0.5f * float(res)), 0, res - 1);
+    int j = std::clamp(int((v + 1.0f) * 0.5f * float(res)), 0, res - 1);
+    return (face * res + j) * res + i;
+}
+
+Microbuffer::Microbuffer(int res) : layout_(&MicrobufferLayout::get(res)) {
+    pixels_.resize(size_t(layout_->pixel_count));
+    clear();
+}
+
+void Microbuffer::clear() {
+    std::fill(pixels_.begin(), pixels_.end(),
+              Pixel{INFINITY, -INFINITY, 0.0f, 0.0f, Color(0.0f), Color(0.0f)});
+}
+
+void Microbuffer::fill(const Color& radiance) {
+    std::fill(pixels_.begin(), pixels_.end(), Pixel{1.0f, 1.0f, 1.0f, 0.0f, radiance, Color(0.0f)});
+}
+
+float Microbuffer::coverage(int px) const {
+    const Pixel& p = pixels_[size_t(px)];
+    if (p.near_cover >= MicrobufferLayout::kSolidCoverage) return 1.0f;
+    return std::min(1.0f, p.near_cover + p.back_cover);
+}
+
+Color Microbuffer::resolve(const Pixel& p) const {
+    if (p.near_cover >= MicrobufferLayout::kSolidCoverage) return p.near_radiance / p.near_cover;
+    return p.near_radiance + p.back_radiance;
+}
+
+void Microbuffer::composite(int px, float fraction, const Color& radiance, float depth,
+                            float tolerance) {
+    Pixel& p = pixels_[size_t(px)];
+    if (p.near_cover == 0.0f || depth <= p.near_far) {
+        // The nearest surface (or one overlapping it in depth): coverage adds unclamped.
+        if (p.near_cover == 0.0f) p.near_depth = depth;
+        p.near_far = std::max(p.near_far, depth + tolerance);
+        p.near_cover += fraction;
+        p.near_radiance += fraction * radiance;
+        return;
+    }
+    // A farther surface shows only through the gaps the nearer ones left.
+    float add = std::min(fraction, 1.0f - p.near_cover - p.back_cover);
+    if (add <= 0.0f) return;
+    p.back_cover += add;
+    p.back_radiance += add * radiance;
+}
+
+void Microbuffer::splat_solid_angle(const Vec3& dir, float solid_angle, const Color& radiance,
+                                    const SplatDepth& where) {
+    if (!(solid_angle > 0.0f)) return;
+    const MicrobufferLayout& L = *layout_;
+    const int center = L.pixel_of(dir);
+    if (center < 0) return;
+    // Angular radius of a spherical cap of this solid angle.
+    const float theta = std::acos(std::clamp(1.0f - solid_angle / (2.0f * kPi), -1.0f, 1.0f));
+    if (theta <= 0.5f * L.radius[size_t(center)]) {
+        // Sub-pixel splat: bilinear weights over the four nearest pixel centres of its face, so
+        // coverage varies smoothly and a surface of many small splats has no holes.
+        int face;
+        float u, v;
+        L.face_coords(dir, face, u, v);
+        const float fx = (u + 1.0f) * 0.5f * float(L.res) - 0.5f;
+        const float fy = (v + 1.0f) * 0.5f * float(L.res) - 0.5f;
+        const int i0 = int(std::floor(fx)), j0 = int(std::floor(fy));
+        const float tx = fx - float(i0), ty = fy - float(j0);
+        for (int b = 0; b < 2; ++b) {
+            for (int a = 0; a < 2; ++a) {
+                const float w = (a ? tx : 1.0f - tx) * (b ? ty : 1.0f - ty);
+                if (w <= 0.0f) continue;
+                const int i = std::clamp(i0 + a, 0, L.res - 1), j = std::clamp(j0 + b, 0, L.res - 1);
+                const int px = (face * L.res + j) * L.res + i;
+                const float depth = where.at(L.direction[size_t(px)]);
+                composite(px, w * solid_angle / L.solid_angle[size_t(px)], radiance, depth,
+                          where.tolerance(depth));
+            }
+        }
+        return;
+    }
+    // Anti-aliased cap footprint over the candidate pixels, renormalised to the exact solid angle
+    // so the splat carries the right energy whatever the resolution.
+    const float cos_reach = std::cos(std::min(kPi, theta + 2.0f * L.max_radius));
+    thread_local std::vector<std::pair<int, float>> touched;
+    touched.clear();
+    double total = 0.0;
+    for (int px = 0; px < L.pixel_count; ++px) {
+        float c = glm::dot(L.direction[size_t(px)], dir);
+        if (c < cos_reach) continue;
+        float ang = std::acos(std::clamp(c, -1.0f, 1.0f));
+        float w = 2.0f * L.radius[size_t(px)];
+        float cover = std::clamp((theta - ang) / w + 0.5f, 0.0f, 1.0f);
+        if (cover <= 0.0f) continue;
+        touched.emplace_back(px, cover);
+        total += double(cover) * double(L.solid_angle[size_t(px)]);
+    }
+    if (!(total > 0.0)) {
+        const float depth = where.at(L.direction[size_t(center)]);
+        composite(center, solid_angle / L.solid_angle[size_t(center)], radiance, depth,
+                  where.tolerance(depth));
+        return;
+    }
+    const float scale = float(double(solid_angle) / total);
+    for (const auto& [px, cover] : touched) {
+        const float depth = where.at(L.direction[size_t(px)]);
+        composite(px, cover * scale, radiance, depth, where.tolerance(depth));
+    }
+}
+
+void Microbuffer::splat_triangle(const Vec3& a, const Vec3& b, const Vec3& c,
+                                 const Color& radiance) {
+    const MicrobufferLayout& L = *layout_;
+    const Vec3 centroid = (a + b + c) / 3.0f;
+    const float dist = glm::length(centroid);
+    const float radius = std::max(glm::length(a - centroid),
+                                  std::max(glm::length(b - centroid), glm::length(c - centroid)));
+    if (!(dist > 0.0f)) return;
+    const Vec3 dir = centroid / dist;
+    const float bound = dist > radius ? std::asin(std::min(1.0f, radius / dist)) : kPi;
+    const float reach = std::cos(std::min(kPi, bound + 1.5f * L.max_radius));
+    const int s2 = MicrobufferLayout::kSubsamples * MicrobufferLayout::kSubsamples;
+    // Moeller-Trumbore with the ray origin at the receiver (the origin of the local frame).
+    const Vec3 e1 = b - a, e2 = c - a;
+    const Vec3 s = -a;
+    const Vec3 q = glm::cross(s, e1);
+    for (int px = 0; px < L.pixel_count; ++px) {
+        if (L.cos_weight[size_t(px)] <= 0.0f) continue;
+        if (glm::dot(L.direction[size_t(px)], dir) < reach) continue;
+        int hits = 0;
+        float nearest = INFINITY;
+        const Vec3* sub = &L.subsamples[size_t(px) * size_t(s2)];
+        for (int k = 0; k < s2; ++k) {
+            const Vec3 pv = glm::cross(sub[k], e2);
+            const float det = glm::dot(e1, pv);
+            if (std::abs(det) < 1e-30f) continue;
+            const float inv = 1.0f / det;
+            const float u = glm::dot(s, pv) * inv;
+            if (u < 0.0f || u > 1.0f) continue;
+            const float v = glm::dot(sub[k], q) * inv;
+            if (v < 0.0f || u + v > 1.0f) continue;
+            const float t = glm::dot(e2, q) * inv;
+            if (!(t > 0.0f)) continue;
+            ++hits;
+            nearest = std::min(nearest, t);
+        }
+        if (hits)
+            composite(px, float(hits) / float(s2), radiance, nearest,
+                      SplatDepth::kSameSurface * nearest);
+    }
+}
+
+Color Microbuffer::irradiance() const {
+    const MicrobufferLayout& L = *layout_;
+    glm::dvec3 e(0.0);
+    for (int px = 0; px < L.pixel_count; ++px)
+        e += double(L.cos_weight[size_t(px)]) * glm::dvec3(resolve(pixels_[size_t(px)]));
+    return Color(e);
+}
+
+}  // namespace pbgi

@@ -1,0 +1,109 @@
+#pragma once
+/// The microbuffer (Christensen 2010, sec. 3): a tiny cube of z-ordered faces around a receiver,
+/// in the receiver's local frame (z = normal). Only the hemisphere matters, so it keeps the +z face
+/// and the four side faces; pixels below the horizon carry zero weight.
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include "math/vecmath.h"
+
+namespace pbgi {
+
+/// Per-resolution pixel tables, computed once and shared by every microbuffer of that size.
+struct MicrobufferLayout {
+    int res = 0;
+    int pixel_count = 0;              ///< 5 x res x res
+    std::vector<Vec3> direction;      ///< unit centre direction per pixel (local frame)
+    std::vector<float> solid_angle;   ///< exact solid angle of the whole pixel
+    std::vector<float> cos_weight;    ///< exact integral of max(0, cos) over the pixel
+    std::vector<float> radius;        ///< angular radius of a disk of the pixel's solid angle
+    std::vector<Vec3> subsamples;     ///< kSubsamples^2 unit directions per pixel (disk raster)
+    float max_radius = 0;             ///< largest `radius`
+
+    static constexpr int kSubsamples = 3;
+    /// A nearest surface covering at least this fraction of a pixel covers all of it.
+    static constexpr float kSolidCoverage = 0.5f;
+
+    /// The shared layout for `res` (1..128), built on first use.
+    static const MicrobufferLayout& get(int res);
+    /// Pixel whose cone contains local direction d, or -1 when d maps to the missing -z face.
+    int pixel_of(const Vec3& d) const;
+    /// Face (0..4) and face coordinates in [-1, 1] of local direction d; false for the -z face.
+    bool face_coords(const Vec3& d, int& face, float& u, float& v) const;
+};
+
+/// Where a splatted element lies, so each pixel gets its depth: planar elements (surfels, disk
+/// clusters) give the exact depth of their plane along the pixel's direction, so the tiles of one
+/// surface agree in every pixel; curved clusters give their centre distance, give or take radius.
+struct SplatDepth {
+    Vec3 point;       ///< element centre, local frame
+    Vec3 normal;      ///< unit plane normal, local frame (planar elements)
+    float distance;   ///< centre distance
+    float radius;     ///< element size
+    bool planar;
+    /// Depth along unit local direction dir.
+    float at(const Vec3& dir) const {
+        if (!planar) return distance;
+        const float den = glm::dot(normal, dir);
+        if (den > -1e-3f) return distance;  // edge-on or facing away along dir
+        return glm::dot(normal, point) / den;
+    }
+    /// Depths within this of the nearest surface's belong to it.
+    float tolerance(float depth) const { return planar ? kSameSurface * depth : radius; }
+    /// Relative depth difference within which planar splats are one surface.
+    static constexpr float kSameSurface = 0.03f;
+};
+
+/// One receiver's buffer: per pixel, the nearest surface and what shows through its gaps. Splats
+/// must arrive nearest first. Splats whose depth ranges overlap the first one's belong to the same
+/// surface and add up; when that surface covers at least kSolidCoverage of the pixel it is taken as
+/// covering all of it (its mean radiance), so quantising splats to pixels neither loses energy nor
+/// opens holes that let farther light leak through. Otherwise farther surfaces fill the gaps.
+class Microbuffer {
+public:
+    explicit Microbuffer(int res);
+
+    void clear();
+    /// Splats a surface element seen in unit local direction `dir` covering `solid_angle` sr, as an
+    /// equal-solid-angle footprint (anti-aliased, renormalised to exactly `solid_angle`, spilling
+    /// across faces as the directions fall).
+    void splat_solid_angle(const Vec3& dir, float solid_angle, const Color& radiance,
+                           const SplatDepth& where);
+    /// Rasterises a triangle exactly (kSubsamples^2 ray-triangle tests per candidate pixel),
+    /// vertices in the local frame with the receiver at the origin. For near and overlapping
+    /// surfels, whose footprints (unlike disks) tile the surface, so creases keep their light.
+    void splat_triangle(const Vec3& a, const Vec3& b, const Vec3& c, const Color& radiance);
+    /// Sets every pixel to `radiance` at full coverage (tests: the integral of a uniform sky).
+    void fill(const Color& radiance);
+
+    /// Irradiance: sum over pixels of radiance x cos x solid angle (exact per-pixel weights).
+    Color irradiance() const;
+
+    const MicrobufferLayout& layout() const { return *layout_; }
+    /// Covered fraction of a pixel, in [0, 1].
+    float coverage(int pixel) const;
+    /// Radiance a pixel contributes (coverage-weighted).
+    Color radiance(int pixel) const { return resolve(pixels_[size_t(pixel)]); }
+    /// Depth of the nearest surface in a pixel (INFINITY when empty).
+    float depth(int pixel) const { return pixels_[size_t(pixel)].near_depth; }
+
+private:
+    /// A splat joins the nearest surface when its depth lies within that surface's tolerance.
+    void composite(int pixel, float fraction, const Color& radiance, float depth, float tolerance);
+
+    struct Pixel {
+        float near_depth;  ///< depth of the first splat
+        float near_far;    ///< farthest depth (plus tolerance) of the nearest surface
+        float near_cover;  ///< summed coverage of the nearest surface (may exceed 1)
+        float back_cover;  ///< coverage filled by farther surfaces, clamped to the gaps
+        Color near_radiance, back_radiance;  ///< premultiplied by coverage
+    };
+    /// Radiance x coverage a pixel contributes.
+    Color resolve(const Pixel& p) const;
+    const MicrobufferLayout* layout_;
+    std::vector<Pixel> pixels_;
+};
+
+}  // namespace pbgi

@@ -1,0 +1,120 @@
+#include "pointcloud/point_cloud.h"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "util/error.h"
+#include "util/parallel.h"
+
+namespace pbgi {
+
+void PointCloud::resize(size_t n) {
+    positions.resize(n);
+    normals.resize(n);
+    areas.resize(n);
+    albedo.resize(n);
+    emission.resize(n);
+    reflected.resize(n);
+    triangle.resize(n);
+    edge1.resize(n);
+    edge2.resize(n);
+}
+
+namespace {
+template <typename T>
+void permute(std::vector<T>& v, const std::vector<uint32_t>& order) {
+    std::vector<T> out(order.size());
+    for (size_t i = 0; i < order.size(); ++i) out[i] = v[order[i]];
+    v.swap(out);
+}
+}  // namespace
+
+void PointCloud::reorder(const std::vector<uint32_t>& order) {
+    permute(positions, order);
+    permute(normals, order);
+    permute(areas, order);
+    permute(albedo, order);
+    permute(emission, order);
+    permute(reflected, order);
+    permute(triangle, order);
+    permute(edge1, order);
+    permute(edge2, order);
+}
+
+size_t PointCloud::bytes() const { return size() * kBytesPerSurfel; }
+
+double resolve_spacing(const Scene& scene, const PlacementOptions& options) {
+    if (options.spacing > 0.0) return options.spacing;
+    double total = 0.0;
+    for (uint32_t t = 0; t < scene.triangles.size(); ++t) total += scene.triangle_area(t);
+    int64_t target = std::max<int64_t>(1, options.target_count);
+    return total > 0.0 ? std::sqrt(total / double(target)) : 1.0;
+}
+
+PointCloud place_surfels(const Scene& scene, const PlacementOptions& options) {
+    const double spacing = resolve_spacing(scene, options);
+    const size_t nt = scene.triangles.size();
+    // Pass 1: surfels per triangle, with the count checked before anything is allocated.
+    std::vector<uint64_t> offsets(nt + 1, 0);
+    std::vector<uint32_t> splits(nt);
+    for (size_t t = 0; t < nt; ++t) {
+        double a = scene.triangle_area(uint32_t(t));
+        double k = std::max(1.0, std::round(std::sqrt(a) / spacing));
+        k = std::min(k, 65535.0);
+        splits[t] = uint32_t(k);
+        uint64_t sides = scene.materials[scene.triangle_material[t]].double_sided ? 2 : 1;
+        offsets[t + 1] = offsets[t] + uint64_t(k) * uint64_t(k) * sides;
+        if (offsets[t + 1] > uint64_t(options.max_count))
+            throw LimitExceeded("surfel_spacing",
+                                "more than " + std::to_string(options.max_count) +
+                                    " surfels; raise surfel_spacing or lower surfel_count");
+    }
+    PointCloud cloud;
+    cloud.resize(size_t(offsets[nt]));
+    parallel_for(int64_t(nt), 256, [&](int64_t begin, int64_t end) {
+        for (int64_t ti = begin; ti < end; ++ti) {
+            const uint32_t t = uint32_t(ti);
+            const glm::uvec3& tri = scene.triangles[t];
+            const Vec3 p0 = scene.positions[tri.x], p1 = scene.positions[tri.y],
+                       p2 = scene.positions[tri.z];
+            const Vec2 t0 = scene.uvs[tri.x], t1 = scene.uvs[tri.y], t2 = scene.uvs[tri.z];
+            const Vec3 n = glm::normalize(scene.triangle_cross(t));
+            const bool two = scene.materials[scene.triangle_material[t]].double_sided;
+            const uint32_t k = splits[t];
+            const float area = scene.triangle_area(t) / float(k * k);
+            size_t out = size_t(offsets[t]);
+            const Vec3 e1 = (p1 - p0) / float(k), e2 = (p2 - p0) / float(k);
+            auto emit = [&](float a, float b, bool up) {  // barycentric (a, b) of p1, p2
+                Vec3 p = p0 + a * (p1 - p0) + b * (p2 - p0);
+                Vec2 uv = t0 + a * (t1 - t0) + b * (t2 - t0);
+                SurfaceSample m = evaluate_material(scene, t, uv);
+                for (int side = 0; side < (two ? 2 : 1); ++side) {
+                    cloud.positions[out] = p;
+                    cloud.normals[out] = side == 0 ? n : -n;
+                    cloud.areas[out] = area;
+                    cloud.albedo[out] = m.albedo;
+                    cloud.emission[out] = m.emission;
+                    cloud.reflected[out] = Color(0.0f);
+                    cloud.triangle[out] = t;
+                    // A downward sub-triangle is the upward one mirrored through its centroid.
+                    cloud.edge1[out] = up ? e1 : -e1;
+                    cloud.edge2[out] = up ? e2 : -e2;
+                    ++out;
+                }
+            };
+            const float inv = 1.0f / float(k);
+            for (uint32_t i = 0; i < k; ++i) {
+                for (uint32_t j = 0; i + j < k; ++j) {
+                    // Upward sub-triangle (i, j), then the downward one beside it.
+                    emit((float(i) + 1.0f / 3.0f) * inv, (float(j) + 1.0f / 3.0f) * inv, true);
+                    if (i + j + 1 < k)
+                        emit((float(i) + 2.0f / 3.0f) * inv, (float(j) + 2.0f / 3.0f) * inv, false);
+                }
+            }
+        }
+    });
+    return cloud;
+}
+
+}  // namespace pbgi

@@ -1,0 +1,55 @@
+#pragma once
+/// Step I of PBGI: the scene's surfaces as a cloud of surfels (Christensen 2008, sec. 3; Daemen
+/// 2014, "Step I"). Structure of arrays, so hot loops read only what they need.
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "math/vecmath.h"
+#include "scene/scene.h"
+
+namespace pbgi {
+
+/// Surfels as parallel arrays. A surfel is a disk: position, normal, radius, and its outgoing
+/// radiance split into emission and reflected (albedo/pi x irradiance) parts.
+struct PointCloud {
+    std::vector<Vec3> positions;
+    std::vector<Vec3> normals;     ///< unit, the lit side
+    std::vector<float> areas;      ///< disk area; radius = sqrt(area / pi)
+    std::vector<Color> albedo;     ///< diffuse reflectance, texture-sampled
+    std::vector<Color> emission;   ///< emitted radiance (0 for non-emitters)
+    std::vector<Color> reflected;  ///< albedo/pi x irradiance (direct, then bounces)
+    std::vector<uint32_t> triangle;  ///< source triangle, for debugging and re-lighting
+    /// The surfel's exact footprint, its sub-triangle: vertices = position + (-(e1 + e2),
+    /// 2 e1 - e2, 2 e2 - e1) / 3. Near-field gathers rasterise it, since disks do not tile.
+    std::vector<Vec3> edge1, edge2;
+
+    size_t size() const { return positions.size(); }
+    void resize(size_t n);
+    /// Applies a permutation: new[i] = old[order[i]].
+    void reorder(const std::vector<uint32_t>& order);
+    /// Bytes held by the arrays.
+    size_t bytes() const;
+    /// Bytes per surfel of storage.
+    static constexpr size_t kBytesPerSurfel =
+        4 * sizeof(Vec3) + sizeof(float) + 3 * sizeof(Color) + sizeof(uint32_t);
+};
+
+/// How densely to place surfels.
+struct PlacementOptions {
+    double spacing = 0.0;  ///< world units between surfel centres; 0 = from target_count
+    int64_t target_count = 60000;
+    int64_t max_count = 50'000'000;  ///< refused above this (LimitExceeded)
+};
+
+/// The spacing PlacementOptions resolves to for a scene (sqrt(total area / target_count)).
+double resolve_spacing(const Scene& scene, const PlacementOptions& options);
+
+/// Places surfels on every triangle: a triangle of area A gets n = k^2 surfels, k = max(1,
+/// round(sqrt(A) / spacing)), one at the centroid of each of its k^2 congruent sub-triangles, so the
+/// placement is deterministic, stratified and the surfels share the area exactly (and their
+/// footprints tile the surface). Double-sided
+/// materials get a second surfel per site facing the other way. Geometry and albedo only.
+PointCloud place_surfels(const Scene& scene, const PlacementOptions& options);
+
+}  // namespace pbgi

@@ -1,0 +1,32 @@
+#pragma once
+/// A loaded scene with its acceleration structure and light data, built once and shared by every
+/// render of that scene (the daemon keeps these per scene).
+#include <memory>
+
+#include "lighting/direct.h"
+#include "raytrace/raytracer.h"
+#include "scene/scene.h"
+
+namespace pbgi {
+
+/// Scene + Embree BVH + emitter table. Immutable after construction; share it through
+/// shared_ptr across threads.
+class PreparedScene {
+public:
+    explicit PreparedScene(Scene scene);
+    PreparedScene(const PreparedScene&) = delete;
+    PreparedScene& operator=(const PreparedScene&) = delete;
+
+    const Scene& scene() const { return scene_; }
+    const RayTracer& tracer() const { return *tracer_; }
+    const DirectLighting& lights() const { return *lights_; }
+    double build_ms() const { return build_ms_; }
+
+private:
+    Scene scene_;
+    std::unique_ptr<RayTracer> tracer_;
+    std::unique_ptr<DirectLighting> lights_;
+    double build_ms_ = 0.0;
+};
+
+}  // namespace pbgi

@@ -1,0 +1,169 @@
+#include "render/renderer.h"
+
+#include <atomic>
+#include <cmath>
+
+#include "gather/gather.h"
+#include "render/camera.h"
+#include "render/path_tracer.h"
+#include "util/error.h"
+#include "util/parallel.h"
+#include "util/timer.h"
+
+namespace pbgi {
+namespace {
+
+constexpr int kTile = 16;
+
+// What one camera sample found.
+struct SampleValue {
+    Color beauty{0.0f}, direct{0.0f}, indirect{0.0f}, albedo{0.0f};
+    Vec3 normal{0.0f};
+    float depth = 0.0f;
+};
+
+// Stratified sample s of n inside a pixel: a k x m grid with a hashed jitter per cell.
+Vec2 pixel_sample(int s, int n, uint32_t seed) {
+    int k = std::max(1, int(std::ceil(std::sqrt(float(n)))));
+    int m = (n + k - 1) / k;
+    uint32_t h = hash_u32(seed ^ uint32_t(s) * 0x27D4EB2Fu);
+    if (n == 1) return Vec2(0.5f);
+    float jx = u32_to_unit(h), jy = u32_to_unit(hash_u32(h + 0x165667B1u));
+    return Vec2((float(s % k) + jx) / float(k), (float(s / k) + jy) / float(m));
+}
+
+}  // namespace
+
+void check_job_limits(const RenderJob& job) {
+    if (job.width < 1 || job.height < 1 || job.width > 65536 || job.height > 65536)
+        throw InvalidSettings("width", "image size " + std::to_string(job.width) + "x" +
+                                           std::to_string(job.height) + " outside 1..65536");
+    const int64_t samples = int64_t(job.width) * job.height * job.settings.spp;
+    if (samples > job.max_pixels)
+        throw LimitExceeded("width", "width x height x spp = " + std::to_string(samples) +
+                                         " exceeds the limit of " + std::to_string(job.max_pixels) +
+                                         " samples");
+}
+
+RenderResult render(const PreparedScene& prepared, const RenderJob& job,
+                    std::shared_ptr<const BakedCloud> baked, Progress* progress) {
+    check_job_limits(job);
+    const RenderSettings& settings = job.settings;
+    RenderResult result;
+    Timer total;
+    if (settings.method == RenderMethod::PathTrace) {
+        result = render_path_traced(prepared, job, progress);
+        result.stats.timings_ms["total"] = total.ms();
+        return result;
+    }
+
+    const bool gather = settings.bounces >= 1;
+    if (gather && !baked) {
+        if (progress) progress->phase("baking");
+        Timer t;
+        baked = bake_point_cloud(prepared, settings, progress);
+        result.stats.timings_ms["bake"] = t.ms();
+    }
+    if (baked) result.stats.merge(baked->stats);
+    if (progress) progress->phase("gathering");
+
+    const Scene& scene = prepared.scene();
+    const RayTracer& tracer = prepared.tracer();
+    const DirectLighting& lights = prepared.lights();
+    DirectOptions direct;
+    direct.samples = settings.direct_samples;
+    direct.area_lights = !(gather && settings.area_lights == AreaLightMode::Surfels);
+    const GatherOptions gopt = gather_options(settings);
+    const CameraRays camera(job.camera, job.width, job.height);
+
+    Image& image = result.image;
+    image = Image(job.width, job.height);
+    const bool aovs = settings.aovs;
+    float* aov_direct = nullptr;
+    float* aov_indirect = nullptr;
+    float* aov_albedo = nullptr;
+    float* aov_normal = nullptr;
+    float* aov_depth = nullptr;
+    if (aovs) {
+        aov_direct = image.add_aov("direct", {"R", "G", "B"}).data.data();
+        aov_indirect = image.add_aov("indirect", {"R", "G", "B"}).data.data();
+        aov_albedo = image.add_aov("albedo", {"R", "G", "B"}).data.data();
+        aov_normal = image.add_aov("normal", {"X", "Y", "Z"}).data.data();
+        aov_depth = image.add_aov("depth", {"Z"}).data.data();
+    }
+
+    const int tiles_x = (job.width + kTile - 1) / kTile;
+    const int tiles_y = (job.height + kTile - 1) / kTile;
+    const int64_t tiles = int64_t(tiles_x) * tiles_y;
+    std::vector<GatherStats> tile_stats(static_cast<size_t>(tiles));
+    std::atomic<int64_t> done{0};
+    Timer t;
+    parallel_for(tiles, 1, [&](int64_t tb, int64_t te) {
+        std::unique_ptr<Gatherer> gatherer;
+        if (gather) gatherer = std::make_unique<Gatherer>(baked->octree, baked->cloud, gopt);
+        for (int64_t tile = tb; tile < te; ++tile) {
+            check_canceled(progress);
+            const int x0 = int(tile % tiles_x) * kTile, y0 = int(tile / tiles_x) * kTile;
+            for (int y = y0; y < std::min(y0 + kTile, job.height); ++y) {
+                for (int x = x0; x < std::min(x0 + kTile, job.width); ++x) {
+                    const uint32_t pixel_id = uint32_t(y) * uint32_t(job.width) + uint32_t(x);
+                    SampleValue sum;
+                    for (int s = 0; s < settings.spp; ++s) {
+                        const uint32_t stream = hash_u32(pixel_id ^ settings.seed * 0x9E3779B9u) +
+                                                uint32_t(s) * 0x68E31DA4u;
+                        Vec2 off = pixel_sample(s, settings.spp, stream);
+                        Ray ray = camera.generate(float(x) + off.x, float(y) + off.y);
+                        SurfaceHit hit;
+                        if (!tracer.intersect(ray, hit)) continue;
+                        SurfaceSample m = evaluate_material(scene, hit.triangle, hit.uv);
+                        const Vec3 n = hit.shading_normal;
+                        Color emitted = (hit.front_face || m.double_sided) ? m.emission : Color(0);
+                        Color e_direct = lights.irradiance(hit.position, n, direct, stream);
+                        Color e_indirect(0.0f);
+                        if (gatherer)
+                            e_indirect = gatherer->irradiance(hit.position, n,
+                                                              &tile_stats[size_t(tile)]);
+                        Color l_direct = m.albedo * kInvPi * e_direct;
+                        Color l_indirect = m.albedo * kInvPi * e_indirect;
+                        sum.beauty += emitted + l_direct + l_indirect;
+                        sum.direct += l_direct;
+                        sum.indirect += l_indirect;
+                        sum.albedo += m.albedo;
+                        sum.normal += n;
+                        sum.depth += hit.t;
+                    }
+                    const float inv = 1.0f / float(settings.spp);
+                    const size_t i = size_t(pixel_id);
+                    image.pixels[i] = sum.beauty * inv;
+                    if (aovs) {
+                        for (int c = 0; c < 3; ++c) {
+                            aov_direct[3 * i + c] = sum.direct[c] * inv;
+                            aov_indirect[3 * i + c] = sum.indirect[c] * inv;
+                            aov_albedo[3 * i + c] = sum.albedo[c] * inv;
+                            aov_normal[3 * i + c] = sum.normal[c] * inv;
+                        }
+                        aov_depth[i] = sum.depth * inv;
+                    }
+                }
+            }
+            if (progress) progress->fraction(double(++done) / double(tiles));
+        }
+    });
+    result.stats.timings_ms["gather"] = t.ms();
+    GatherStats gs;
+    for (const GatherStats& s : tile_stats) gs.add(s);
+    if (gs.gathers > 0) {
+        result.stats.counts["camera_gathers"] = double(gs.gathers);
+        result.stats.counts["mean_nodes_visited"] = double(gs.nodes_visited) / double(gs.gathers);
+        result.stats.counts["mean_clusters_splatted"] =
+            double(gs.clusters_splatted) / double(gs.gathers);
+        result.stats.counts["mean_surfels_splatted"] =
+            double(gs.surfels_splatted) / double(gs.gathers);
+        result.stats.counts["mean_disks_rasterized"] =
+            double(gs.disks_rasterized) / double(gs.gathers);
+    }
+    result.stats.timings_ms["total"] = total.ms();
+    return result;
+}
+
+}  // namespace pbgi

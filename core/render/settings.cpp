@@ -1,0 +1,182 @@
+#include "render/settings.h"
+
+#include <charconv>
+#include <cmath>
+#include <functional>
+#include <map>
+#include <sstream>
+
+#include "util/error.h"
+
+namespace pbgi {
+namespace {
+
+double parse_number(const std::string& key, const std::string& value, double lo, double hi) {
+    double v = 0.0;
+    const char* first = value.data();
+    const char* last = value.data() + value.size();
+    auto [ptr, ec] = std::from_chars(first, last, v);
+    if (ec != std::errc() || ptr != last || !std::isfinite(v))
+        throw InvalidSettings(key, "'" + value + "' is not a number");
+    if (v < lo || v > hi) {
+        std::ostringstream m;
+        m << value << " is out of range [" << lo << ", " << hi << "]";
+        throw InvalidSettings(key, m.str());
+    }
+    return v;
+}
+
+int64_t parse_integer(const std::string& key, const std::string& value, int64_t lo, int64_t hi) {
+    int64_t v = 0;
+    const char* last = value.data() + value.size();
+    auto [ptr, ec] = std::from_chars(value.data(), last, v);
+    if (ec != std::errc() || ptr != last) {
+        // Accept integral JSON numbers written as 4.0.
+        double d = parse_number(key, value, double(lo), double(hi));
+        if (d != std::floor(d)) throw InvalidSettings(key, "'" + value + "' is not an integer");
+        v = int64_t(d);
+    }
+    if (v < lo || v > hi)
+        throw InvalidSettings(key, value + " is out of range [" + std::to_string(lo) + ", " +
+                                       std::to_string(hi) + "]");
+    return v;
+}
+
+bool parse_bool(const std::string& key, const std::string& value) {
+    if (value == "true" || value == "1" || value == "on") return true;
+    if (value == "false" || value == "0" || value == "off") return false;
+    throw InvalidSettings(key, "'" + value + "' is not true or false");
+}
+
+using Setter = std::function<void(RenderSettings&, const std::string&, const std::string&)>;
+
+const std::map<std::string, Setter>& setters() {
+    static const std::map<std::string, Setter> table = {
+        {"method",
+         [](RenderSettings& s, const std::string& k, const std::string& v) {
+             if (v == "pbgi") s.method = RenderMethod::Pbgi;
+             else if (v == "pathtrace") s.method = RenderMethod::PathTrace;
+             else throw InvalidSettings(k, "'" + v + "' is not pbgi or pathtrace");
+         }},
+        {"spp", [](RenderSettings& s, const std::string& k,
+                   const std::string& v) { s.spp = int(parse_integer(k, v, 1, 65536)); }},
+        {"direct_samples",
+         [](RenderSettings& s, const std::string& k, const std::string& v) {
+             s.direct_samples = int(parse_integer(k, v, 1, 4096));
+         }},
+        {"bounces", [](RenderSettings& s, const std::string& k,
+                       const std::string& v) { s.bounces = int(parse_integer(k, v, 0, 100)); }},
+        {"seed", [](RenderSettings& s, const std::string& k,
+                    const std::string& v) { s.seed = uint32_t(parse_integer(k, v, 0, 4294967295)); }},
+        {"surfel_spacing",
+         [](RenderSettings& s, const std::string& k, const std::string& v) {
+             s.surfel_spacing = parse_number(k, v, 0.0, 1e30);
+         }},
+        {"surfel_count",
+         [](RenderSettings& s, const std::string& k, const std::string& v) {
+             s.surfel_count = parse_integer(k, v, 0, 50'000'000);
+         }},
+        {"leaf_size", [](RenderSettings& s, const std::string& k,
+                         const std::string& v) { s.leaf_size = int(parse_integer(k, v, 1, 256)); }},
+        {"cluster_sh", [](RenderSettings& s, const std::string& k,
+                          const std::string& v) { s.cluster_sh = parse_bool(k, v); }},
+        {"sh_tolerance", [](RenderSettings& s, const std::string& k,
+                            const std::string& v) { s.sh_tolerance = parse_number(k, v, 0.0, 10.0); }},
+        {"max_solid_angle",
+         [](RenderSettings& s, const std::string& k, const std::string& v) {
+             s.max_solid_angle = parse_number(k, v, 1e-6, 4.0 * M_PI);
+         }},
+        {"microbuffer_res",
+         [](RenderSettings& s, const std::string& k, const std::string& v) {
+             s.microbuffer_res = int(parse_integer(k, v, 1, 128));
+         }},
+        {"area_lights",
+         [](RenderSettings& s, const std::string& k, const std::string& v) {
+             if (v == "sampled") s.area_lights = AreaLightMode::Sampled;
+             else if (v == "surfels") s.area_lights = AreaLightMode::Surfels;
+             else throw InvalidSettings(k, "'" + v + "' is not sampled or surfels");
+         }},
+        {"half_float", [](RenderSettings& s, const std::string& k,
+                          const std::string& v) { s.half_float = parse_bool(k, v); }},
+        {"aovs", [](RenderSettings& s, const std::string& k,
+                    const std::string& v) { s.aovs = parse_bool(k, v); }},
+        {"preset", [](RenderSettings& s, const std::string&,
+                      const std::string& v) { apply_preset(s, v); }},
+    };
+    return table;
+}
+
+}  // namespace
+
+void apply_preset(RenderSettings& s, const std::string& name) {
+    // Each preset is a point on the measured error/time Pareto front (README, "Presets").
+    if (name == "draft") {
+        s.spp = 1;
+        s.direct_samples = 4;
+        s.surfel_count = 15000;
+        s.microbuffer_res = 6;
+        s.max_solid_angle = 0.06;
+    } else if (name == "preview") {
+        s.spp = 1;
+        s.direct_samples = 16;
+        s.surfel_count = 60000;
+        s.microbuffer_res = 8;
+        s.max_solid_angle = 0.03;
+    } else if (name == "final") {
+        s.spp = 4;
+        s.direct_samples = 16;
+        s.surfel_count = 200000;
+        s.microbuffer_res = 12;
+        s.max_solid_angle = 0.01;
+    } else {
+        throw InvalidSettings("preset", "'" + name + "' is not draft, preview or final");
+    }
+    s.preset = name;
+}
+
+void apply_setting(RenderSettings& s, const std::string& key, const std::string& value) {
+    auto it = setters().find(key);
+    if (it == setters().end()) {
+        std::string keys;
+        for (const auto& k : setting_keys()) keys += (keys.empty() ? "" : ", ") + k;
+        throw InvalidSettings(key, "unknown setting (known: " + keys + ")");
+    }
+    it->second(s, key, value);
+}
+
+RenderSettings parse_settings(const std::vector<std::pair<std::string, std::string>>& pairs,
+                              RenderSettings base) {
+    for (const auto& [k, v] : pairs)
+        if (k == "preset") apply_preset(base, v);
+    for (const auto& [k, v] : pairs)
+        if (k != "preset") apply_setting(base, k, v);
+    return base;
+}
+
+std::vector<std::string> setting_keys() {
+    std::vector<std::string> keys;
+    for (const auto& [k, _] : setters()) keys.push_back(k);
+    return keys;
+}
+
+std::string bake_key(const RenderSettings& s) {
+    std::ostringstream o;
+    o.precision(17);
+    o << "spacing=" << s.surfel_spacing << ";count=" << s.surfel_count
+      << ";direct_samples=" << s.direct_samples << ";leaf=" << s.leaf_size
+      << ";sh=" << s.cluster_sh << ";sh_tol=" << s.sh_tolerance
+      << ";area=" << int(s.area_lights) << ";bounces=" << s.bounces << ";seed=" << s.seed;
+    // The multi-bounce cloud depends on the gather settings used for its bounces.
+    if (s.bounces > 1) o << ";msa=" << s.max_solid_angle << ";res=" << s.microbuffer_res;
+    return o.str();
+}
+
+std::string describe(const RenderSettings& s) {
+    std::ostringstream o;
+    o << "method=" << (s.method == RenderMethod::Pbgi ? "pbgi" : "pathtrace") << " spp=" << s.spp
+      << " bounces=" << s.bounces << " " << bake_key(s) << " max_solid_angle=" << s.max_solid_angle
+      << " microbuffer_res=" << s.microbuffer_res;
+    return o.str();
+}
+
+}  // namespace pbgi

@@ -1,0 +1,63 @@
+#pragma once
+/// Every user-facing render knob, in one plain struct with defaults. The CLI and the daemon both
+/// parse into it through parse_settings, which rejects unknown keys and out-of-range values.
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace pbgi {
+
+enum class RenderMethod { Pbgi, PathTrace };
+enum class AreaLightMode { Sampled, Surfels };
+
+/// Render settings. Step I (bake) depends only on the fields bake_key() lists.
+struct RenderSettings {
+    RenderMethod method = RenderMethod::Pbgi;
+    int spp = 1;                 ///< camera samples per pixel (stratified, box filter)
+    int direct_samples = 16;     ///< shadow rays per emissive triangle per shading point
+    int bounces = 1;             ///< indirect bounces; 0 = direct only
+    uint32_t seed = 0;           ///< sample pattern; renders are deterministic for a seed
+
+    // Step I: the point cloud.
+    double surfel_spacing = 0.0;  ///< world units; 0 = derived from surfel_count
+    int64_t surfel_count = 0;     ///< target surfel count; 0 = the default (kDefaultSurfels)
+    int leaf_size = 8;            ///< max surfels per octree leaf
+    bool cluster_sh = true;       ///< SH clusters where radiance varies (false: disks everywhere)
+    double sh_tolerance = 0.05;   ///< relative radiance spread below which a node keeps a disk
+
+    // Step II: the gather.
+    double max_solid_angle = 0.03;  ///< cut: clusters below this solid angle (sr) are splatted
+    int microbuffer_res = 8;        ///< pixels per cube-face side
+    AreaLightMode area_lights = AreaLightMode::Sampled;
+
+    // Output.
+    bool half_float = false;  ///< EXR as 16-bit half
+    bool aovs = true;         ///< EXR carries direct, indirect, albedo, normal, depth layers
+
+    std::string preset;  ///< the preset applied first, if any (informational)
+
+    static constexpr int64_t kDefaultSurfels = 60000;
+};
+
+/// Parses key=value pairs (values as text: `0.01`, `true`, `surfels`). A `preset` key is applied
+/// first; explicit keys override it. Throws InvalidSettings naming the key.
+RenderSettings parse_settings(const std::vector<std::pair<std::string, std::string>>& pairs,
+                              RenderSettings base = {});
+
+/// Applies one key to `s`; throws InvalidSettings for an unknown key or bad value.
+void apply_setting(RenderSettings& s, const std::string& key, const std::string& value);
+
+/// Applies a named preset (draft, preview, final); throws InvalidSettings for another name.
+void apply_preset(RenderSettings& s, const std::string& name);
+
+/// The list of accepted keys, for help texts and the API schema.
+std::vector<std::string> setting_keys();
+
+/// Canonical text of the settings Step I depends on (cache key material).
+std::string bake_key(const RenderSettings& s);
+
+/// Canonical text of all settings, for logs and stats.
+std::string describe(const RenderSettings& s);
+
+}  // namespace pbgi

@@ -1,0 +1,259 @@
+#include "cloud_cache.h"
+
+#include <fcntl.h>
+#include <spdlog/spdlog.h>
+#include <sys/stat.h>
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <vector>
+
+#include "cloud_file.h"
+#include "util/timer.h"
+
+namespace pbgi::server {
+namespace fs = std::filesystem;
+
+namespace {
+constexpr const char* kExt = ".pbpc";
+}
+
+CloudCache::CloudCache(std::string dir, uint64_t max_bytes, uint64_t max_disk_bytes)
+    : dir_(std::move(dir)), max_bytes_(max_bytes), max_disk_bytes_(max_disk_bytes) {
+    fs::create_directories(dir_);
+}
+
+std::string CloudCache::key(const std::string& scene_id, const RenderSettings& settings) {
+    const std::string material = bake_key(settings) +
+                                 ";format=" + std::to_string(kCloudFormatVersion) +
+                                 ";pbgi=" PBGI_VERSION;
+    return scene_id + "-" + sha256_hex(material).substr(0, 32);
+}
+
+std::string CloudCache::path_for(const std::string& key) const { return dir_ + "/" + key + kExt; }
+
+std::shared_ptr<const BakedCloud> CloudCache::load_from_disk(const std::string& key) {
+    const std::string path = path_for(key);
+    std::error_code ec;
+    if (!fs::is_regular_file(fs::symlink_status(path, ec))) {
+        // A symlink or other oddity under our name is never followed; set it aside.
+        if (fs::exists(fs::symlink_status(path, ec))) {
+            fs::rename(path, path + ".corrupt", ec);
+            std::lock_guard<std::mutex> lock(mutex_);
+            ++counters_.corrupt_files;
+        }
+        return nullptr;
+    }
+    try {
+        std::vector<uint8_t> bytes = read_file(path);
+        auto cloud = decode_cloud(bytes.data(), bytes.size(), key);
+        ::utimensat(AT_FDCWD, path.c_str(), nullptr, 0);  // disk LRU by mtime
+        return cloud;
+    } catch (const CorruptCloudFile& e) {
+        spdlog::warn("cache file {} is corrupt ({}); set aside as .corrupt, rebaking", path,
+                     e.what());
+        fs::rename(path, path + ".corrupt", ec);
+        std::lock_guard<std::mutex> lock(mutex_);
+        ++counters_.corrupt_files;
+    } catch (const std::exception& e) {
+        spdlog::warn("cannot read cache file {}: {}; rebaking", path, e.what());
+    }
+    return nullptr;
+}
+
+void CloudCache::save_to_disk(const std::string& key, const BakedCloud& baked,
+                              const RenderSettings& s) {
+    CloudFileMeta meta;
+    meta.key = key;
+    meta.include_emission = s.area_lights == AreaLightMode::Surfels;
+    meta.octree.leaf_size = s.leaf_size;
+    meta.octree.cluster_sh = s.cluster_sh;
+    meta.octree.sh_tolerance = float(s.sh_tolerance);
+    try {
+        std::vector<uint8_t> bytes = encode_cloud(baked, meta);
+        std::lock_guard<std::mutex> lock(disk_mutex_);
+        write_file_atomic(path_for(key), bytes.data(), bytes.size());
+        trim_disk();
+    } catch (const std::exception& e) {
+        // The render goes on from memory; only the restart reuse is lost.
+        spdlog::warn("cannot write cache file for {}: {}", key, e.what());
+        std::lock_guard<std::mutex> lock(mutex_);
+        ++counters_.disk_write_failures;
+    }
+}
+
+void CloudCache::trim_disk() {
+    struct File {
+        fs::path path;
+        uint64_t bytes;
+        fs::file_time_type mtime;
+    };
+    std::vector<File> files;
+    uint64_t total = 0;
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(dir_, ec)) {
+        if (!e.is_regular_file(ec) || e.path().extension() != kExt) continue;
+        File f{e.path(), uint64_t(e.file_size(ec)), e.last_write_time(ec)};
+        total += f.bytes;
+        files.push_back(f);
+    }
+    std::sort(files.begin(), files.end(),
+              [](const File& a, const File& b) { return a.mtime < b.mtime; });
+    for (size_t i = 0; i < files.size() && total > max_disk_bytes_; ++i) {
+        fs::remove(files[i].path, ec);
+        total -= files[i].bytes;
+    }
+}
+
+void CloudCache::insert_locked(const std::string& key, std::shared_ptr<const BakedCloud> cloud) {
+    const size_t bytes = cloud->bytes();
+    if (entries_.count(key)) return;
+    if (bytes > max_bytes_) return;  // too big to keep: the job still uses it
+    lru_.push_front(key);
+    entries_[key] = Entry{std::move(cloud), bytes, lru_.begin()};
+    bytes_ += bytes;
+    while (bytes_ > max_bytes_ && !lru_.empty()) {
+        const std::string victim = lru_.back();
+        lru_.pop_back();
+        bytes_ -= entries_[victim].bytes;
+        entries_.erase(victim);
+        ++counters_.evictions;
+    }
+}
+
+CloudCache::Result CloudCache::get_or_bake(const std::string& key, const PreparedScene& scene,
+                                           const RenderSettings& settings, Progress* progress) {
+    for (;;) {
+        std::shared_future<std::shared_ptr<const BakedCloud>> shared;
+        std::promise<std::shared_ptr<const BakedCloud>> promise;
+        {
+            std::lock_guard<std::mutex> lock(mutex_);
+            auto it = entries_.find(key);
+            if (it != entries_.end()) {
+                lru_.splice(lru_.begin(), lru_, it->second.lru);
+                ++counters_.hits;
+                ++counters_.memory_hits;
+                return Result{it->second.cloud, Source::Memory, 0.0, 0.0};
+            }
+            auto f = in_flight_.find(key);
+            if (f != in_flight_.end()) {
+                shared = f->second;
+            } else {
+                in_flight_[key] = promise.get_future().share();
+            }
+        }
+
+        if (shared.valid()) {
+            // Another job is baking this cloud: wait for it, still honouring our own cancel.
+            Timer wait;
+            while (shared.wait_for(std::chrono::milliseconds(100)) != std::future_status::ready)
+                check_canceled(progress);
+            try {
+                auto cloud = shared.get();
+                std::lock_guard<std::mutex> lock(mutex_);
+                ++counters_.hits;
+                ++counters_.shared_hits;
+                return Result{cloud, Source::Shared, wait.ms(), 0.0};
+            } catch (const Canceled&) {
+                check_canceled(progress);
+                continue;  // the baking job was canceled, not us: bake it ourselves
+            }
+        }
+
+        // We own the bake for this key.
+        auto finish = [&](std::shared_ptr<const BakedCloud> cloud, std::exception_ptr error) {
+            std::lock_guard<std::mutex> lock(mutex_);
+            if (cloud) insert_locked(key, cloud);
+            in_flight_.erase(key);
+            if (error)
+                promise.set_exception(error);
+            else
+                promise.set_value(cloud);
+        };
+        try {
+            Timer t;
+            if (auto cloud = load_from_disk(key)) {
+                Result r{cloud, Source::Disk, 0.0, t.ms()};
+                {
+                    std::lock_guard<std::mutex> lock(mutex_);
+                    ++counters_.hits;
+                    ++counters_.disk_hits;
+                }
+                finish(cloud, nullptr);
+                return r;
+            }
+            if (progress) progress->phase("baking");
+            t = Timer();
+            auto cloud = bake_point_cloud(scene, settings, progress);
+            Result r{cloud, Source::Baked, t.ms(), 0.0};
+            {
+                std::lock_guard<std::mutex> lock(mutex_);
+                ++counters_.misses;
+                ++counters_.bakes;
+            }
+            finish(cloud, nullptr);
+            save_to_disk(key, *cloud, settings);
+            return r;
+        } catch (...) {
+            finish(nullptr, std::current_exception());
+            throw;
+        }
+    }
+}
+
+CacheStats CloudCache::stats() {
+    CacheStats s;
+    {
+        std::lock_guard<std::mutex> lock(mutex_);
+        s = counters_;
+        s.entries = int64_t(entries_.size());
+        s.bytes = int64_t(bytes_);
+    }
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(dir_, ec)) {
+        if (!e.is_regular_file(ec) || e.path().extension() != kExt) continue;
+        ++s.disk_entries;
+        s.disk_bytes += int64_t(e.file_size(ec));
+    }
+    return s;
+}
+
+void CloudCache::clear() {
+    {
+        std::lock_guard<std::mutex> lock(mutex_);
+        entries_.clear();
+        lru_.clear();
+        bytes_ = 0;
+    }
+    std::lock_guard<std::mutex> lock(disk_mutex_);
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(dir_, ec)) {
+        const std::string name = e.path().filename().string();
+        if (name.find(kExt) != std::string::npos) fs::remove(e.path(), ec);
+    }
+}
+
+void CloudCache::erase_scene(const std::string& scene_id) {
+    const std::string prefix = scene_id + "-";
+    {
+        std::lock_guard<std::mutex> lock(mutex_);
+        for (auto it = entries_.begin(); it != entries_.end();) {
+            if (it->first.compare(0, prefix.size(), prefix) == 0) {
+                bytes_ -= it->second.bytes;
+                lru_.erase(it->second.lru);
+                it = entries_.erase(it);
+            } else {
+                ++it;
+            }
+        }
+    }
+    std::lock_guard<std::mutex> lock(disk_mutex_);
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(dir_, ec)) {
+        const std::string name = e.path().filename().string();
+        if (name.compare(0, prefix.size(), prefix) == 0) fs::remove(e.path(), ec);
+    }
+}
+
+}  // namespace pbgi::server

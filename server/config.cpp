@@ -1,0 +1,156 @@
+#include "config.h"
+
+#include <CLI/CLI.hpp>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <thread>
+
+#include "util.h"
+
+namespace pbgi::server {
+namespace {
+
+bool split_listen(const std::string& listen, std::string& host, int& port) {
+    std::string p;
+    if (!listen.empty() && listen[0] == '[') {
+        auto close = listen.find(']');
+        if (close == std::string::npos || close + 1 >= listen.size() || listen[close + 1] != ':')
+            return false;
+        host = listen.substr(1, close - 1);
+        p = listen.substr(close + 2);
+    } else {
+        auto colon = listen.rfind(':');
+        if (colon == std::string::npos || colon == 0) return false;
+        host = listen.substr(0, colon);
+        p = listen.substr(colon + 1);
+    }
+    if (p.empty() || p.size() > 5 || p.find_first_not_of("0123456789") != std::string::npos)
+        return false;
+    port = std::stoi(p);
+    return port <= 65535;
+}
+
+}  // namespace
+
+bool is_loopback_host(const std::string& host) {
+    return host == "localhost" || host == "::1" || host.rfind("127.", 0) == 0;
+}
+
+bool parse_config(int argc, char** argv, Config& c, int& exit_code) {
+    CLI::App app{"pbgid: the pbgi render daemon (HTTP API, job queue, point-cloud cache)"};
+    app.set_version_flag("--version", PBGI_VERSION);
+    std::string cache_bytes = "2G", cache_disk_bytes = "8G", max_upload = "256M", min_free = "64M";
+    app.add_option("--listen", c.listen, "host:port to listen on (port 0: any free port)")
+        ->envname("PBGID_LISTEN")
+        ->capture_default_str();
+    app.add_option("--data-dir", c.data_dir, "folder for the job database, scenes, outputs, cache")
+        ->envname("PBGID_DATA_DIR")
+        ->capture_default_str();
+    app.add_option("--workers", c.workers, "renders at once")
+        ->envname("PBGID_WORKERS")
+        ->check(CLI::Range(1, 256))
+        ->capture_default_str();
+    app.add_option("--threads", c.threads, "threads per render (0 = all cores)")
+        ->envname("PBGID_THREADS")
+        ->check(CLI::Range(0, 4096))
+        ->capture_default_str();
+    app.add_option("--http-threads", c.http_threads, "HTTP handler threads")
+        ->envname("PBGID_HTTP_THREADS")
+        ->check(CLI::Range(4, 1024))
+        ->capture_default_str();
+    app.add_option("--cache-bytes", cache_bytes, "in-memory point-cloud cache (K/M/G suffixes)")
+        ->envname("PBGID_CACHE_BYTES")
+        ->capture_default_str();
+    app.add_option("--cache-disk-bytes", cache_disk_bytes, "point-cloud files kept on disk")
+        ->envname("PBGID_CACHE_DISK_BYTES")
+        ->capture_default_str();
+    app.add_option("--max-upload-bytes", max_upload, "largest scene upload")
+        ->envname("PBGID_MAX_UPLOAD_BYTES")
+        ->capture_default_str();
+    app.add_option("--min-free-disk", min_free,
+                   "free space the data folder keeps; below it uploads and jobs get 503")
+        ->envname("PBGID_MIN_FREE_DISK")
+        ->capture_default_str();
+    app.add_option("--max-queue", c.max_queue, "queued jobs before submissions get 429")
+        ->envname("PBGID_MAX_QUEUE")
+        ->check(CLI::Range(1, 1000000))
+        ->capture_default_str();
+    app.add_option("--max-attempts", c.max_attempts,
+                   "runs a job gets when the daemon dies under it before it ends failed")
+        ->envname("PBGID_MAX_ATTEMPTS")
+        ->check(CLI::Range(1, 100))
+        ->capture_default_str();
+    app.add_option("--max-dimension", c.max_dimension, "largest image width or height")
+        ->envname("PBGID_MAX_DIMENSION")
+        ->check(CLI::Range(1, 65536))
+        ->capture_default_str();
+    app.add_option("--max-samples", c.max_samples, "largest width x height x spp")
+        ->envname("PBGID_MAX_SAMPLES")
+        ->check(CLI::Range(int64_t(1), int64_t(1) << 40))
+        ->capture_default_str();
+    app.add_option("--sync-timeout", c.sync_timeout_s,
+                   "seconds POST /v1/render waits before answering 202 with the job")
+        ->envname("PBGID_SYNC_TIMEOUT")
+        ->check(CLI::Range(1, 86400))
+        ->capture_default_str();
+    app.add_option("--token-file", c.token_file,
+                   "file holding the bearer token; required to listen on a non-loopback address")
+        ->envname("PBGID_TOKEN_FILE");
+    app.add_option("--allow-host", c.allow_hosts,
+                   "Host header value accepted besides the listen address ('*' = any)")
+        ->envname("PBGID_ALLOW_HOST");
+    app.add_option("--log-format", c.log_format, "text or json")
+        ->envname("PBGID_LOG_FORMAT")
+        ->check(CLI::IsMember({"text", "json"}))
+        ->capture_default_str();
+    app.add_option("--log-level", c.log_level, "trace, debug, info, warn, error")
+        ->envname("PBGID_LOG_LEVEL")
+        ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}))
+        ->capture_default_str();
+    app.add_option("--port-file", c.port_file, "write the bound port to this file once listening");
+    app.footer(
+        "Limits (fixed): path 256 bytes, target 2048 bytes, 64 headers, job JSON 64 KiB and 64 "
+        "levels deep, glTF JSON 128 levels deep, uploads below 16 KiB/s are cut after 10 s.");
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+        exit_code = app.exit(e);
+        return false;
+    }
+    auto fail = [&](const std::string& msg) {
+        std::cerr << "pbgid: " << msg << "\n";
+        exit_code = 2;
+        return false;
+    };
+    try {
+        c.cache_bytes = parse_bytes(cache_bytes);
+        c.cache_disk_bytes = parse_bytes(cache_disk_bytes);
+        c.max_upload_bytes = parse_bytes(max_upload);
+        c.min_free_disk = parse_bytes(min_free);
+    } catch (const std::exception& e) {
+        return fail(std::string("bad size: ") + e.what());
+    }
+    if (c.max_upload_bytes == 0 || c.max_upload_bytes > (4ull << 30) - 1)
+        return fail("--max-upload-bytes must be in 1..4G (GLB sizes are 32-bit)");
+    if (!split_listen(c.listen, c.host, c.port))
+        return fail("--listen takes host:port, e.g. 127.0.0.1:8642 or [::1]:8642");
+    if (c.threads == 0) c.threads = int(std::max(1u, std::thread::hardware_concurrency()));
+    if (!c.token_file.empty()) {
+        std::ifstream f(c.token_file);
+        if (!f) return fail("cannot read --token-file " + c.token_file);
+        std::stringstream ss;
+        ss << f.rdbuf();
+        c.token = ss.str();
+        while (!c.token.empty() && std::isspace(static_cast<unsigned char>(c.token.back())))
+            c.token.pop_back();
+        if (c.token.size() < 16) return fail("the token in --token-file must be 16+ characters");
+        for (char ch : c.token)
+            if (ch <= 0x20 || ch >= 0x7f) return fail("the token must be printable ASCII");
+    }
+    if (!is_loopback_host(c.host) && c.token.empty())
+        return fail("listening on " + c.host + " (not loopback) requires --token-file");
+    return true;
+}
+
+}  // namespace pbgi::server

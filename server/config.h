@@ -1,0 +1,49 @@
+#pragma once
+/// pbgid's options: one plain struct with defaults, filled from flags and PBGID_* variables.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace pbgi::server {
+
+struct Config {
+    std::string listen = "127.0.0.1:8642";  ///< host:port; port 0 picks a free one
+    std::string host = "127.0.0.1";         ///< parsed from listen
+    int port = 8642;                        ///< parsed from listen
+    std::string data_dir = "pbgid-data";
+    int workers = 1;  ///< renders at once
+    int threads = 0;  ///< threads per render; 0 = all cores
+    int http_threads = 16;
+    uint64_t cache_bytes = 2ull << 30;       ///< in-memory point-cloud cache
+    uint64_t cache_disk_bytes = 8ull << 30;  ///< point-cloud files in the data folder
+    uint64_t max_upload_bytes = 256ull << 20;
+    uint64_t min_free_disk = 64ull << 20;   ///< below this, uploads and jobs get 503 (disk full)
+    uint64_t max_json_bytes = 64ull << 10;  ///< job and patch bodies
+    int max_json_depth = 64;                ///< job bodies
+    int max_gltf_json_depth = 128;          ///< glTF JSON
+    int max_queue = 1000;                   ///< queued (not running) jobs
+    int max_attempts = 3;                   ///< runs a job gets before it ends failed
+    int max_dimension = 8192;
+    int64_t max_samples = 16ll << 20;  ///< width x height x spp
+    int max_path_bytes = 256;
+    int max_target_bytes = 2048;  ///< path plus query string
+    int max_headers = 64;
+    int sync_timeout_s = 600;        ///< POST /v1/render waits this long, then answers 202
+    int prepared_scenes = 4;         ///< PreparedScenes (BVH) kept in memory
+    double min_upload_rate = 16384;  ///< bytes/s below which an upload is cut off (after 10 s)
+    std::string token_file;
+    std::string token;                     ///< read from token_file
+    std::vector<std::string> allow_hosts;  ///< Host values accepted besides the listen address
+    std::string log_format = "text";       ///< text | json
+    std::string log_level = "info";
+    std::string port_file;  ///< where to write the bound port (for tests and supervisors)
+};
+
+/// Parses argv and the environment. Returns false and sets `exit_code` when the process should
+/// exit (help, bad flags).
+bool parse_config(int argc, char** argv, Config& config, int& exit_code);
+
+/// True for 127.0.0.0/8, ::1 and "localhost".
+bool is_loopback_host(const std::string& host);
+
+}  // namespace pbgi::server

@@ -1,0 +1,285 @@
+#include "database.h"
+
+#include <sqlite3.h>
+
+#include <stdexcept>
+
+namespace pbgi::server {
+namespace {
+
+constexpr int kSchemaVersion = 1;
+
+// A prepared statement that finalizes itself.
+class Stmt {
+  public:
+    Stmt(sqlite3* db, const char* sql) : db_(db) {
+        if (sqlite3_prepare_v2(db, sql, -1, &s_, nullptr) != SQLITE_OK)
+            throw std::runtime_error(std::string("sqlite prepare: ") + sqlite3_errmsg(db));
+    }
+    ~Stmt() { sqlite3_finalize(s_); }
+    Stmt& bind(int i, const std::string& v) {
+        sqlite3_bind_text(s_, i, v.data(), int(v.size()), SQLITE_TRANSIENT);
+        return *this;
+    }
+    Stmt& bind(int i, int64_t v) {
+        sqlite3_bind_int64(s_, i, v);
+        return *this;
+    }
+    Stmt& bind_null(int i) {
+        sqlite3_bind_null(s_, i);
+        return *this;
+    }
+    /// Steps once: true while a row is available.
+    bool step() {
+        int rc = sqlite3_step(s_);
+        if (rc == SQLITE_ROW) return true;
+        if (rc == SQLITE_DONE) return false;
+        throw std::runtime_error(std::string("sqlite step: ") + sqlite3_errmsg(db_));
+    }
+    std::string text(int col) const {
+        const unsigned char* p = sqlite3_column_text(s_, col);
+        return p ? std::string(reinterpret_cast<const char*>(p),
+                               size_t(sqlite3_column_bytes(s_, col)))
+                 : std::string();
+    }
+    int64_t integer(int col) const { return sqlite3_column_int64(s_, col); }
+
+  private:
+    sqlite3* db_;
+    sqlite3_stmt* s_ = nullptr;
+};
+
+Json parse_or(const std::string& text, Json fallback) {
+    if (text.empty()) return fallback;
+    Json j = Json::parse(text, nullptr, false);
+    return j.is_discarded() ? fallback : j;
+}
+
+const char* kJobColumns =
+    "id, seq, scene, state, priority, attempt, request, result, error, idem_key, created_ms, "
+    "started_ms, finished_ms";
+
+JobRow read_job(const Stmt& s) {
+    JobRow r;
+    r.id = s.text(0);
+    r.seq = s.integer(1);
+    r.scene = s.text(2);
+    r.state = s.text(3);
+    r.priority = int(s.integer(4));
+    r.attempt = int(s.integer(5));
+    r.request = parse_or(s.text(6), Json::object());
+    r.result = parse_or(s.text(7), Json::object());
+    r.error = parse_or(s.text(8), Json());
+    r.idempotency_key = s.text(9);
+    r.created_ms = s.integer(10);
+    r.started_ms = s.integer(11);
+    r.finished_ms = s.integer(12);
+    return r;
+}
+
+SceneRow read_scene(const Stmt& s) {
+    SceneRow r;
+    r.id = s.text(0);
+    r.format = s.text(1);
+    r.bytes = s.integer(2);
+    r.info = parse_or(s.text(3), Json::object());
+    r.created_ms = s.integer(4);
+    return r;
+}
+
+}  // namespace
+
+Database::Database(const std::string& path) {
+    if (sqlite3_open_v2(path.c_str(), &db_,
+                        SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_FULLMUTEX,
+                        nullptr) != SQLITE_OK) {
+        std::string msg = db_ ? sqlite3_errmsg(db_) : "out of memory";
+        sqlite3_close(db_);
+        throw std::runtime_error("cannot open " + path + ": " + msg);
+    }
+    sqlite3_busy_timeout(db_, 5000);
+    exec("PRAGMA journal_mode=WAL");
+    // FULL: a 202 is only sent once the job's row is on disk, even across a power cut.
+    exec("PRAGMA synchronous=FULL");
+    exec(
+        "CREATE TABLE IF NOT EXISTS scenes ("
+        " id TEXT PRIMARY KEY, format TEXT NOT NULL, bytes INTEGER NOT NULL, info TEXT NOT NULL,"
+        " created_ms INTEGER NOT NULL)");
+    exec(
+        "CREATE TABLE IF NOT EXISTS jobs ("
+        " id TEXT PRIMARY KEY, seq INTEGER NOT NULL, scene TEXT NOT NULL, state TEXT NOT NULL,"
+        " priority INTEGER NOT NULL, attempt INTEGER NOT NULL, request TEXT NOT NULL,"
+        " result TEXT NOT NULL, error TEXT, idem_key TEXT, created_ms INTEGER NOT NULL,"
+        " started_ms INTEGER NOT NULL, finished_ms INTEGER NOT NULL)");
+    exec(
+        "CREATE UNIQUE INDEX IF NOT EXISTS jobs_idem ON jobs(idem_key) WHERE idem_key IS NOT NULL");
+    exec("CREATE INDEX IF NOT EXISTS jobs_state ON jobs(state, priority, seq)");
+    exec("CREATE INDEX IF NOT EXISTS jobs_scene ON jobs(scene, state)");
+    Stmt v(db_, "PRAGMA user_version");
+    int64_t version = v.step() ? v.integer(0) : 0;
+    if (version == 0)
+        exec(("PRAGMA user_version=" + std::to_string(kSchemaVersion)).c_str());
+    else if (version != kSchemaVersion)
+        throw std::runtime_error(path + " has schema version " + std::to_string(version) +
+                                 "; this pbgid knows " + std::to_string(kSchemaVersion));
+}
+
+Database::~Database() { sqlite3_close(db_); }
+
+void Database::exec(const char* sql) {
+    char* err = nullptr;
+    if (sqlite3_exec(db_, sql, nullptr, nullptr, &err) != SQLITE_OK) {
+        std::string msg = err ? err : "unknown";
+        sqlite3_free(err);
+        throw std::runtime_error(std::string("sqlite: ") + msg + " in " + sql);
+    }
+}
+
+void Database::put_scene(const SceneRow& row) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    Stmt s(
+        db_,
+        "INSERT OR REPLACE INTO scenes (id, format, bytes, info, created_ms) VALUES (?,?,?,?,?)");
+    s.bind(1, row.id).bind(2, row.format).bind(3, row.bytes).bind(4, dump_json(row.info));
+    s.bind(5, row.created_ms).step();
+}
+
+std::optional<SceneRow> Database::get_scene(const std::string& id) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    Stmt s(db_, "SELECT id, format, bytes, info, created_ms FROM scenes WHERE id = ?");
+    s.bind(1, id);
+    if (!s.step()) return std::nullopt;
+    return read_scene(s);
+}
+
+std::vector<SceneRow> Database::list_scenes() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    Stmt s(db_, "SELECT id, format, bytes, info, created_ms FROM scenes ORDER BY created_ms, id");
+    std::vector<SceneRow> out;
+    while (s.step()) out.push_back(read_scene(s));
+    return out;
+}
+
+void Database::delete_scene(const std::string& id) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    Stmt s(db_, "DELETE FROM scenes WHERE id = ?");
+    s.bind(1, id).step();
+}
+
+JobRow Database::insert_job(JobRow row, bool* replayed) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    *replayed = false;
+    exec("BEGIN IMMEDIATE");
+    try {
+        if (!row.idempotency_key.empty()) {
+            Stmt q(
+                db_,
+                (std::string("SELECT ") + kJobColumns + " FROM jobs WHERE idem_key = ?").c_str());
+            q.bind(1, row.idempotency_key);
+            if (q.step()) {
+                JobRow existing = read_job(q);
+                exec("COMMIT");
+                *replayed = true;
+                return existing;
+            }
+        }
+        Stmt m(db_, "SELECT COALESCE(MAX(seq), 0) + 1 FROM jobs");
+        m.step();
+        row.seq = m.integer(0);
+        Stmt s(db_, (std::string("INSERT INTO jobs (") + kJobColumns +
+                     ") VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?)")
+                        .c_str());
+        s.bind(1, row.id).bind(2, row.seq).bind(3, row.scene).bind(4, row.state);
+        s.bind(5, int64_t(row.priority)).bind(6, int64_t(row.attempt));
+        s.bind(7, dump_json(row.request)).bind(8, dump_json(row.result));
+        if (row.error.is_null())
+            s.bind_null(9);
+        else
+            s.bind(9, dump_json(row.error));
+        if (row.idempotency_key.empty())
+            s.bind_null(10);
+        else
+            s.bind(10, row.idempotency_key);
+        s.bind(11, row.created_ms).bind(12, row.started_ms).bind(13, row.finished_ms);
+        s.step();
+        exec("COMMIT");
+    } catch (...) {
+        sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
+        throw;
+    }
+    return row;
+}
+
+std::optional<JobRow> Database::get_job(const std::string& id) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    Stmt s(db_, (std::string("SELECT ") + kJobColumns + " FROM jobs WHERE id = ?").c_str());
+    s.bind(1, id);
+    if (!s.step()) return std::nullopt;
+    return read_job(s);
+}
+
+std::optional<JobRow> Database::find_job_by_key(const std::string& key) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    Stmt s(db_, (std::string("SELECT ") + kJobColumns + " FROM jobs WHERE idem_key = ?").c_str());
+    s.bind(1, key);
+    if (!s.step()) return std::nullopt;
+    return read_job(s);
+}
+
+std::vector<JobRow> Database::list_jobs(const std::string& state, int limit) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    std::string sql = std::string("SELECT ") + kJobColumns + " FROM jobs" +
+                      (state.empty() ? "" : " WHERE state = ?") + " ORDER BY seq DESC LIMIT ?";
+    Stmt s(db_, sql.c_str());
+    int i = 1;
+    if (!state.empty()) s.bind(i++, state);
+    s.bind(i, int64_t(limit));
+    std::vector<JobRow> out;
+    while (s.step()) out.push_back(read_job(s));
+    return out;
+}
+
+std::vector<JobRow> Database::jobs_in_state(const std::string& state) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    Stmt s(db_, (std::string("SELECT ") + kJobColumns +
+                 " FROM jobs WHERE state = ? ORDER BY priority DESC, seq ASC")
+                    .c_str());
+    s.bind(1, state);
+    std::vector<JobRow> out;
+    while (s.step()) out.push_back(read_job(s));
+    return out;
+}
+
+void Database::update_job(const JobRow& row) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    Stmt s(db_,
+           "UPDATE jobs SET state = ?, priority = ?, attempt = ?, result = ?, error = ?, "
+           "started_ms = ?, finished_ms = ? WHERE id = ?");
+    s.bind(1, row.state).bind(2, int64_t(row.priority)).bind(3, int64_t(row.attempt));
+    s.bind(4, dump_json(row.result));
+    if (row.error.is_null())
+        s.bind_null(5);
+    else
+        s.bind(5, dump_json(row.error));
+    s.bind(6, row.started_ms).bind(7, row.finished_ms).bind(8, row.id);
+    s.step();
+}
+
+std::map<std::string, int64_t> Database::count_jobs_by_state() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    std::map<std::string, int64_t> out = {
+        {"queued", 0}, {"running", 0}, {"completed", 0}, {"failed", 0}, {"canceled", 0}};
+    Stmt s(db_, "SELECT state, COUNT(*) FROM jobs GROUP BY state");
+    while (s.step()) out[s.text(0)] = s.integer(1);
+    return out;
+}
+
+int64_t Database::active_jobs_for_scene(const std::string& scene) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    Stmt s(db_, "SELECT COUNT(*) FROM jobs WHERE scene = ? AND state IN ('queued', 'running')");
+    s.bind(1, scene);
+    s.step();
+    return s.integer(0);
+}
+
+}  // namespace pbgi::server

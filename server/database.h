@@ -1,0 +1,79 @@
+#pragma once
+/// Durable state: jobs and scene records in SQLite (WAL, synchronous=FULL), so a job that got a
+/// 202 survives a crash or `kill -9`. One connection behind a mutex; every call is one statement
+/// or one transaction.
+#include <cstdint>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "util.h"
+
+struct sqlite3;
+
+namespace pbgi::server {
+
+/// An uploaded scene: its hash, the stored file's format and what the loader found.
+struct SceneRow {
+    std::string id;      ///< SHA-256 hex of the uploaded bytes
+    std::string format;  ///< "glb" or "gltf"
+    int64_t bytes = 0;
+    Json info;  ///< the POST /v1/scenes answer body
+    int64_t created_ms = 0;
+};
+
+/// One job as stored.
+struct JobRow {
+    std::string id;
+    int64_t seq = 0;  ///< submission order (FIFO among equal priorities)
+    std::string scene;
+    std::string state = "queued";  ///< queued, running, completed, failed, canceled
+    int priority = 50;
+    int attempt = 0;
+    Json request;  ///< normalized request (camera, width, height, settings, outputs)
+    Json result = Json::object();  ///< cache, timings_ms, stats, phases
+    Json error;                    ///< null or {code, message, where}
+    std::string idempotency_key;
+    int64_t created_ms = 0, started_ms = 0, finished_ms = 0;
+
+    bool terminal() const {
+        return state == "completed" || state == "failed" || state == "canceled";
+    }
+};
+
+/// The SQLite database in the data folder.
+class Database {
+  public:
+    explicit Database(const std::string& path);
+    ~Database();
+    Database(const Database&) = delete;
+    Database& operator=(const Database&) = delete;
+
+    void put_scene(const SceneRow& row);
+    std::optional<SceneRow> get_scene(const std::string& id);
+    std::vector<SceneRow> list_scenes();
+    void delete_scene(const std::string& id);
+
+    /// Inserts a job and assigns its seq. When the idempotency key is already taken, inserts
+    /// nothing and returns the existing job with `*replayed = true`.
+    JobRow insert_job(JobRow row, bool* replayed);
+    std::optional<JobRow> get_job(const std::string& id);
+    std::optional<JobRow> find_job_by_key(const std::string& idempotency_key);
+    /// Jobs, newest first; `state` empty = all.
+    std::vector<JobRow> list_jobs(const std::string& state, int limit);
+    /// Jobs in `state`, in run order (priority desc, seq asc).
+    std::vector<JobRow> jobs_in_state(const std::string& state);
+    void update_job(const JobRow& row);
+    std::map<std::string, int64_t> count_jobs_by_state();
+    /// Queued or running jobs of a scene.
+    int64_t active_jobs_for_scene(const std::string& scene);
+
+  private:
+    void exec(const char* sql);
+    sqlite3* db_ = nullptr;
+    std::mutex mutex_;
+};
+
+}  // namespace pbgi::server

@@ -1,0 +1,145 @@
+// pbgid: the pbgi render daemon. POST a scene, get an image back; every further shot of that scene
+// reuses its baked point cloud. See api/openapi.yaml.
+#include <fcntl.h>
+#include <signal.h>
+#include <spdlog/pattern_formatter.h>
+#include <spdlog/sinks/stdout_sinks.h>
+#include <spdlog/spdlog.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <thread>
+
+#include "cloud_cache.h"
+#include "config.h"
+#include "database.h"
+#include "http_api.h"
+#include "metrics.h"
+#include "scene_store.h"
+#include "scheduler.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace pbgi::server;
+
+// %* in the json pattern: the message as a JSON string.
+class JsonMessage : public spdlog::custom_flag_formatter {
+  public:
+    void format(const spdlog::details::log_msg& msg, const std::tm&,
+                spdlog::memory_buf_t& dest) override {
+        const std::string s = dump_json(Json(std::string(msg.payload.data(), msg.payload.size())));
+        dest.append(s.data(), s.data() + s.size());
+    }
+    std::unique_ptr<custom_flag_formatter> clone() const override {
+        return std::make_unique<JsonMessage>();
+    }
+};
+
+void setup_logging(const Config& c) {
+    auto logger = spdlog::stderr_logger_mt("pbgid");
+    if (c.log_format == "json") {
+        auto f = std::make_unique<spdlog::pattern_formatter>();
+        f->add_flag<JsonMessage>('*').set_pattern(
+            R"({"time":"%Y-%m-%dT%H:%M:%S.%e%z","level":"%l","msg":%*})");
+        logger->set_formatter(std::move(f));
+    } else {
+        logger->set_pattern("%Y-%m-%d %H:%M:%S.%e %l %v");
+    }
+    logger->set_level(spdlog::level::from_str(c.log_level));
+    logger->flush_on(spdlog::level::info);
+    spdlog::set_default_logger(logger);
+}
+
+// Temporary files of writes a crash interrupted are never read; remove them.
+void remove_temporaries(const std::string& dir) {
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(dir, ec))
+        if (e.path().filename().string().find(".tmp.") != std::string::npos)
+            fs::remove(e.path(), ec);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    Config config;
+    int exit_code = 0;
+    if (!parse_config(argc, argv, config, exit_code)) return exit_code;
+    setup_logging(config);
+
+    // Signals are taken by one thread with sigwait; every other thread inherits the block.
+    sigset_t signals;
+    sigemptyset(&signals);
+    sigaddset(&signals, SIGTERM);
+    sigaddset(&signals, SIGINT);
+    pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+    ::signal(SIGPIPE, SIG_IGN);
+
+    try {
+        for (const char* sub : {"", "/scenes", "/outputs", "/cache"})
+            fs::create_directories(config.data_dir + sub);
+        for (const char* sub : {"/scenes", "/outputs", "/cache"})
+            remove_temporaries(config.data_dir + sub);
+    } catch (const std::exception& e) {
+        spdlog::critical("cannot prepare data folder {}: {}", config.data_dir, e.what());
+        return 1;
+    }
+    // One daemon per data folder: a second would run the same jobs twice.
+    const std::string lock_path = config.data_dir + "/pbgid.lock";
+    int lock_fd = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0640);
+    if (lock_fd < 0 || ::flock(lock_fd, LOCK_EX | LOCK_NB) != 0) {
+        spdlog::critical("data folder {} is in use by another pbgid", config.data_dir);
+        return 1;
+    }
+
+    try {
+        Database db(config.data_dir + "/pbgid.sqlite");
+        Metrics metrics;
+        CloudCache cache(config.data_dir + "/cache", config.cache_bytes, config.cache_disk_bytes);
+        pbgi::LoadLimits limits;
+        limits.max_file_bytes = config.max_upload_bytes;
+        SceneStore scenes(config.data_dir + "/scenes", db, limits, size_t(config.prepared_scenes));
+        Scheduler scheduler(config, db, scenes, cache, metrics);
+        HttpApi api(config, db, scenes, cache, scheduler, metrics);
+
+        const int port = api.bind();
+        if (port < 0) {
+            spdlog::critical("cannot listen on {}", config.listen);
+            return 1;
+        }
+        if (!config.port_file.empty()) {
+            const std::string tmp = config.port_file + ".tmp";
+            std::ofstream(tmp) << port << "\n";
+            fs::rename(tmp, config.port_file);
+        }
+        scheduler.start();
+        api.set_ready(true);
+        spdlog::info("pbgid {} listening on {}:{} (data {}, {} workers x {} threads{})",
+                     PBGI_VERSION, config.host, port, config.data_dir, config.workers,
+                     config.threads, config.token.empty() ? "" : ", token required");
+
+        std::thread signal_thread([&] {
+            int sig = 0;
+            sigwait(&signals, &sig);
+            spdlog::info("signal {}: stopping", sig);
+            api.set_ready(false);
+            // Workers first: an interrupted render goes back to queued, and requests waiting on
+            // a job (POST /v1/render, event streams) end, so the HTTP pool can drain.
+            scheduler.stop();
+            api.stop();
+        });
+        signal_thread.detach();
+
+        const bool ok = api.serve();
+        api.set_ready(false);
+        scheduler.stop();
+        spdlog::info("pbgid stopped");
+        return ok ? 0 : 1;
+    } catch (const std::exception& e) {
+        spdlog::critical("pbgid: {}", e.what());
+        return 1;
+    }
+}

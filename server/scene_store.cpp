@@ -1,0 +1,184 @@
+#include "scene_store.h"
+
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+
+#include "api_error.h"
+#include "util/timer.h"
+
+namespace pbgi::server {
+namespace fs = std::filesystem;
+
+namespace {
+
+uint32_t read_u32(const std::string& s, size_t at) {
+    uint32_t v;
+    std::memcpy(&v, s.data() + at, 4);
+    return v;
+}
+
+Json vec_json(const Vec3& v) {
+    if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z)) return nullptr;
+    return Json::array({v.x, v.y, v.z});
+}
+
+}  // namespace
+
+void precheck_scene_body(const std::string& body, const std::string& format, int max_json_depth) {
+    const bool magic = body.size() >= 4 && std::memcmp(body.data(), "glTF", 4) == 0;
+    if (format == "gltf") {
+        if (magic)
+            throw ApiError(415, "unsupported_media_type",
+                           "body is a GLB; send it as model/gltf-binary", "Content-Type");
+        if (json_depth(body, max_json_depth) > max_json_depth)
+            throw ApiError(400, "invalid_json",
+                           "JSON nested deeper than " + std::to_string(max_json_depth) + " levels");
+        return;
+    }
+    if (body.size() < 12) throw ApiError(400, "invalid_glb", "GLB shorter than its 12-byte header");
+    if (!magic)
+        throw ApiError(400, "invalid_glb", "bad GLB magic (expected 'glTF')", "header.magic");
+    const uint32_t version = read_u32(body, 4), length = read_u32(body, 8);
+    if (version != 2)
+        throw ApiError(400, "invalid_glb",
+                       "GLB version " + std::to_string(version) + ", expected 2", "header.version");
+    if (length != body.size())
+        throw ApiError(400, "invalid_glb",
+                       "header length " + std::to_string(length) + " but the body has " +
+                           std::to_string(body.size()) + " bytes",
+                       "header.length");
+    if (body.size() < 20) throw ApiError(400, "invalid_glb", "GLB has no JSON chunk", "chunks[0]");
+    const uint64_t json_len = read_u32(body, 12);
+    if (read_u32(body, 16) != 0x4E4F534Au)
+        throw ApiError(400, "invalid_glb", "first chunk is not JSON", "chunks[0].chunkType");
+    if (json_len > body.size() - 20)
+        throw ApiError(400, "invalid_glb",
+                       "JSON chunk length " + std::to_string(json_len) + " runs past the file",
+                       "chunks[0].chunkLength");
+    uint64_t at = 20 + ((json_len + 3) & ~uint64_t(3));
+    for (int chunk = 1; at < body.size(); ++chunk) {
+        if (body.size() - at < 8)
+            throw ApiError(400, "invalid_glb", "truncated chunk header",
+                           "chunks[" + std::to_string(chunk) + "]");
+        const uint64_t len = read_u32(body, size_t(at));
+        if (len > body.size() - at - 8)
+            throw ApiError(400, "invalid_glb",
+                           "chunk length " + std::to_string(len) + " runs past the file",
+                           "chunks[" + std::to_string(chunk) + "].chunkLength");
+        at += 8 + ((len + 3) & ~uint64_t(3));
+    }
+    std::string_view json(body.data() + 20, size_t(json_len));
+    if (json_depth(json, max_json_depth) > max_json_depth)
+        throw ApiError(400, "invalid_json",
+                       "JSON nested deeper than " + std::to_string(max_json_depth) + " levels",
+                       "chunks[0]");
+}
+
+SceneStore::SceneStore(std::string dir, Database& db, LoadLimits limits, size_t prepared_slots)
+    : dir_(std::move(dir)), db_(db), limits_(limits), slots_(std::max<size_t>(1, prepared_slots)) {
+    fs::create_directories(dir_);
+}
+
+std::string SceneStore::path_for(const std::string& id, const std::string& format) const {
+    return dir_ + "/" + id + (format == "glb" ? ".glb" : ".gltf");
+}
+
+Json SceneStore::describe(const std::string& id, const Scene& scene, int64_t bytes,
+                          const std::string& format) {
+    Json bounds = nullptr;
+    if (!scene.bounds.empty())
+        bounds = {{"min", vec_json(scene.bounds.lo)}, {"max", vec_json(scene.bounds.hi)}};
+    return Json{{"id", id},
+                {"format", format},
+                {"bytes", bytes},
+                {"triangles", scene.stats.triangles},
+                {"dropped_degenerate", scene.stats.dropped_degenerate},
+                {"lights", scene.lights.size()},
+                {"emitters", scene.stats.emissive_triangles},
+                {"cameras", scene.cameras.size()},
+                {"materials", scene.materials.size()},
+                {"bounds", bounds},
+                {"warnings", scene.warnings}};
+}
+
+SceneRow SceneStore::store(const std::string& body, const std::string& format, bool* created) {
+    const std::string id = sha256_hex(body);
+    *created = false;
+    if (auto row = db_.get_scene(id)) {
+        if (fs::exists(path_for(id, row->format))) return *row;
+    }
+    Scene scene =
+        load_gltf_memory(reinterpret_cast<const uint8_t*>(body.data()), body.size(), limits_);
+    SceneRow row;
+    row.id = id;
+    row.format = format;
+    row.bytes = int64_t(body.size());
+    row.info = describe(id, scene, row.bytes, format);
+    row.created_ms = now_ms();
+    // Two uploads of the same bytes at once write the same file; serialize so each sees a
+    // complete one.
+    std::lock_guard<std::mutex> lock(store_mutex_);
+    if (auto existing = db_.get_scene(id)) {
+        if (fs::exists(path_for(id, existing->format))) return *existing;
+    }
+    write_file_atomic(path_for(id, format), body.data(), body.size());
+    db_.put_scene(row);
+    *created = true;
+    return row;
+}
+
+std::shared_ptr<const PreparedScene> SceneStore::prepared(const std::string& id) {
+    std::promise<std::shared_ptr<const PreparedScene>> promise;
+    std::shared_future<std::shared_ptr<const PreparedScene>> wait;
+    {
+        std::lock_guard<std::mutex> lock(mutex_);
+        for (auto it = lru_.begin(); it != lru_.end(); ++it) {
+            if (it->first == id) {
+                lru_.splice(lru_.begin(), lru_, it);
+                return lru_.front().second;
+            }
+        }
+        auto f = loading_.find(id);
+        if (f != loading_.end())
+            wait = f->second;
+        else
+            loading_[id] = promise.get_future().share();
+    }
+    if (wait.valid()) return wait.get();
+    try {
+        auto row = db_.get_scene(id);
+        if (!row) throw ApiError(404, "not_found", "scene " + id + " not found", "scene");
+        std::vector<uint8_t> bytes = read_file(path_for(id, row->format));
+        Timer t;
+        Scene scene = load_gltf_memory(bytes.data(), bytes.size(), limits_);
+        auto prepared = std::make_shared<const PreparedScene>(std::move(scene));
+        spdlog::debug("scene {} prepared in {:.1f} ms", id, t.ms());
+        std::lock_guard<std::mutex> lock(mutex_);
+        lru_.emplace_front(id, prepared);
+        while (lru_.size() > slots_) lru_.pop_back();
+        loading_.erase(id);
+        promise.set_value(prepared);
+        return prepared;
+    } catch (...) {
+        std::lock_guard<std::mutex> lock(mutex_);
+        loading_.erase(id);
+        promise.set_exception(std::current_exception());
+        throw;
+    }
+}
+
+void SceneStore::remove(const std::string& id) {
+    {
+        std::lock_guard<std::mutex> lock(mutex_);
+        lru_.remove_if([&](const auto& e) { return e.first == id; });
+    }
+    std::error_code ec;
+    fs::remove(path_for(id, "glb"), ec);
+    fs::remove(path_for(id, "gltf"), ec);
+    db_.delete_scene(id);
+}
+
+}  // namespace pbgi::server

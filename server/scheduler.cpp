@@ -1,0 +1,447 @@
+#include "scheduler.h"
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <cmath>
+
+#include "api_error.h"
+#include "image/image.h"
+#include "render/renderer.h"
+#include "util/error.h"
+#include "util/parallel.h"
+#include "util/timer.h"
+
+namespace pbgi::server {
+
+void JobProgress::phase(const std::string& name) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    phase_ = name;
+    phases_.push_back(name);
+    fraction_.store(0.0);
+}
+
+std::string JobProgress::current_phase() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return phase_;
+}
+
+std::vector<std::string> JobProgress::phases() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return phases_;
+}
+
+namespace {
+
+// Overall progress from the phase and its fraction (bake reports no fractions of its own).
+double overall_progress(const std::string& phase, double f) {
+    if (phase == "loading") return 0.02;
+    if (phase == "baking") return 0.05;
+    if (phase == "gathering") return 0.1 + 0.85 * std::clamp(f, 0.0, 1.0);
+    if (phase == "encoding") return 0.96;
+    return 0.0;
+}
+
+Json map_json(const std::map<std::string, double>& m) {
+    Json j = Json::object();
+    for (const auto& [k, v] : m) j[k] = std::isfinite(v) ? Json(v) : Json(nullptr);
+    return j;
+}
+
+}  // namespace
+
+Scheduler::Scheduler(const Config& config, Database& db, SceneStore& scenes, CloudCache& cache,
+                     Metrics& metrics)
+    : config_(config), db_(db), scenes_(scenes), cache_(cache), metrics_(metrics) {
+    limits_.max_dimension = config.max_dimension;
+    limits_.max_samples = config.max_samples;
+}
+
+Scheduler::~Scheduler() { stop(); }
+
+void Scheduler::start() {
+    // A job still marked running was interrupted by a crash: rerun it, unless it has already
+    // had all its attempts (then it probably crashes the daemon: fail it with the reason).
+    for (JobRow row : db_.jobs_in_state("running")) {
+        if (row.attempt >= config_.max_attempts) {
+            row.state = "failed";
+            row.finished_ms = now_ms();
+            row.error = error_json("crash_loop",
+                                   "the daemon stopped " + std::to_string(row.attempt) +
+                                       " times while running this job",
+                                   "")["error"];
+            spdlog::warn("job {} failed after {} interrupted attempts", row.id, row.attempt);
+        } else {
+            row.state = "queued";
+            spdlog::info("job {} was running when the daemon stopped (attempt {}); requeued",
+                         row.id, row.attempt);
+        }
+        db_.update_job(row);
+    }
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (JobRow& row : db_.jobs_in_state("queued")) {
+        auto a = std::make_shared<Active>();
+        a->row = row;
+        queue_.emplace(-row.priority, row.seq, row.id);
+        active_[row.id] = a;
+    }
+    if (!queue_.empty()) spdlog::info("{} queued jobs recovered", queue_.size());
+    stopping_ = false;
+    for (int i = 0; i < std::max(1, config_.workers); ++i)
+        workers_.emplace_back([this, i] { worker_loop(i); });
+}
+
+void Scheduler::stop() {
+    std::lock_guard<std::mutex> stop_lock(stop_mutex_);
+    {
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (stopping_ && workers_.empty()) return;
+        stopping_ = true;
+        for (auto& [id, a] : active_) {
+            if (a->running) {
+                a->shutdown = true;
+                a->progress.cancel();
+            }
+        }
+    }
+    work_cv_.notify_all();
+    done_cv_.notify_all();
+    for (std::thread& t : workers_) t.join();
+    workers_.clear();
+}
+
+JobRow Scheduler::submit(const std::string& scene, const Json& request, const std::string& idem_key,
+                         bool* replayed) {
+    std::lock_guard<std::mutex> submit_lock(submit_mutex_);
+    if (!idem_key.empty()) {
+        // A replay is answered even when the queue is full.
+        if (auto existing = db_.find_job_by_key(idem_key)) {
+            *replayed = true;
+            return *existing;
+        }
+    }
+    {
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (stopping_) throw ApiError(503, "shutting_down", "the daemon is stopping", "", 5);
+        if (int(queue_.size()) >= config_.max_queue)
+            throw ApiError(
+                429, "queue_full",
+                "the queue holds " + std::to_string(queue_.size()) + " jobs (--max-queue)", "",
+                5 + int(queue_.size()) / std::max(1, config_.workers) / 10);
+    }
+    JobRow row;
+    row.id = random_hex(16);
+    row.scene = scene;
+    row.state = "queued";
+    row.priority = request.value("priority", 50);
+    row.request = request;
+    row.idempotency_key = idem_key;
+    row.created_ms = now_ms();
+    row = db_.insert_job(row, replayed);
+    if (*replayed) return row;
+    auto a = std::make_shared<Active>();
+    a->row = row;
+    {
+        std::lock_guard<std::mutex> lock(mutex_);
+        active_[row.id] = a;
+        queue_.emplace(-row.priority, row.seq, row.id);
+    }
+    work_cv_.notify_one();
+    spdlog::info("job {} queued: scene {} priority {}", row.id, scene, row.priority);
+    return row;
+}
+
+void Scheduler::worker_loop(int index) {
+    for (;;) {
+        std::shared_ptr<Active> job;
+        {
+            std::unique_lock<std::mutex> lock(mutex_);
+            work_cv_.wait(lock, [&] { return stopping_ || !queue_.empty(); });
+            if (stopping_) return;
+            auto top = queue_.begin();
+            job = active_[std::get<2>(*top)];
+            queue_.erase(top);
+            job->running = true;
+        }
+        try {
+            run(job);
+        } catch (const std::exception& e) {
+            // Only the database writes around a run can get here (disk full, I/O error): the job
+            // stays as the database last saw it and runs again after a restart.
+            spdlog::error("worker {}: job {} could not be recorded: {}", index, job->row.id,
+                          e.what());
+        }
+        {
+            std::lock_guard<std::mutex> lock(mutex_);
+            active_.erase(job->row.id);
+        }
+        done_cv_.notify_all();
+    }
+}
+
+void Scheduler::run(const std::shared_ptr<Active>& a) {
+    JobRow row;
+    {
+        std::lock_guard<std::mutex> lock(mutex_);
+        a->row.state = "running";
+        a->row.attempt += 1;
+        a->row.started_ms = now_ms();
+        a->row.error = nullptr;
+        row = a->row;
+    }
+    // Written before any work, so a crash during this run counts as an attempt.
+    db_.update_job(row);
+    spdlog::info("job {} running (attempt {})", row.id, row.attempt);
+
+    Timer total;
+    Json timings = {{"queued", double(row.started_ms - row.created_ms)},
+                    {"load", 0.0},
+                    {"bake", 0.0},
+                    {"gather", 0.0},
+                    {"encode", 0.0}};
+    Json result = Json::object();
+    JobProgress& progress = a->progress;
+    try {
+        ThreadLimit limit(config_.threads);
+        progress.phase("loading");
+        Timer t;
+        auto prepared = scenes_.prepared(row.scene);
+        RenderJob job = make_render_job(row.request, prepared->scene(), limits_);
+        double load_ms = t.ms();
+        std::shared_ptr<const BakedCloud> baked;
+        Json cache = {{"point_cloud", "not_needed"}};
+        if (job.settings.method == RenderMethod::Pbgi && job.settings.bounces >= 1) {
+            const std::string key = CloudCache::key(row.scene, job.settings);
+            CloudCache::Result r = cache_.get_or_bake(key, *prepared, job.settings, &progress);
+            baked = r.cloud;
+            static const char* sources[] = {"memory", "disk", "shared", "baked"};
+            cache = {{"point_cloud", r.hit() ? "hit" : "miss"},
+                     {"source", sources[int(r.source)]},
+                     {"key", key}};
+            load_ms += r.load_ms;
+            timings["bake"] = r.bake_ms;
+        }
+        timings["load"] = load_ms;
+        {
+            std::lock_guard<std::mutex> lock(mutex_);
+            a->live["cache"] = cache;
+        }
+        progress.check();
+        t = Timer();
+        RenderResult rendered = render(*prepared, job, baked, &progress);
+        timings["gather"] = t.ms();
+
+        progress.phase("encoding");
+        t = Timer();
+        Json outputs = Json::object();
+        for (const Json& o : row.request.at("outputs")) {
+            progress.check();
+            EncodeOptions enc;
+            enc.format = o == "png" ? ImageFormat::Png : ImageFormat::Exr;
+            enc.half = job.settings.half_float;
+            enc.write_aovs = job.settings.aovs;
+            EncodeReport report;
+            std::vector<unsigned char> bytes = encode_image(rendered.image, enc, &report);
+            const std::string path =
+                config_.data_dir + "/outputs/" + row.id + "." + o.get<std::string>();
+            write_file_atomic(path, bytes.data(), bytes.size());
+            outputs[o.get<std::string>()] = {{"bytes", bytes.size()},
+                                             {"nonfinite_replaced", report.nonfinite_replaced},
+                                             {"saturated", report.saturated}};
+        }
+        timings["encode"] = t.ms();
+        timings["total"] = total.ms();
+        result["cache"] = cache;
+        result["outputs"] = outputs;
+        result["stats"] = {{"counts", map_json(rendered.stats.counts)},
+                           {"timings_ms", map_json(rendered.stats.timings_ms)}};
+        row.state = "completed";
+        metrics_.observe_render(total.ms() / 1000.0);
+    } catch (const Canceled&) {
+        bool shutdown;
+        {
+            std::lock_guard<std::mutex> lock(mutex_);
+            shutdown = a->shutdown;
+            if (a->live.contains("cache")) result["cache"] = a->live["cache"];
+        }
+        if (shutdown) {
+            // A clean stop is not the job's fault: give the attempt back and leave it queued.
+            row.state = "queued";
+            row.attempt -= 1;
+            row.started_ms = 0;
+        } else {
+            row.state = "canceled";
+            row.error = error_json("canceled", "canceled by request", "")["error"];
+        }
+    } catch (...) {
+        ApiError e = to_api_error(std::current_exception());
+        row.state = "failed";
+        row.error = error_json(e.code, e.message, e.where)["error"];
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (a->live.contains("cache")) result["cache"] = a->live["cache"];
+    }
+    if (!timings.contains("total")) timings["total"] = total.ms();
+    result["timings_ms"] = timings;
+    result["phases"] = progress.phases();
+    row.result = result;
+    if (row.state != "queued") row.finished_ms = now_ms();
+    try {
+        db_.update_job(row);
+    } catch (const std::exception& e) {
+        spdlog::error("cannot record job {} as {}: {}", row.id, row.state, e.what());
+    }
+    {
+        std::lock_guard<std::mutex> lock(mutex_);
+        a->row = row;
+    }
+    if (row.state == "failed")
+        spdlog::warn("job {} failed: {}", row.id, row.error.value("message", ""));
+    else
+        spdlog::info("job {} {} in {:.0f} ms (cache {})", row.id, row.state, total.ms(),
+                     result.value("cache", Json::object()).value("point_cloud", "-"));
+}
+
+Json Scheduler::view_locked(const JobRow& row, const Active* active) {
+    Json j;
+    j["id"] = row.id;
+    j["scene"] = row.scene;
+    j["state"] = row.state;
+    j["priority"] = row.priority;
+    j["attempt"] = row.attempt;
+    for (const char* k : {"width", "height", "camera", "settings", "outputs"})
+        j[k] = row.request.contains(k) ? row.request[k] : Json(nullptr);
+    Json result = row.result;
+    std::string phase;
+    double progress = row.state == "completed" ? 1.0 : 0.0;
+    if (active && active->running && !row.terminal()) {
+        phase = active->progress.current_phase();
+        progress = overall_progress(phase, active->progress.current_fraction());
+        for (const auto& [k, v] : active->live.items()) result[k] = v;
+        result["phases"] = active->progress.phases();
+    }
+    j["phase"] = phase.empty() ? Json(nullptr) : Json(phase);
+    j["progress"] = progress;
+    j["cache"] = result.value("cache", Json{{"point_cloud", nullptr}});
+    Json timings = result.value("timings_ms", Json::object());
+    if (!timings.contains("queued")) {
+        int64_t until = row.started_ms > 0 ? row.started_ms : now_ms();
+        timings["queued"] = double(until - row.created_ms);
+    }
+    j["timings_ms"] = timings;
+    j["phases"] = result.value("phases", Json::array());
+    if (result.contains("stats")) j["stats"] = result["stats"];
+    j["error"] = row.error;
+    j["created_at"] = iso_time(row.created_ms);
+    j["started_at"] = row.started_ms ? Json(iso_time(row.started_ms)) : Json(nullptr);
+    j["finished_at"] = row.finished_ms ? Json(iso_time(row.finished_ms)) : Json(nullptr);
+    j["created_ms"] = row.created_ms;
+    j["started_ms"] = row.started_ms;
+    j["finished_ms"] = row.finished_ms;
+    Json links = {{"self", "/v1/jobs/" + row.id}, {"events", "/v1/jobs/" + row.id + "/events"}};
+    for (const Json& o : row.request.value("outputs", Json::array()))
+        links["output." + o.get<std::string>()] =
+            "/v1/jobs/" + row.id + "/output." + o.get<std::string>();
+    j["links"] = links;
+    return j;
+}
+
+Json Scheduler::view_of(const JobRow& row) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    auto it = active_.find(row.id);
+    if (it != active_.end()) return view_locked(it->second->row, it->second.get());
+    return view_locked(row, nullptr);
+}
+
+std::optional<Json> Scheduler::view(const std::string& id) {
+    {
+        std::lock_guard<std::mutex> lock(mutex_);
+        auto it = active_.find(id);
+        if (it != active_.end()) return view_locked(it->second->row, it->second.get());
+    }
+    auto row = db_.get_job(id);
+    if (!row) return std::nullopt;
+    return view_of(*row);
+}
+
+std::optional<JobRow> Scheduler::row(const std::string& id) {
+    {
+        std::lock_guard<std::mutex> lock(mutex_);
+        auto it = active_.find(id);
+        if (it != active_.end()) return it->second->row;
+    }
+    return db_.get_job(id);
+}
+
+Json Scheduler::cancel(const std::string& id) {
+    {
+        std::unique_lock<std::mutex> lock(mutex_);
+        auto it = active_.find(id);
+        if (it != active_.end()) {
+            std::shared_ptr<Active> a = it->second;
+            if (!a->running) {
+                queue_.erase({-a->row.priority, a->row.seq, id});
+                a->row.state = "canceled";
+                a->row.finished_ms = now_ms();
+                a->row.error = error_json("canceled", "canceled by request", "")["error"];
+                JobRow row = a->row;
+                active_.erase(it);
+                lock.unlock();
+                db_.update_job(row);
+                done_cv_.notify_all();
+                spdlog::info("job {} canceled while queued", id);
+                return view_of(row);
+            }
+            a->progress.cancel();
+            // The render notices within a tile; answer with the final state when it is quick.
+            done_cv_.wait_for(lock, std::chrono::seconds(3), [&] { return !active_.count(id); });
+        }
+    }
+    auto row = db_.get_job(id);
+    if (!row) throw ApiError(404, "not_found", "job " + id + " not found", "id");
+    if (row->state == "completed" || row->state == "failed")
+        throw ApiError(409, "conflict", "job " + id + " already " + row->state, "state");
+    return view_of(*row);
+}
+
+Json Scheduler::set_priority(const std::string& id, int priority) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    auto it = active_.find(id);
+    if (it == active_.end() || it->second->running) {
+        lock.unlock();
+        auto row = db_.get_job(id);
+        if (!row) throw ApiError(404, "not_found", "job " + id + " not found", "id");
+        throw ApiError(409, "conflict",
+                       "only a queued job's priority can change; this one is " + row->state,
+                       "state");
+    }
+    Active& a = *it->second;
+    queue_.erase({-a.row.priority, a.row.seq, id});
+    a.row.priority = priority;
+    queue_.emplace(-priority, a.row.seq, id);
+    JobRow row = a.row;
+    db_.update_job(row);
+    return view_locked(row, &a);
+}
+
+bool Scheduler::wait_terminal(const std::string& id, int timeout_ms) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    return done_cv_.wait_for(lock, std::chrono::milliseconds(timeout_ms),
+                             [&] { return stopping_ || !active_.count(id); });
+}
+
+bool Scheduler::stopping() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return stopping_;
+}
+
+size_t Scheduler::queue_length() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return queue_.size();
+}
+
+size_t Scheduler::running() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return active_.size() - queue_.size();
+}
+
+}  // namespace pbgi::server

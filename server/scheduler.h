@@ -1,0 +1,108 @@
+#pragma once
+/// The job queue and its render workers. Jobs run in priority order (then submission order) on
+/// `--workers` threads of their own, never on the HTTP threads. Every state change is written to
+/// the database before it is visible, so a restart picks up exactly where the process died.
+#include <condition_variable>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <set>
+#include <string>
+#include <thread>
+#include <tuple>
+#include <vector>
+
+#include "cloud_cache.h"
+#include "config.h"
+#include "database.h"
+#include "job_request.h"
+#include "metrics.h"
+#include "scene_store.h"
+#include "util/progress.h"
+
+namespace pbgi::server {
+
+/// Progress sink of one running job: the current phase, its fraction, and the phases seen.
+class JobProgress : public Progress {
+  public:
+    void phase(const std::string& name) override;
+    void fraction(double done) override { fraction_.store(done); }
+    std::string current_phase() const;
+    std::vector<std::string> phases() const;
+    double current_fraction() const { return fraction_.load(); }
+
+  private:
+    mutable std::mutex mutex_;
+    std::string phase_;
+    std::vector<std::string> phases_;
+    std::atomic<double> fraction_{0.0};
+};
+
+class Scheduler {
+  public:
+    Scheduler(const Config& config, Database& db, SceneStore& scenes, CloudCache& cache,
+              Metrics& metrics);
+    ~Scheduler();
+
+    /// Recovers jobs left queued or running by the last process, then starts the workers.
+    void start();
+    /// Stops the workers; running jobs are interrupted and stay queued for the next start.
+    void stop();
+
+    /// Accepts a normalized request. A known idempotency key returns the first job with
+    /// `*replayed`. Throws ApiError 429 when the queue is full.
+    JobRow submit(const std::string& scene, const Json& request, const std::string& idem_key,
+                  bool* replayed);
+    /// The API view of a job (live phase and progress while it runs), or nullopt.
+    std::optional<Json> view(const std::string& id);
+    /// The stored row with the live fields folded into `result`.
+    std::optional<JobRow> row(const std::string& id);
+    /// Cancels a queued job at once, or a running one (it stops within a tile); returns its view.
+    /// Throws ApiError 404 or 409 (already completed or failed).
+    Json cancel(const std::string& id);
+    /// Changes a queued job's priority. Throws ApiError 404 or 409 (not queued).
+    Json set_priority(const std::string& id, int priority);
+    /// Waits until the job is no longer queued or running, or the scheduler stops; false on
+    /// timeout.
+    bool wait_terminal(const std::string& id, int timeout_ms);
+    /// True once stop() began (long-lived requests end then).
+    bool stopping();
+
+    size_t queue_length();
+    size_t running();
+    /// The API view of a stored row.
+    Json view_of(const JobRow& row);
+
+  private:
+    struct Active {
+        JobRow row;
+        JobProgress progress;
+        bool running = false;
+        bool shutdown = false;       ///< interrupted by stop(): requeue, do not count the attempt
+        Json live = Json::object();  ///< cache status etc. known so far
+    };
+    using QueueKey = std::tuple<int, int64_t, std::string>;  // (-priority, seq, id)
+
+    void worker_loop(int index);
+    void run(const std::shared_ptr<Active>& job);
+    Json view_locked(const JobRow& row, const Active* active);
+
+    const Config& config_;
+    Database& db_;
+    SceneStore& scenes_;
+    CloudCache& cache_;
+    Metrics& metrics_;
+    RequestLimits limits_;
+
+    std::mutex mutex_;
+    std::condition_variable work_cv_, done_cv_;
+    std::map<std::string, std::shared_ptr<Active>> active_;
+    std::set<QueueKey> queue_;
+    bool stopping_ = false;
+    std::vector<std::thread> workers_;
+    std::mutex submit_mutex_;
+    std::mutex stop_mutex_;  ///< stop() runs from the signal thread and from main
+};
+
+}  // namespace pbgi::server

@@ -1,0 +1,15 @@
+# Integration tests of pbgid: each starts the real daemon on 127.0.0.1 with a free port and a
+# temporary data folder and drives it with curl (tests/server/test_pbgid.py).
+if(NOT TARGET pbgid)
+    return()  # PBGI_BUILD_SERVER=OFF
+endif()
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+set(PBGID_TESTS upload job_states cache_hit single_flight cancel priority render errors limits
+    restart crash_loop metrics openapi systemd client)
+foreach(name ${PBGID_TESTS})
+    add_test(NAME server.${name}
+             COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_pbgid.py
+                     --pbgid $<TARGET_FILE:pbgid> --source ${PROJECT_SOURCE_DIR}
+                     --client $<TARGET_FILE:pbgi> ${name})
+    set_tests_properties(server.${name} PROPERTIES TIMEOUT 300 LABELS server)
+endforeach()

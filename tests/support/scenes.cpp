@@ -1,0 +1,108 @@
+#include "support/scenes.h"
+
+#include <cmath>
+
+namespace pbgi::test {
+
+Scene plane_scene(float albedo, float size) {
+    Scene s;
+    Material m;
+    m.base_color = Color(albedo);
+    m.metallic = 0.0f;
+    uint32_t mat = s.add_material(m);
+    float h = 0.5f * size;
+    s.add_quad({-h, -h, 0}, {h, -h, 0}, {h, h, 0}, {-h, h, 0}, mat);
+    return s;
+}
+
+Scene furnace_box(float rho, float le, float h) {
+    Scene s;
+    Material m;
+    m.base_color = Color(rho);
+    m.emissive = Color(le);
+    m.metallic = 0.0f;
+    uint32_t mat = s.add_material(m);
+    // Eight corners; each face listed counter-clockwise as seen from inside.
+    Vec3 c[8];
+    for (int i = 0; i < 8; ++i) c[i] = Vec3(i & 1 ? h : -h, i & 2 ? h : -h, i & 4 ? h : -h);
+    s.add_quad(c[0], c[1], c[3], c[2], mat);  // z = -h, faces +z
+    s.add_quad(c[4], c[6], c[7], c[5], mat);  // z = +h, faces -z
+    s.add_quad(c[0], c[4], c[5], c[1], mat);  // y = -h, faces +y
+    s.add_quad(c[2], c[3], c[7], c[6], mat);  // y = +h, faces -y
+    s.add_quad(c[0], c[2], c[6], c[4], mat);  // x = -h, faces +x
+    s.add_quad(c[1], c[5], c[7], c[3], mat);  // x = +h, faces -x
+    s.finalize();
+    return s;
+}
+
+Scene parallel_squares(float s, float d, float rho, float le, bool plate) {
+    Scene sc;
+    Material recv;
+    recv.base_color = Color(rho);
+    recv.metallic = 0.0f;
+    Material emit;
+    emit.base_color = Color(0.0f);
+    emit.emissive = Color(le);
+    emit.metallic = 0.0f;
+    uint32_t mr = sc.add_material(recv), me = sc.add_material(emit);
+    float h = 0.5f * s;
+    sc.add_quad({-h, -h, 0}, {h, -h, 0}, {h, h, 0}, {-h, h, 0}, mr);   // faces +z
+    sc.add_quad({-h, -h, d}, {-h, h, d}, {h, h, d}, {h, -h, d}, me);   // faces -z
+    if (plate) {
+        Material pm;
+        pm.base_color = Color(0.5f);
+        pm.metallic = 0.0f;
+        pm.double_sided = true;
+        uint32_t mp = sc.add_material(pm);
+        float p = 0.75f * s, z = 0.5f * d;
+        sc.add_quad({-p, -p, z}, {p, -p, z}, {p, p, z}, {-p, p, z}, mp);
+    }
+    sc.finalize();
+    return sc;
+}
+
+Camera top_down_camera(float height, float half) {
+    Camera c;
+    c.orthographic = true;
+    c.position = Vec3(0, 0, height);
+    c.forward = Vec3(0, 0, -1);
+    c.up = Vec3(0, 1, 0);
+    c.xmag = half;
+    c.ymag = half;
+    return c;
+}
+
+RenderResult render_scene(const Scene& scene, const Camera& camera, int width, int height,
+                          const RenderSettings& settings) {
+    PreparedScene prepared(scene);
+    RenderJob job;
+    job.width = width;
+    job.height = height;
+    job.camera = camera;
+    job.settings = settings;
+    return render(prepared, job);
+}
+
+bool image_finite(const Image& image) {
+    for (const Color& c : image.pixels)
+        if (!all_finite(c)) return false;
+    for (const Aov& a : image.aovs)
+        for (float v : a.data)
+            if (!std::isfinite(v)) return false;
+    return true;
+}
+
+Color image_mean(const Image& image) {
+    glm::dvec3 s(0.0);
+    for (const Color& c : image.pixels) s += glm::dvec3(c);
+    return Color(s / double(image.pixels.size()));
+}
+
+double view_factor_point_square(double s, double h) {
+    double a = 0.5 * s / h, b = a;
+    double ra = std::sqrt(1 + a * a), rb = std::sqrt(1 + b * b);
+    double corner = (a / ra * std::atan(b / ra) + b / rb * std::atan(a / rb)) / (2 * M_PI);
+    return 4 * corner;
+}
+
+}  // namespace pbgi::test
