@@ -6,12 +6,12 @@
 #include <nlohmann/json.hpp>
 
 #include "compare.h"
-#include "submit.h"
 #include "image/image.h"
 #include "render/camera.h"
 #include "render/renderer.h"
 #include "scene/gltf_loader.h"
 #include "settings_json.h"
+#include "submit.h"
 #include "util/error.h"
 #include "util/parallel.h"
 #include "util/timer.h"
@@ -33,7 +33,8 @@ std::vector<std::pair<std::string, std::string>> collect_settings(const RenderAr
         try {
             j = nlohmann::json::parse(f);
         } catch (const nlohmann::json::exception& e) {
-            throw pbgi::InvalidSettings(a.settings_file, std::string("not valid JSON: ") + e.what());
+            throw pbgi::InvalidSettings(a.settings_file,
+                                        std::string("not valid JSON: ") + e.what());
         }
         pairs = pbgi::settings_pairs(j);
     }
@@ -76,8 +77,10 @@ int run_render(const RenderArgs& a) {
     pbgi::write_image(result.image, a.output, enc, &report);
     const double encode_ms = t.ms();
     if (report.saturated > 0)
-        std::fprintf(stderr, "warning: %lld half-float channel values saturated at 65504; use "
-                     "half_float=false for exact values\n", report.saturated);
+        std::fprintf(stderr,
+                     "warning: %lld half-float channel values saturated at 65504; use "
+                     "half_float=false for exact values\n",
+                     report.saturated);
 
     if (!a.stats_file.empty()) {
         nlohmann::json s;
@@ -114,14 +117,17 @@ int main(int argc, char** argv) {
     render->add_option("scene", ra.scene, "scene file (.gltf or .glb)")->required();
     render->add_option("-o,--output", ra.output, "output image (.exr or .png)")->required();
     render->add_option("--width", ra.width, "image width in pixels")->check(CLI::Range(1, 65536));
-    render->add_option("--height", ra.height, "image height in pixels")->check(CLI::Range(1, 65536));
-    render->add_option("--camera", ra.camera, "camera index in the scene (default: first, or a "
-                                              "camera framing the scene)");
+    render->add_option("--height", ra.height, "image height in pixels")
+        ->check(CLI::Range(1, 65536));
+    render->add_option("--camera", ra.camera,
+                       "camera index in the scene (default: first, or a "
+                       "camera framing the scene)");
     render->add_option("--spp", ra.spp, "camera samples per pixel")->check(CLI::Range(1, 65536));
     render->add_option("--set", ra.sets, "setting key=value (repeatable)");
     render->add_option("--settings", ra.settings_file, "settings JSON file");
     render->add_option("--stats", ra.stats_file, "write timings and counts as JSON");
-    render->add_option("--threads", ra.threads, "threads (0 = all cores)")->check(CLI::Range(0, 1024));
+    render->add_option("--threads", ra.threads, "threads (0 = all cores)")
+        ->check(CLI::Range(0, 1024));
     pbgi::CompareArgs ca;
     CLI::App* compare = pbgi::add_compare_command(app, ca);
     pbgi::ServerArgs sa;

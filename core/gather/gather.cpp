@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 namespace pbgi {
 namespace {
@@ -10,12 +11,15 @@ namespace {
 // bounding sphere subtends, lies entirely beyond 90 degrees from the direction to p.
 bool back_facing(const OctreeNode& node, const Vec3& p) {
     if (node.cone_cos <= 0.0f) return false;
-    Vec3 v = p - node.centroid;
-    float d = glm::length(v);
+    const Vec3 v = p - node.centroid;
+    const float d = glm::length(v);
     if (d <= node.radius) return false;
-    float beta = std::acos(std::clamp(glm::dot(node.normal, v) / d, -1.0f, 1.0f));
-    float alpha = std::acos(node.cone_cos);
-    return beta - alpha - std::asin(node.radius / d) > 0.5f * kPi;
+    // Cull when angle(normal, v) > 90 + alpha + delta, with sin(delta) = r / d; in cosines:
+    // cos(angle) < -sin(alpha + delta), valid while alpha + delta < 90 degrees.
+    const float sin_d = node.radius / d, cos_d = std::sqrt(1.0f - sin_d * sin_d);
+    const float cos_a = node.cone_cos, sin_a = std::sqrt(1.0f - cos_a * cos_a);
+    if (cos_a * cos_d - sin_a * sin_d <= 0.0f) return false;
+    return glm::dot(node.normal, v) < -(sin_a * cos_d + cos_a * sin_d) * d;
 }
 
 // True when the node's box lies entirely on or below the receiver's tangent plane.
@@ -74,11 +78,11 @@ Color Gatherer::irradiance(const Vec3& p, const Vec3& n, GatherStats* stats) {
                 } else {
                     const auto& sp = octree_.sh_power[size_t(node.sh_power)];
                     float inv = projected > 0.0f ? 1.0f / projected : 0.0f;
-                    radiance = glm::max(Color(sh_eval(sp[0].data(), basis),
-                                              sh_eval(sp[1].data(), basis),
-                                              sh_eval(sp[2].data(), basis)) *
-                                            inv,
-                                        Color(0.0f));
+                    radiance =
+                        glm::max(Color(sh_eval(sp[0].data(), basis), sh_eval(sp[1].data(), basis),
+                                       sh_eval(sp[2].data(), basis)) *
+                                     inv,
+                                 Color(0.0f));
                 }
             }
             if (projected > 0.0f) {
@@ -109,12 +113,19 @@ Color Gatherer::irradiance(const Vec3& p, const Vec3& n, GatherStats* stats) {
         }
     }
 
-    // Nearest first, so coverage compositing lets near surfaces hide far ones.
-    std::sort(splats_.begin(), splats_.end(), [](const Splat& a, const Splat& b) {
-        return a.distance < b.distance || (a.distance == b.distance && a.index < b.index);
-    });
+    // Nearest first, so coverage compositing lets near surfaces hide far ones. Sort 64-bit keys
+    // (the bits of a non-negative float order like the float), ties broken by position in the
+    // list, which traversal makes deterministic.
+    order_.resize(splats_.size());
+    for (size_t i = 0; i < splats_.size(); ++i) {
+        uint32_t bits;
+        std::memcpy(&bits, &splats_[i].distance, sizeof bits);
+        order_[i] = uint64_t(bits) << 32 | uint64_t(i);
+    }
+    std::sort(order_.begin(), order_.end());
     buffer_.clear();
-    for (const Splat& s : splats_) {
+    for (uint64_t key : order_) {
+        const Splat& s = splats_[size_t(key & 0xFFFFFFFFu)];
         if (s.kind == 2) {
             const uint32_t i = s.index;
             const Vec3 c = frame.to_local(cloud_.positions[i] - p);
@@ -137,8 +148,10 @@ Color Gatherer::irradiance(const Vec3& p, const Vec3& n, GatherStats* stats) {
                 where.normal = frame.to_local(cloud_.normals[s.index]);
             }
             buffer_.splat_solid_angle(s.dir, s.solid_angle, s.radiance, where);
-            if (s.kind == 0) ++local.clusters_splatted;
-            else ++local.surfels_splatted;
+            if (s.kind == 0)
+                ++local.clusters_splatted;
+            else
+                ++local.surfels_splatted;
         }
     }
     local.gathers = 1;

@@ -34,7 +34,7 @@ struct GatherStats {
 
 /// Gathers irradiance; holds per-thread scratch (microbuffer, stack), so use one per thread.
 class Gatherer {
-public:
+  public:
     Gatherer(const Octree& octree, const PointCloud& cloud, const GatherOptions& options);
 
     /// Irradiance at p from the cloud, over the hemisphere of unit normal n.
@@ -54,13 +54,13 @@ public:
     /// The same for clusters whose normals span more than a hemisphere.
     static constexpr float kOpposedCutScale = 1.0f / 16.0f;
 
-private:
+  private:
     struct Splat {
         float distance;
-        uint32_t index;   ///< node or surfel
-        uint8_t kind;     ///< 0 cluster, 1 surfel square, 2 surfel disk
+        uint32_t index;  ///< node or surfel
+        uint8_t kind;    ///< 0 cluster, 1 surfel square, 2 surfel disk
         float solid_angle;
-        Vec3 dir;         ///< unit, local frame
+        Vec3 dir;  ///< unit, local frame
         Color radiance;
     };
     const Octree& octree_;
@@ -69,6 +69,7 @@ private:
     Microbuffer buffer_;
     std::vector<uint32_t> stack_;
     std::vector<Splat> splats_;
+    std::vector<uint64_t> order_;
 };
 
 }  // namespace pbgi

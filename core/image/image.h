@@ -11,7 +11,7 @@ namespace pbgi {
 struct Aov {
     std::string name;
     std::vector<std::string> channel_names;  ///< e.g. {"R","G","B"} or {"Z"}
-    std::vector<float> data;                  ///< width x height x channels, row-major, top row first
+    std::vector<float> data;  ///< width x height x channels, row-major, top row first
 };
 
 /// Linear Rec.709 RGB image, row-major, top row first.

@@ -1,9 +1,9 @@
 #include "lighting/direct.h"
 
-#include "math/spherical_polygon.h"
-
 #include <algorithm>
 #include <cmath>
+
+#include "math/spherical_polygon.h"
 
 namespace pbgi {
 float spot_falloff(const PunctualLight& light, float cos_angle) {
@@ -67,7 +67,8 @@ Color DirectLighting::punctual_irradiance(const Vec3& p, const Vec3& n) const {
             float r = dist / light.range;
             att *= std::clamp(1.0f - r * r * r * r, 0.0f, 1.0f);
         }
-        if (light.type == LightType::Spot) att *= spot_falloff(light, glm::dot(light.direction, -l));
+        if (light.type == LightType::Spot)
+            att *= spot_falloff(light, glm::dot(light.direction, -l));
         if (att <= 0.0f) continue;
         if (tracer_.occluded(p, n, light.position)) continue;
         e += light.intensity * (cos_r * att);

@@ -11,14 +11,14 @@ namespace pbgi {
 
 /// Which light sources direct lighting includes.
 struct DirectOptions {
-    int samples = 16;           ///< shadow-ray samples per emissive triangle (stratified)
-    bool punctual = true;       ///< KHR_lights_punctual lights
-    bool area_lights = true;    ///< emissive triangles sampled with shadow rays
+    int samples = 16;         ///< shadow-ray samples per emissive triangle (stratified)
+    bool punctual = true;     ///< KHR_lights_punctual lights
+    bool area_lights = true;  ///< emissive triangles sampled with shadow rays
 };
 
 /// Precomputed emitter data plus the queries.
 class DirectLighting {
-public:
+  public:
     DirectLighting(const Scene& scene, const RayTracer& tracer);
 
     /// Irradiance (W/m^2 per channel) arriving at p on the side of unit normal n. `stream` selects
@@ -34,7 +34,7 @@ public:
     bool has_area_lights() const { return !emitters_.empty(); }
     size_t emitter_count() const { return emitters_.size(); }
 
-private:
+  private:
     struct Emitter {
         uint32_t triangle;
         Vec3 v0, v1, v2;

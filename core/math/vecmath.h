@@ -52,7 +52,9 @@ struct Frame {
         orthonormal_basis(n, f.t, f.b);
         return f;
     }
-    Vec3 to_local(const Vec3& v) const { return Vec3(glm::dot(v, t), glm::dot(v, b), glm::dot(v, n)); }
+    Vec3 to_local(const Vec3& v) const {
+        return Vec3(glm::dot(v, t), glm::dot(v, b), glm::dot(v, n));
+    }
     Vec3 to_world(const Vec3& v) const { return v.x * t + v.y * b + v.z * n; }
 };
 

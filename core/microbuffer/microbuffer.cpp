@@ -15,11 +15,16 @@ namespace {
 // Faces: 0 = +z, 1 = +x, 2 = -x, 3 = +y, 4 = -y. Side faces use v as z.
 Vec3 face_point(int face, float u, float v) {
     switch (face) {
-        case 0: return Vec3(u, v, 1.0f);
-        case 1: return Vec3(1.0f, u, v);
-        case 2: return Vec3(-1.0f, u, v);
-        case 3: return Vec3(u, 1.0f, v);
-        default: return Vec3(u, -1.0f, v);
+        case 0:
+            return Vec3(u, v, 1.0f);
+        case 1:
+            return Vec3(1.0f, u, v);
+        case 2:
+            return Vec3(-1.0f, u, v);
+        case 3:
+            return Vec3(u, 1.0f, v);
+        default:
+            return Vec3(u, -1.0f, v);
     }
 }
 
@@ -41,14 +46,13 @@ std::unique_ptr<MicrobufferLayout> make_layout(int res) {
                 const int px = (f * res + j) * res + i;
                 double u0 = -1.0 + i * step, u1 = u0 + step;
                 double v0 = -1.0 + j * step, v1 = v0 + step;
-                L->direction[px] = glm::normalize(face_point(f, float(0.5 * (u0 + u1)),
-                                                             float(0.5 * (v0 + v1))));
+                L->direction[px] =
+                    glm::normalize(face_point(f, float(0.5 * (u0 + u1)), float(0.5 * (v0 + v1))));
                 // Every face is congruent to the z = 1 plane, so the +z formula serves all.
                 L->solid_angle[px] = float(rectangle_solid_angle(u0, v0, u1, v1));
-                Vec3 corners[4] = {face_point(f, float(u0), float(v0)),
-                                   face_point(f, float(u1), float(v0)),
-                                   face_point(f, float(u1), float(v1)),
-                                   face_point(f, float(u0), float(v1))};
+                Vec3 corners[4] = {
+                    face_point(f, float(u0), float(v0)), face_point(f, float(u1), float(v0)),
+                    face_point(f, float(u1), float(v1)), face_point(f, float(u0), float(v1))};
                 L->cos_weight[px] = polygon_irradiance(Vec3(0.0f), Vec3(0, 0, 1), corners, 4);
                 L->radius[px] = std::sqrt(L->solid_angle[px] / kPi);
                 for (int b = 0; b < s; ++b)
@@ -94,6 +98,17 @@ bool MicrobufferLayout::face_coords(const Vec3& d, int& face, float& u, float& v
     return true;
 }
 
+int MicrobufferLayout::neighbor(int face, int i, int j) const {
+    if (i >= 0 && i < res && j >= 0 && j < res) return (face * res + j) * res + i;
+    // Past the face's edge: the pixel on the adjacent face that the extended direction reaches.
+    const float step = 2.0f / float(res);
+    const Vec3 d =
+        face_point(face, -1.0f + (float(i) + 0.5f) * step, -1.0f + (float(j) + 0.5f) * step);
+    const int px = pixel_of(glm::normalize(d));
+    if (px >= 0) return px;
+    return (face * res + std::clamp(j, 0, res - 1)) * res + std::clamp(i, 0, res - 1);
+}
+
 int MicrobufferLayout::pixel_of(const Vec3& d) const {
     int face;
     float u, v;
@@ -109,38 +124,63 @@ Microbuffer::Microbuffer(int res) : layout_(&MicrobufferLayout::get(res)) {
 }
 
 void Microbuffer::clear() {
-    std::fill(pixels_.begin(), pixels_.end(),
-              Pixel{INFINITY, -INFINITY, 0.0f, 0.0f, Color(0.0f), Color(0.0f)});
+    const Layer empty{-INFINITY, 0.0f, Color(0.0f)};
+    std::fill(pixels_.begin(), pixels_.end(), Pixel{INFINITY, empty, empty, 0.0f, Color(0.0f)});
 }
 
 void Microbuffer::fill(const Color& radiance) {
-    std::fill(pixels_.begin(), pixels_.end(), Pixel{1.0f, 1.0f, 1.0f, 0.0f, radiance, Color(0.0f)});
+    const Layer empty{-INFINITY, 0.0f, Color(0.0f)};
+    std::fill(pixels_.begin(), pixels_.end(),
+              Pixel{1.0f, Layer{1.0f, 1.0f, radiance}, empty, 0.0f, Color(0.0f)});
+}
+
+bool Microbuffer::interior(int px) const {
+    const MicrobufferLayout& L = *layout_;
+    const int r2 = L.res * L.res;
+    const int face = px / r2, j = (px / L.res) % L.res, i = px % L.res;
+    const int around[4][2] = {{i - 1, j}, {i + 1, j}, {i, j - 1}, {i, j + 1}};
+    for (const auto& ij : around) {
+        const int n = L.neighbor(face, ij[0], ij[1]);
+        // Neighbours wholly below the horizon hold nothing by construction; they don't count.
+        if (L.cos_weight[size_t(n)] <= 0.0f) continue;
+        if (pixels_[size_t(n)].near.cover < MicrobufferLayout::kSolidCoverage) return false;
+    }
+    return true;
 }
 
 float Microbuffer::coverage(int px) const {
     const Pixel& p = pixels_[size_t(px)];
-    if (p.near_cover >= MicrobufferLayout::kSolidCoverage) return 1.0f;
-    return std::min(1.0f, p.near_cover + p.back_cover);
+    if (p.near.cover >= 1.0f || (p.near.cover > 0.0f && interior(px))) return 1.0f;
+    if (p.second.cover >= MicrobufferLayout::kSolidCoverage * (1.0f - p.near.cover)) return 1.0f;
+    return std::min(1.0f, p.near.cover + p.second.cover + p.back_cover);
 }
 
-Color Microbuffer::resolve(const Pixel& p) const {
-    if (p.near_cover >= MicrobufferLayout::kSolidCoverage) return p.near_radiance / p.near_cover;
-    return p.near_radiance + p.back_radiance;
+Color Microbuffer::resolve(int px) const {
+    const Pixel& p = pixels_[size_t(px)];
+    if (p.near.cover == 0.0f) return Color(0.0f);
+    // Overfull, or a hole inside a surface that covers the pixels around: all surface.
+    if (p.near.cover >= 1.0f || interior(px)) return p.near.radiance / p.near.cover;
+    // A silhouette or crease: a surface behind that covers most of the gap fills all of it.
+    const float gap = 1.0f - p.near.cover;
+    if (p.second.cover >= MicrobufferLayout::kSolidCoverage * gap)
+        return p.near.radiance + gap / p.second.cover * p.second.radiance;
+    return p.near.radiance + p.second.radiance + p.back_radiance;
 }
 
 void Microbuffer::composite(int px, float fraction, const Color& radiance, float depth,
                             float tolerance) {
     Pixel& p = pixels_[size_t(px)];
-    if (p.near_cover == 0.0f || depth <= p.near_far) {
-        // The nearest surface (or one overlapping it in depth): coverage adds unclamped.
-        if (p.near_cover == 0.0f) p.near_depth = depth;
-        p.near_far = std::max(p.near_far, depth + tolerance);
-        p.near_cover += fraction;
-        p.near_radiance += fraction * radiance;
-        return;
+    for (Layer* layer : {&p.near, &p.second}) {
+        if (layer->cover == 0.0f || depth <= layer->far) {
+            if (p.near.cover == 0.0f) p.near_depth = depth;
+            layer->far = std::max(layer->far, depth + tolerance);
+            layer->cover += fraction;
+            layer->radiance += fraction * radiance;
+            return;
+        }
     }
-    // A farther surface shows only through the gaps the nearer ones left.
-    float add = std::min(fraction, 1.0f - p.near_cover - p.back_cover);
+    // A third surface shows only through the gaps the nearer two left.
+    float add = std::min(fraction, 1.0f - p.near.cover - p.second.cover - p.back_cover);
     if (add <= 0.0f) return;
     p.back_cover += add;
     p.back_radiance += add * radiance;
@@ -150,26 +190,27 @@ void Microbuffer::splat_solid_angle(const Vec3& dir, float solid_angle, const Co
                                     const SplatDepth& where) {
     if (!(solid_angle > 0.0f)) return;
     const MicrobufferLayout& L = *layout_;
-    const int center = L.pixel_of(dir);
-    if (center < 0) return;
-    // Angular radius of a spherical cap of this solid angle.
-    const float theta = std::acos(std::clamp(1.0f - solid_angle / (2.0f * kPi), -1.0f, 1.0f));
-    if (theta <= 0.5f * L.radius[size_t(center)]) {
+    int face;
+    float u, v;
+    if (!L.face_coords(dir, face, u, v)) return;
+    const float fx = (u + 1.0f) * 0.5f * float(L.res) - 0.5f;
+    const float fy = (v + 1.0f) * 0.5f * float(L.res) - 0.5f;
+    const int ci = std::clamp(int(std::floor(fx + 0.5f)), 0, L.res - 1);
+    const int cj = std::clamp(int(std::floor(fy + 0.5f)), 0, L.res - 1);
+    const int center = (face * L.res + cj) * L.res + ci;
+    // Chord radius of a spherical cap of this solid angle: 2 sin(theta / 2) = sqrt(omega / pi).
+    // Chords stand in for angles below, avoiding trigonometry; renormalisation keeps it exact.
+    const float chord = std::sqrt(solid_angle * kInvPi);
+    if (chord <= MicrobufferLayout::kBilinearMaxChord * L.radius[size_t(center)]) {
         // Sub-pixel splat: bilinear weights over the four nearest pixel centres of its face, so
         // coverage varies smoothly and a surface of many small splats has no holes.
-        int face;
-        float u, v;
-        L.face_coords(dir, face, u, v);
-        const float fx = (u + 1.0f) * 0.5f * float(L.res) - 0.5f;
-        const float fy = (v + 1.0f) * 0.5f * float(L.res) - 0.5f;
         const int i0 = int(std::floor(fx)), j0 = int(std::floor(fy));
         const float tx = fx - float(i0), ty = fy - float(j0);
         for (int b = 0; b < 2; ++b) {
             for (int a = 0; a < 2; ++a) {
                 const float w = (a ? tx : 1.0f - tx) * (b ? ty : 1.0f - ty);
                 if (w <= 0.0f) continue;
-                const int i = std::clamp(i0 + a, 0, L.res - 1), j = std::clamp(j0 + b, 0, L.res - 1);
-                const int px = (face * L.res + j) * L.res + i;
+                const int px = L.neighbor(face, i0 + a, j0 + b);
                 const float depth = where.at(L.direction[size_t(px)]);
                 composite(px, w * solid_angle / L.solid_angle[size_t(px)], radiance, depth,
                           where.tolerance(depth));
@@ -179,19 +220,43 @@ void Microbuffer::splat_solid_angle(const Vec3& dir, float solid_angle, const Co
     }
     // Anti-aliased cap footprint over the candidate pixels, renormalised to the exact solid angle
     // so the splat carries the right energy whatever the resolution.
-    const float cos_reach = std::cos(std::min(kPi, theta + 2.0f * L.max_radius));
+    const float reach = chord + 2.0f * L.max_radius;
     thread_local std::vector<std::pair<int, float>> touched;
     touched.clear();
     double total = 0.0;
-    for (int px = 0; px < L.pixel_count; ++px) {
-        float c = glm::dot(L.direction[size_t(px)], dir);
-        if (c < cos_reach) continue;
-        float ang = std::acos(std::clamp(c, -1.0f, 1.0f));
-        float w = 2.0f * L.radius[size_t(px)];
-        float cover = std::clamp((theta - ang) / w + 0.5f, 0.0f, 1.0f);
-        if (cover <= 0.0f) continue;
+    auto consider = [&](int px) {
+        const float d2 = 2.0f * std::max(0.0f, 1.0f - glm::dot(L.direction[size_t(px)], dir));
+        if (d2 >= reach * reach) return;
+        const float w = 2.0f * L.radius[size_t(px)];
+        const float cover = std::clamp((chord - std::sqrt(d2)) / w + 0.5f, 0.0f, 1.0f);
+        if (cover <= 0.0f) return;
         touched.emplace_back(px, cover);
         total += double(cover) * double(L.solid_angle[size_t(px)]);
+    };
+    if (reach > 0.5f) {
+        for (int px = 0; px < L.pixel_count; ++px) consider(px);
+    } else {
+        // On every face within 90 degrees of dir, a window around dir's central projection onto
+        // that face's plane; face coordinates stretch by at most 1 + u^2 + v^2 per radian. A face
+        // farther than 90 degrees lies over 35 degrees (> reach) from dir.
+        const float axis_dot[5] = {dir.z, dir.x, -dir.x, dir.y, -dir.y};
+        for (int f = 0; f < 5; ++f) {
+            const float da = axis_dot[f];
+            if (da <= 0.0f) continue;
+            const float fu = (f == 0 ? dir.x : f <= 2 ? dir.y : dir.x) / da;
+            const float fv = (f == 0 ? dir.y : dir.z) / da;
+            const float stretch = 1.0f + fu * fu + fv * fv;
+            const float half = reach * stretch * 0.5f * float(L.res) + 1.0f;
+            const float pi_ = (fu + 1.0f) * 0.5f * float(L.res) - 0.5f;
+            const float pj = (fv + 1.0f) * 0.5f * float(L.res) - 0.5f;
+            const int i_lo = std::max(0, int(std::floor(std::max(pi_ - half, -1.0f))));
+            const int i_hi =
+                std::min(L.res - 1, int(std::ceil(std::min(pi_ + half, float(L.res)))));
+            const int j_lo = std::max(0, int(std::floor(std::max(pj - half, -1.0f))));
+            const int j_hi = std::min(L.res - 1, int(std::ceil(std::min(pj + half, float(L.res)))));
+            for (int j = j_lo; j <= j_hi; ++j)
+                for (int i = i_lo; i <= i_hi; ++i) consider((f * L.res + j) * L.res + i);
+        }
     }
     if (!(total > 0.0)) {
         const float depth = where.at(L.direction[size_t(center)]);
@@ -252,7 +317,7 @@ Color Microbuffer::irradiance() const {
     const MicrobufferLayout& L = *layout_;
     glm::dvec3 e(0.0);
     for (int px = 0; px < L.pixel_count; ++px)
-        e += double(L.cos_weight[size_t(px)]) * glm::dvec3(resolve(pixels_[size_t(px)]));
+        e += double(L.cos_weight[size_t(px)]) * glm::dvec3(resolve(px));
     return Color(e);
 }
 

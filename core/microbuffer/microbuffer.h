@@ -14,22 +14,28 @@ namespace pbgi {
 /// Per-resolution pixel tables, computed once and shared by every microbuffer of that size.
 struct MicrobufferLayout {
     int res = 0;
-    int pixel_count = 0;              ///< 5 x res x res
-    std::vector<Vec3> direction;      ///< unit centre direction per pixel (local frame)
-    std::vector<float> solid_angle;   ///< exact solid angle of the whole pixel
-    std::vector<float> cos_weight;    ///< exact integral of max(0, cos) over the pixel
-    std::vector<float> radius;        ///< angular radius of a disk of the pixel's solid angle
-    std::vector<Vec3> subsamples;     ///< kSubsamples^2 unit directions per pixel (disk raster)
-    float max_radius = 0;             ///< largest `radius`
+    int pixel_count = 0;             ///< 5 x res x res
+    std::vector<Vec3> direction;     ///< unit centre direction per pixel (local frame)
+    std::vector<float> solid_angle;  ///< exact solid angle of the whole pixel
+    std::vector<float> cos_weight;   ///< exact integral of max(0, cos) over the pixel
+    std::vector<float> radius;       ///< angular radius of a disk of the pixel's solid angle
+    std::vector<Vec3> subsamples;    ///< kSubsamples^2 unit directions per pixel (disk raster)
+    float max_radius = 0;            ///< largest `radius`
 
     static constexpr int kSubsamples = 3;
-    /// A nearest surface covering at least this fraction of a pixel covers all of it.
+    /// A pixel whose four neighbours are each covered at least this much by their nearest surface
+    /// is inside that surface: any gap in it is a quantisation hole, not a silhouette.
     static constexpr float kSolidCoverage = 0.5f;
+    /// Splats up to this many pixel radii across are splatted bilinearly to 4 pixels; larger ones
+    /// get an anti-aliased footprint.
+    static constexpr float kBilinearMaxChord = 1.0f;
 
     /// The shared layout for `res` (1..128), built on first use.
     static const MicrobufferLayout& get(int res);
     /// Pixel whose cone contains local direction d, or -1 when d maps to the missing -z face.
     int pixel_of(const Vec3& d) const;
+    /// Pixel (i, j) of `face`, where i or j may run one past the face's edge onto its neighbour.
+    int neighbor(int face, int i, int j) const;
     /// Face (0..4) and face coordinates in [-1, 1] of local direction d; false for the -z face.
     bool face_coords(const Vec3& d, int& face, float& u, float& v) const;
 };
@@ -38,10 +44,10 @@ struct MicrobufferLayout {
 /// clusters) give the exact depth of their plane along the pixel's direction, so the tiles of one
 /// surface agree in every pixel; curved clusters give their centre distance, give or take radius.
 struct SplatDepth {
-    Vec3 point;       ///< element centre, local frame
-    Vec3 normal;      ///< unit plane normal, local frame (planar elements)
-    float distance;   ///< centre distance
-    float radius;     ///< element size
+    Vec3 point;      ///< element centre, local frame
+    Vec3 normal;     ///< unit plane normal, local frame (planar elements)
+    float distance;  ///< centre distance
+    float radius;    ///< element size
     bool planar;
     /// Depth along unit local direction dir.
     float at(const Vec3& dir) const {
@@ -56,13 +62,14 @@ struct SplatDepth {
     static constexpr float kSameSurface = 0.03f;
 };
 
-/// One receiver's buffer: per pixel, the nearest surface and what shows through its gaps. Splats
-/// must arrive nearest first. Splats whose depth ranges overlap the first one's belong to the same
-/// surface and add up; when that surface covers at least kSolidCoverage of the pixel it is taken as
-/// covering all of it (its mean radiance), so quantising splats to pixels neither loses energy nor
-/// opens holes that let farther light leak through. Otherwise farther surfaces fill the gaps.
+/// One receiver's buffer: per pixel, the nearest surface, the one behind it, and what shows
+/// through both. Splats must arrive nearest first; a splat whose depth along the pixel matches a
+/// surface's joins it and their coverage adds (so quantising splats to pixels loses no energy).
+/// An overfull nearest surface, or one with a hole while its neighbours are covered, covers the
+/// whole pixel with its mean radiance, so holes let no farther light leak through; at silhouettes
+/// the surface behind fills the gap up to its own coverage.
 class Microbuffer {
-public:
+  public:
     explicit Microbuffer(int res);
 
     void clear();
@@ -85,23 +92,31 @@ public:
     /// Covered fraction of a pixel, in [0, 1].
     float coverage(int pixel) const;
     /// Radiance a pixel contributes (coverage-weighted).
-    Color radiance(int pixel) const { return resolve(pixels_[size_t(pixel)]); }
+    Color radiance(int pixel) const { return resolve(pixel); }
     /// Depth of the nearest surface in a pixel (INFINITY when empty).
     float depth(int pixel) const { return pixels_[size_t(pixel)].near_depth; }
 
-private:
+  private:
     /// A splat joins the nearest surface when its depth lies within that surface's tolerance.
     void composite(int pixel, float fraction, const Color& radiance, float depth, float tolerance);
 
+    /// One surface in a pixel: the farthest depth (plus tolerance) of its splats, their summed
+    /// coverage (may exceed 1) and coverage-weighted radiance.
+    struct Layer {
+        float far;
+        float cover;
+        Color radiance;
+    };
     struct Pixel {
         float near_depth;  ///< depth of the first splat
-        float near_far;    ///< farthest depth (plus tolerance) of the nearest surface
-        float near_cover;  ///< summed coverage of the nearest surface (may exceed 1)
+        Layer near, second;
         float back_cover;  ///< coverage filled by farther surfaces, clamped to the gaps
-        Color near_radiance, back_radiance;  ///< premultiplied by coverage
+        Color back_radiance;
     };
     /// Radiance x coverage a pixel contributes.
-    Color resolve(const Pixel& p) const;
+    Color resolve(int pixel) const;
+    /// True when the four neighbours' nearest surfaces cover at least kSolidCoverage each.
+    bool interior(int pixel) const;
     const MicrobufferLayout* layout_;
     std::vector<Pixel> pixels_;
 };

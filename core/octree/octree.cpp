@@ -98,15 +98,18 @@ Octree Octree::build(PointCloud& cloud, const OctreeOptions& options, bool inclu
         uint32_t index;
         bool operator<(const Key& o) const {
             return octant != o.octant ? octant < o.octant
-                                      : code != o.code ? code < o.code : index < o.index;
+                   : code != o.code   ? code < o.code
+                                      : index < o.index;
         }
     };
     std::vector<Key> keyed(n);
     parallel_for(int64_t(n), 4096, [&](int64_t begin, int64_t end) {
         for (int64_t i = begin; i < end; ++i) {
             const Vec3& nn = cloud.normals[size_t(i)];
-            uint32_t octant = (nn.x < 0.0f ? 1u : 0u) | (nn.y < 0.0f ? 2u : 0u) | (nn.z < 0.0f ? 4u : 0u);
-            keyed[size_t(i)] = {octant, morton_code(cloud.positions[size_t(i)], b, inv), uint32_t(i)};
+            uint32_t octant =
+                (nn.x < 0.0f ? 1u : 0u) | (nn.y < 0.0f ? 2u : 0u) | (nn.z < 0.0f ? 4u : 0u);
+            keyed[size_t(i)] = {octant, morton_code(cloud.positions[size_t(i)], b, inv),
+                                uint32_t(i)};
         }
     });
     std::sort(keyed.begin(), keyed.end());
@@ -181,7 +184,8 @@ Octree Octree::build(PointCloud& cloud, const OctreeOptions& options, bool inclu
             for (uint32_t c = node.first_child; c < node.first_child + node.child_count; ++c) {
                 const OctreeNode& ch = tree.nodes[c];
                 float child_half = ch.cone_cos <= -1.0f ? kPi : std::acos(ch.cone_cos);
-                half_angle = std::max(half_angle, angle_between(node.normal, ch.normal) + child_half);
+                half_angle =
+                    std::max(half_angle, angle_between(node.normal, ch.normal) + child_half);
                 radius = std::max(radius, glm::length(ch.centroid - node.centroid) + ch.radius);
             }
         }
@@ -265,9 +269,15 @@ void Octree::update_radiance(const PointCloud& cloud, bool include_emission) {
             }
         }
         switch (node.model) {
-            case ClusterModel::Disk: ++stats_.disk_nodes; break;
-            case ClusterModel::ShArea: ++stats_.sh_area_nodes; break;
-            case ClusterModel::ShAreaPower: ++stats_.sh_power_nodes; break;
+            case ClusterModel::Disk:
+                ++stats_.disk_nodes;
+                break;
+            case ClusterModel::ShArea:
+                ++stats_.sh_area_nodes;
+                break;
+            case ClusterModel::ShAreaPower:
+                ++stats_.sh_power_nodes;
+                break;
         }
     }
     stats_.bytes = nodes.size() * (sizeof(OctreeNode) + sizeof(Color)) +

@@ -15,9 +15,9 @@ namespace pbgi {
 
 /// How a node represents itself when splatted as a whole.
 enum class ClusterModel : uint8_t {
-    Disk,       ///< planar: projected area A max(0, n.w), radiance power/A
-    ShArea,     ///< curved, uniform radiance: SH projected area, radiance power/A
-    ShAreaPower ///< curved, varying radiance: SH projected area and SH power
+    Disk,        ///< planar: projected area A max(0, n.w), radiance power/A
+    ShArea,      ///< curved, uniform radiance: SH projected area, radiance power/A
+    ShAreaPower  ///< curved, varying radiance: SH projected area and SH power
 };
 
 /// One octree node. Children are contiguous in Octree::nodes.
@@ -53,7 +53,7 @@ struct OctreeStats {
 
 /// The clustered cloud. Owns no surfels: it reorders the cloud it is built over.
 class Octree {
-public:
+  public:
     /// Sorts `cloud` into Morton order (in place) and builds the tree over it.
     static Octree build(PointCloud& cloud, const OctreeOptions& options, bool include_emission);
 
@@ -67,16 +67,16 @@ public:
         return include_emission_ ? cloud.reflected[i] + cloud.emission[i] : cloud.reflected[i];
     }
 
-    std::vector<OctreeNode> nodes;   ///< nodes[0] is the root
-    std::vector<Color> power;        ///< per node: sum of area x radiance
-    std::vector<Sh9> sh_area;        ///< SH of projected area, for ShArea/ShAreaPower nodes
+    std::vector<OctreeNode> nodes;  ///< nodes[0] is the root
+    std::vector<Color> power;       ///< per node: sum of area x radiance
+    std::vector<Sh9> sh_area;       ///< SH of projected area, for ShArea/ShAreaPower nodes
     std::vector<std::array<Sh9, 3>> sh_power;  ///< SH of power per channel, for ShAreaPower
 
     const OctreeStats& stats() const { return stats_; }
     const OctreeOptions& options() const { return options_; }
     bool empty() const { return nodes.empty(); }
 
-private:
+  private:
     OctreeOptions options_;
     OctreeStats stats_;
     bool include_emission_ = false;

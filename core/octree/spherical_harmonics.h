@@ -26,8 +26,8 @@ inline Sh9 sh_basis(const Vec3& d) {
 /// zonal factors pi, 2pi/3, pi/4 per band (Ramamoorthi and Hanrahan 2001).
 inline Sh9 sh_clamped_cosine(const Vec3& n, float weight) {
     Sh9 y = sh_basis(n);
-    const float band[9] = {kPi, 2 * kPi / 3, 2 * kPi / 3, 2 * kPi / 3, kPi / 4,
-                           kPi / 4, kPi / 4, kPi / 4, kPi / 4};
+    const float band[9] = {kPi,     2 * kPi / 3, 2 * kPi / 3, 2 * kPi / 3, kPi / 4,
+                           kPi / 4, kPi / 4,     kPi / 4,     kPi / 4};
     for (int i = 0; i < 9; ++i) y[i] *= band[i] * weight;
     return y;
 }

@@ -14,11 +14,11 @@ namespace pbgi {
 /// radiance split into emission and reflected (albedo/pi x irradiance) parts.
 struct PointCloud {
     std::vector<Vec3> positions;
-    std::vector<Vec3> normals;     ///< unit, the lit side
-    std::vector<float> areas;      ///< disk area; radius = sqrt(area / pi)
-    std::vector<Color> albedo;     ///< diffuse reflectance, texture-sampled
-    std::vector<Color> emission;   ///< emitted radiance (0 for non-emitters)
-    std::vector<Color> reflected;  ///< albedo/pi x irradiance (direct, then bounces)
+    std::vector<Vec3> normals;       ///< unit, the lit side
+    std::vector<float> areas;        ///< disk area; radius = sqrt(area / pi)
+    std::vector<Color> albedo;       ///< diffuse reflectance, texture-sampled
+    std::vector<Color> emission;     ///< emitted radiance (0 for non-emitters)
+    std::vector<Color> reflected;    ///< albedo/pi x irradiance (direct, then bounces)
     std::vector<uint32_t> triangle;  ///< source triangle, for debugging and re-lighting
     /// The surfel's exact footprint, its sub-triangle: vertices = position + (-(e1 + e2),
     /// 2 e1 - e2, 2 e2 - e1) / 3. Near-field gathers rasterise it, since disks do not tile.
@@ -46,8 +46,8 @@ struct PlacementOptions {
 double resolve_spacing(const Scene& scene, const PlacementOptions& options);
 
 /// Places surfels on every triangle: a triangle of area A gets n = k^2 surfels, k = max(1,
-/// round(sqrt(A) / spacing)), one at the centroid of each of its k^2 congruent sub-triangles, so the
-/// placement is deterministic, stratified and the surfels share the area exactly (and their
+/// round(sqrt(A) / spacing)), one at the centroid of each of its k^2 congruent sub-triangles, so
+/// the placement is deterministic, stratified and the surfels share the area exactly (and their
 /// footprints tile the surface). Double-sided
 /// materials get a second surfel per site facing the other way. Geometry and albedo only.
 PointCloud place_surfels(const Scene& scene, const PlacementOptions& options);

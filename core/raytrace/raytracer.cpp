@@ -36,9 +36,9 @@ RayTracer::RayTracer(const Scene& scene) : scene_(scene), impl_(std::make_unique
     if (!scene.triangles.empty()) {
         RTCGeometry geom = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
         // Copy into Embree-owned buffers: Embree reads 16 bytes past the last vertex.
-        auto* verts = static_cast<float*>(rtcSetNewGeometryBuffer(
-            geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float),
-            scene.positions.size()));
+        auto* verts = static_cast<float*>(
+            rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                    3 * sizeof(float), scene.positions.size()));
         for (size_t i = 0; i < scene.positions.size(); ++i) {
             verts[3 * i + 0] = scene.positions[i].x;
             verts[3 * i + 1] = scene.positions[i].y;
@@ -101,7 +101,8 @@ bool RayTracer::intersect(const Ray& ray, SurfaceHit& hit) const {
     hit.triangle = tri;
     hit.t = rh.ray.tfar;
     // Interpolate on the triangle rather than o + t d: exact plane, no drift far from the origin.
-    hit.position = w * scene_.positions[t.x] + u * scene_.positions[t.y] + v * scene_.positions[t.z];
+    hit.position =
+        w * scene_.positions[t.x] + u * scene_.positions[t.y] + v * scene_.positions[t.z];
     Vec3 ng = glm::normalize(scene_.triangle_cross(tri));
     hit.front_face = glm::dot(ng, ray.direction) < 0.0f;
     if (!hit.front_face) ng = -ng;

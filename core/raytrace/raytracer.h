@@ -21,15 +21,15 @@ struct SurfaceHit {
     uint32_t triangle = 0;
     float t = 0.0f;
     Vec3 position;
-    Vec3 geometric_normal;  ///< unit, faces the incoming ray
-    Vec3 shading_normal;    ///< unit, interpolated, on the same side as geometric_normal
-    bool front_face = true; ///< the ray hit the triangle's front (counter-clockwise) side
+    Vec3 geometric_normal;   ///< unit, faces the incoming ray
+    Vec3 shading_normal;     ///< unit, interpolated, on the same side as geometric_normal
+    bool front_face = true;  ///< the ray hit the triangle's front (counter-clockwise) side
     Vec2 uv;
 };
 
 /// Embree scene wrapper. Thread-safe for queries after construction.
 class RayTracer {
-public:
+  public:
     explicit RayTracer(const Scene& scene);
     ~RayTracer();
     RayTracer(const RayTracer&) = delete;
@@ -47,7 +47,7 @@ public:
 
     const Scene& scene() const { return scene_; }
 
-private:
+  private:
     const Scene& scene_;
     float scene_scale_;
     struct Impl;

@@ -53,8 +53,8 @@ std::shared_ptr<const BakedCloud> bake_point_cloud(const PreparedScene& prepared
     Timer t;
     PlacementOptions placement;
     placement.spacing = settings.surfel_spacing;
-    placement.target_count = settings.surfel_count > 0 ? settings.surfel_count
-                                                       : RenderSettings::kDefaultSurfels;
+    placement.target_count =
+        settings.surfel_count > 0 ? settings.surfel_count : RenderSettings::kDefaultSurfels;
     baked->cloud = place_surfels(scene, placement);
     PointCloud& cloud = baked->cloud;
     stats.timings_ms["surfel_placement"] = t.ms();
@@ -109,7 +109,8 @@ std::shared_ptr<const BakedCloud> bake_point_cloud(const PreparedScene& prepared
     for (int b = 1; b < settings.bounces; ++b) {
         t = Timer();
         gather_onto_surfels(*baked, gopt, gathered, gstats, progress);
-        for (size_t i = 0; i < cloud.size(); ++i) cloud.reflected[i] = direct_reflected[i] + gathered[i];
+        for (size_t i = 0; i < cloud.size(); ++i)
+            cloud.reflected[i] = direct_reflected[i] + gathered[i];
         baked->octree.update_radiance(cloud, false);
         stats.timings_ms["bounce_" + std::to_string(b)] = t.ms();
     }

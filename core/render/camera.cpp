@@ -48,7 +48,8 @@ Camera default_camera(const Bounds3& bounds) {
 Camera select_camera(const Scene& scene, int index) {
     if (index < 0) return scene.cameras.empty() ? default_camera(scene.bounds) : scene.cameras[0];
     if (size_t(index) >= scene.cameras.size())
-        throw InvalidSettings("camera", "camera " + std::to_string(index) + " out of range: the scene has " +
+        throw InvalidSettings("camera", "camera " + std::to_string(index) +
+                                            " out of range: the scene has " +
                                             std::to_string(scene.cameras.size()) + " cameras");
     return scene.cameras[size_t(index)];
 }

@@ -8,12 +8,12 @@ namespace pbgi {
 /// Generates primary rays for an image of width x height. The image's aspect always wins over
 /// the file's aspectRatio, so a camera never distorts.
 class CameraRays {
-public:
+  public:
     CameraRays(const Camera& camera, int width, int height);
     /// Ray through film position (x, y) in pixels, (0, 0) at the top-left corner.
     Ray generate(float x, float y) const;
 
-private:
+  private:
     Camera cam_;
     Vec3 right_;
     int width_, height_;

@@ -12,7 +12,7 @@ namespace pbgi {
 /// Scene + Embree BVH + emitter table. Immutable after construction; share it through
 /// shared_ptr across threads.
 class PreparedScene {
-public:
+  public:
     explicit PreparedScene(Scene scene);
     PreparedScene(const PreparedScene&) = delete;
     PreparedScene& operator=(const PreparedScene&) = delete;
@@ -22,7 +22,7 @@ public:
     const DirectLighting& lights() const { return *lights_; }
     double build_ms() const { return build_ms_; }
 
-private:
+  private:
     Scene scene_;
     std::unique_ptr<RayTracer> tracer_;
     std::unique_ptr<DirectLighting> lights_;

@@ -121,8 +121,8 @@ RenderResult render(const PreparedScene& prepared, const RenderJob& job,
                         Color e_direct = lights.irradiance(hit.position, n, direct, stream);
                         Color e_indirect(0.0f);
                         if (gatherer)
-                            e_indirect = gatherer->irradiance(hit.position, n,
-                                                              &tile_stats[size_t(tile)]);
+                            e_indirect =
+                                gatherer->irradiance(hit.position, n, &tile_stats[size_t(tile)]);
                         Color l_direct = m.albedo * kInvPi * e_direct;
                         Color l_indirect = m.albedo * kInvPi * e_indirect;
                         sum.beauty += emitted + l_direct + l_indirect;

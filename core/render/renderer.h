@@ -31,7 +31,8 @@ struct RenderResult {
 /// bake_point_cloud with the same bake_key), else bakes first. Throws Canceled, LimitExceeded,
 /// InvalidSettings.
 RenderResult render(const PreparedScene& scene, const RenderJob& job,
-                    std::shared_ptr<const BakedCloud> baked = nullptr, Progress* progress = nullptr);
+                    std::shared_ptr<const BakedCloud> baked = nullptr,
+                    Progress* progress = nullptr);
 
 /// Checks the job's size against its limits before any work; throws LimitExceeded.
 void check_job_limits(const RenderJob& job);

@@ -54,9 +54,12 @@ const std::map<std::string, Setter>& setters() {
     static const std::map<std::string, Setter> table = {
         {"method",
          [](RenderSettings& s, const std::string& k, const std::string& v) {
-             if (v == "pbgi") s.method = RenderMethod::Pbgi;
-             else if (v == "pathtrace") s.method = RenderMethod::PathTrace;
-             else throw InvalidSettings(k, "'" + v + "' is not pbgi or pathtrace");
+             if (v == "pbgi")
+                 s.method = RenderMethod::Pbgi;
+             else if (v == "pathtrace")
+                 s.method = RenderMethod::PathTrace;
+             else
+                 throw InvalidSettings(k, "'" + v + "' is not pbgi or pathtrace");
          }},
         {"spp", [](RenderSettings& s, const std::string& k,
                    const std::string& v) { s.spp = int(parse_integer(k, v, 1, 65536)); }},
@@ -66,8 +69,10 @@ const std::map<std::string, Setter>& setters() {
          }},
         {"bounces", [](RenderSettings& s, const std::string& k,
                        const std::string& v) { s.bounces = int(parse_integer(k, v, 0, 100)); }},
-        {"seed", [](RenderSettings& s, const std::string& k,
-                    const std::string& v) { s.seed = uint32_t(parse_integer(k, v, 0, 4294967295)); }},
+        {"seed",
+         [](RenderSettings& s, const std::string& k, const std::string& v) {
+             s.seed = uint32_t(parse_integer(k, v, 0, 4294967295));
+         }},
         {"surfel_spacing",
          [](RenderSettings& s, const std::string& k, const std::string& v) {
              s.surfel_spacing = parse_number(k, v, 0.0, 1e30);
@@ -80,8 +85,10 @@ const std::map<std::string, Setter>& setters() {
                          const std::string& v) { s.leaf_size = int(parse_integer(k, v, 1, 256)); }},
         {"cluster_sh", [](RenderSettings& s, const std::string& k,
                           const std::string& v) { s.cluster_sh = parse_bool(k, v); }},
-        {"sh_tolerance", [](RenderSettings& s, const std::string& k,
-                            const std::string& v) { s.sh_tolerance = parse_number(k, v, 0.0, 10.0); }},
+        {"sh_tolerance",
+         [](RenderSettings& s, const std::string& k, const std::string& v) {
+             s.sh_tolerance = parse_number(k, v, 0.0, 10.0);
+         }},
         {"max_solid_angle",
          [](RenderSettings& s, const std::string& k, const std::string& v) {
              s.max_solid_angle = parse_number(k, v, 1e-6, 4.0 * M_PI);
@@ -92,16 +99,19 @@ const std::map<std::string, Setter>& setters() {
          }},
         {"area_lights",
          [](RenderSettings& s, const std::string& k, const std::string& v) {
-             if (v == "sampled") s.area_lights = AreaLightMode::Sampled;
-             else if (v == "surfels") s.area_lights = AreaLightMode::Surfels;
-             else throw InvalidSettings(k, "'" + v + "' is not sampled or surfels");
+             if (v == "sampled")
+                 s.area_lights = AreaLightMode::Sampled;
+             else if (v == "surfels")
+                 s.area_lights = AreaLightMode::Surfels;
+             else
+                 throw InvalidSettings(k, "'" + v + "' is not sampled or surfels");
          }},
         {"half_float", [](RenderSettings& s, const std::string& k,
                           const std::string& v) { s.half_float = parse_bool(k, v); }},
         {"aovs", [](RenderSettings& s, const std::string& k,
                     const std::string& v) { s.aovs = parse_bool(k, v); }},
-        {"preset", [](RenderSettings& s, const std::string&,
-                      const std::string& v) { apply_preset(s, v); }},
+        {"preset",
+         [](RenderSettings& s, const std::string&, const std::string& v) { apply_preset(s, v); }},
     };
     return table;
 }
@@ -163,9 +173,9 @@ std::string bake_key(const RenderSettings& s) {
     std::ostringstream o;
     o.precision(17);
     o << "spacing=" << s.surfel_spacing << ";count=" << s.surfel_count
-      << ";direct_samples=" << s.direct_samples << ";leaf=" << s.leaf_size
-      << ";sh=" << s.cluster_sh << ";sh_tol=" << s.sh_tolerance
-      << ";area=" << int(s.area_lights) << ";bounces=" << s.bounces << ";seed=" << s.seed;
+      << ";direct_samples=" << s.direct_samples << ";leaf=" << s.leaf_size << ";sh=" << s.cluster_sh
+      << ";sh_tol=" << s.sh_tolerance << ";area=" << int(s.area_lights) << ";bounces=" << s.bounces
+      << ";seed=" << s.seed;
     // The multi-bounce cloud depends on the gather settings used for its bounces.
     if (s.bounces > 1) o << ";msa=" << s.max_solid_angle << ";res=" << s.microbuffer_res;
     return o.str();

@@ -14,10 +14,10 @@ enum class AreaLightMode { Sampled, Surfels };
 /// Render settings. Step I (bake) depends only on the fields bake_key() lists.
 struct RenderSettings {
     RenderMethod method = RenderMethod::Pbgi;
-    int spp = 1;                 ///< camera samples per pixel (stratified, box filter)
-    int direct_samples = 16;     ///< shadow rays per emissive triangle per shading point
-    int bounces = 1;             ///< indirect bounces; 0 = direct only
-    uint32_t seed = 0;           ///< sample pattern; renders are deterministic for a seed
+    int spp = 1;              ///< camera samples per pixel (stratified, box filter)
+    int direct_samples = 16;  ///< shadow rays per emissive triangle per shading point
+    int bounces = 1;          ///< indirect bounces; 0 = direct only
+    uint32_t seed = 0;        ///< sample pattern; renders are deterministic for a seed
 
     // Step I: the point cloud.
     double surfel_spacing = 0.0;  ///< world units; 0 = derived from surfel_count

@@ -12,10 +12,10 @@ namespace pbgi {
 
 /// Limits applied while loading, so a hostile file cannot make us allocate without bound.
 struct LoadLimits {
-    uint64_t max_file_bytes = 1ull << 30;     ///< whole file / buffer
-    uint64_t max_triangles = 50'000'000;      ///< after flattening instances
+    uint64_t max_file_bytes = 1ull << 30;       ///< whole file / buffer
+    uint64_t max_triangles = 50'000'000;        ///< after flattening instances
     uint64_t max_texture_pixels = 64ull << 20;  ///< per texture (width x height)
-    int max_node_depth = 256;                 ///< node hierarchy depth
+    int max_node_depth = 256;                   ///< node hierarchy depth
 };
 
 /// Loads a .gltf or .glb file. External URIs resolve only inside the file's folder (no absolute

@@ -12,9 +12,7 @@ Vec3 Scene::triangle_cross(uint32_t tri) const {
     return glm::cross(positions[t.y] - positions[t.x], positions[t.z] - positions[t.x]);
 }
 
-float Scene::triangle_area(uint32_t tri) const {
-    return 0.5f * glm::length(triangle_cross(tri));
-}
+float Scene::triangle_area(uint32_t tri) const { return 0.5f * glm::length(triangle_cross(tri)); }
 
 std::vector<uint32_t> Scene::emissive_triangle_indices() const {
     std::vector<uint32_t> out;
@@ -110,7 +108,8 @@ SurfaceSample evaluate_material(const Scene& scene, uint32_t tri, Vec2 uv) {
     const Material& m = scene.materials[scene.triangle_material[tri]];
     SurfaceSample s;
     s.albedo = m.base_color;
-    if (m.base_color_texture >= 0) s.albedo *= Vec3(scene.textures[m.base_color_texture].sample(uv));
+    if (m.base_color_texture >= 0)
+        s.albedo *= Vec3(scene.textures[m.base_color_texture].sample(uv));
     s.emission = m.emissive;
     if (m.emissive_texture >= 0 && m.emits())
         s.emission *= Vec3(scene.textures[m.emissive_texture].sample(uv));

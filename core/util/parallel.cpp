@@ -12,15 +12,12 @@ namespace {
 thread_local int g_thread_limit = 0;  // 0 = all cores
 }
 
-int max_threads() {
-    return g_thread_limit > 0 ? g_thread_limit : tbb::info::default_concurrency();
-}
+int max_threads() { return g_thread_limit > 0 ? g_thread_limit : tbb::info::default_concurrency(); }
 
 ThreadLimit::ThreadLimit(int threads) : previous_(g_thread_limit) { g_thread_limit = threads; }
 ThreadLimit::~ThreadLimit() { g_thread_limit = previous_; }
 
-void parallel_for(int64_t count, int64_t grain,
-                  const std::function<void(int64_t, int64_t)>& body) {
+void parallel_for(int64_t count, int64_t grain, const std::function<void(int64_t, int64_t)>& body) {
     if (count <= 0) return;
     grain = std::max<int64_t>(1, grain);
     int threads = max_threads();
@@ -31,9 +28,10 @@ void parallel_for(int64_t count, int64_t grain,
     // An arena per call keeps one render's thread limit from leaking into another's.
     tbb::task_arena arena(threads);
     arena.execute([&] {
-        tbb::parallel_for(tbb::blocked_range<int64_t>(0, count, grain),
-                          [&](const tbb::blocked_range<int64_t>& r) { body(r.begin(), r.end()); },
-                          tbb::simple_partitioner());
+        tbb::parallel_for(
+            tbb::blocked_range<int64_t>(0, count, grain),
+            [&](const tbb::blocked_range<int64_t>& r) { body(r.begin(), r.end()); },
+            tbb::simple_partitioner());
     });
 }
 

@@ -14,13 +14,13 @@ void parallel_for(int64_t count, int64_t grain,
 /// Limits parallel_for to `threads` worker threads (0 = all cores) for the calling thread's
 /// scope; restores the previous limit on destruction.
 class ThreadLimit {
-public:
+  public:
     explicit ThreadLimit(int threads);
     ~ThreadLimit();
     ThreadLimit(const ThreadLimit&) = delete;
     ThreadLimit& operator=(const ThreadLimit&) = delete;
 
-private:
+  private:
     int previous_;
 };
 

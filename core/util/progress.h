@@ -10,7 +10,7 @@ namespace pbgi {
 
 /// Progress sink and cancel token for one render. Thread-safe.
 class Progress {
-public:
+  public:
     virtual ~Progress() = default;
     /// Called when a phase starts ("loading", "baking", "gathering", "encoding").
     virtual void phase(const std::string& name) { (void)name; }
@@ -24,7 +24,7 @@ public:
         if (canceled()) throw Canceled();
     }
 
-private:
+  private:
     std::atomic<bool> canceled_{false};
 };
 

@@ -46,8 +46,8 @@ Scene parallel_squares(float s, float d, float rho, float le, bool plate) {
     emit.metallic = 0.0f;
     uint32_t mr = sc.add_material(recv), me = sc.add_material(emit);
     float h = 0.5f * s;
-    sc.add_quad({-h, -h, 0}, {h, -h, 0}, {h, h, 0}, {-h, h, 0}, mr);   // faces +z
-    sc.add_quad({-h, -h, d}, {-h, h, d}, {h, h, d}, {h, -h, d}, me);   // faces -z
+    sc.add_quad({-h, -h, 0}, {h, -h, 0}, {h, h, 0}, {-h, h, 0}, mr);  // faces +z
+    sc.add_quad({-h, -h, d}, {-h, h, d}, {h, h, d}, {h, -h, d}, me);  // faces -z
     if (plate) {
         Material pm;
         pm.base_color = Color(0.5f);
