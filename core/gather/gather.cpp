@@ -132,7 +132,7 @@ Color Gatherer::irradiance(const Vec3& p, const Vec3& n, GatherStats* stats) {
             const Vec3 e1 = frame.to_local(cloud_.edge1[i]), e2 = frame.to_local(cloud_.edge2[i]);
             buffer_.splat_triangle(c - (e1 + e2) / 3.0f, c + (2.0f * e1 - e2) / 3.0f,
                                    c + (2.0f * e2 - e1) / 3.0f, s.radiance);
-            ++local.disks_rasterized;
+            ++local.near_field_exact;
         } else {
             SplatDepth where;
             where.point = s.dir * s.distance;

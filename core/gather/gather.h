@@ -22,13 +22,13 @@ struct GatherStats {
     int64_t nodes_visited = 0;
     int64_t clusters_splatted = 0;
     int64_t surfels_splatted = 0;
-    int64_t disks_rasterized = 0;
+    int64_t near_field_exact = 0;
     void add(const GatherStats& o) {
         gathers += o.gathers;
         nodes_visited += o.nodes_visited;
         clusters_splatted += o.clusters_splatted;
         surfels_splatted += o.surfels_splatted;
-        disks_rasterized += o.disks_rasterized;
+        near_field_exact += o.near_field_exact;
     }
 };
 

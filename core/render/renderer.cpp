@@ -159,8 +159,8 @@ RenderResult render(const PreparedScene& prepared, const RenderJob& job,
             double(gs.clusters_splatted) / double(gs.gathers);
         result.stats.counts["mean_surfels_splatted"] =
             double(gs.surfels_splatted) / double(gs.gathers);
-        result.stats.counts["mean_disks_rasterized"] =
-            double(gs.disks_rasterized) / double(gs.gathers);
+        result.stats.counts["mean_near_field_exact"] =
+            double(gs.near_field_exact) / double(gs.gathers);
     }
     result.stats.timings_ms["total"] = total.ms();
     return result;
