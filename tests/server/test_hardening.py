@@ -8,7 +8,6 @@ Each is one CTest test (`server.hardening_NAME`); run one by hand with
 Everything is bounded: tiny renders, short timeouts, only 127.0.0.1."""
 import base64
 import concurrent.futures
-import http.client
 import json
 import os
 import random
@@ -35,38 +34,68 @@ def test(fn):
 
 
 # --------------------------------------------------------------------------------------------
-# A keep-alive HTTP client (curl per request is too slow for ~2000 malformed inputs).
+# A keep-alive HTTP/1.1 client on a raw socket. curl per request is too slow for ~3000 inputs,
+# and http.client stalls ~40 ms per request: pbgid writes headers and body separately (Nagle) and
+# the kernel delays our ACK, so we ask for quick ACKs before each read.
 class Conn:
     def __init__(self, port, timeout=15):
-        self.port, self.timeout, self.c = port, timeout, None
+        self.port, self.timeout, self.s, self.buf = port, timeout, None, b""
+
+    def _connect(self):
+        self.s = socket.create_connection(("127.0.0.1", self.port), timeout=self.timeout)
+        self.s.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        self.buf = b""
+
+    def _recv(self):
+        if hasattr(socket, "TCP_QUICKACK"):
+            self.s.setsockopt(socket.IPPROTO_TCP, socket.TCP_QUICKACK, 1)
+        c = self.s.recv(1 << 16)
+        if not c:
+            raise ConnectionError("server closed the connection")
+        self.buf += c
+
+    def _read_response(self, method):
+        while b"\r\n\r\n" not in self.buf:
+            self._recv()
+        head, _, self.buf = self.buf.partition(b"\r\n\r\n")
+        lines = head.decode("latin-1").split("\r\n")
+        status = int(lines[0].split()[1])
+        h = {}
+        for line in lines[1:]:
+            k, _, v = line.partition(":")
+            h[k.strip().lower()] = v.strip()
+        n = 0 if method == "HEAD" else int(h.get("content-length", 0))
+        while len(self.buf) < n:
+            self._recv()
+        body, self.buf = self.buf[:n], self.buf[n:]
+        if h.get("connection", "").lower() == "close":
+            self.close()
+        return status, h, body
 
     def request(self, method, path, body=None, headers=None):
         """Returns (status, lowercased headers, body); reconnects once if the server closed."""
-        hdrs = dict(headers or {})
+        hdrs = {"Host": "127.0.0.1:%d" % self.port}
+        hdrs.update(headers or {})
         if body is not None:
-            hdrs.setdefault("Content-Length", str(len(body)))
+            hdrs["Content-Length"] = str(len(body))
+        data = ("%s %s HTTP/1.1\r\n" % (method, path) +
+                "".join("%s: %s\r\n" % kv for kv in hdrs.items()) + "\r\n").encode()
+        data += body or b""
         for attempt in (0, 1):
-            if self.c is None:
-                self.c = http.client.HTTPConnection("127.0.0.1", self.port, timeout=self.timeout)
-                self.c.connect()  # no Nagle: headers and body go in two writes
-                self.c.sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
             try:
-                self.c.request(method, path, body=body, headers=hdrs)
-                r = self.c.getresponse()
-                data = r.read()
-                h = {k.lower(): v for k, v in r.getheaders()}
-                if h.get("connection", "").lower() == "close":
-                    self.close()
-                return r.status, h, data
-            except (http.client.HTTPException, ConnectionError, BrokenPipeError) as e:
+                if self.s is None:
+                    self._connect()
+                self.s.sendall(data)
+                return self._read_response(method)
+            except (OSError, ValueError, IndexError) as e:
                 self.close()
                 if attempt:
                     raise TestFailure("%s %s: %r" % (method, path, e))
 
     def close(self):
-        if self.c:
-            self.c.close()
-        self.c = None
+        if self.s:
+            self.s.close()
+        self.s = None
 
 
 def proc_usage(pid):
@@ -231,7 +260,8 @@ def malformed_inputs():
         ("accessor type MAT9", set_(["accessors", 0, "type"], "MAT9"), acc),
         ("POSITION accessor 999", set_(["meshes", 0, "primitives", 0, "attributes", "POSITION"],
                                        999), acc),
-        ("indices accessor -2", set_(["meshes", 0, "primitives", 0, "indices"], -2), acc),
+        ("indices accessor -2", set_(["meshes", 0, "primitives", 0, "indices"], -2),
+         acc + ["indices"]),
         ("bufferView past its buffer", set_(["bufferViews", 0, "byteLength"], 1 << 20), bv),
         ("bufferView byteOffset past its buffer", set_(["bufferViews", 1, "byteOffset"], 1 << 30),
          bv),
@@ -239,7 +269,7 @@ def malformed_inputs():
          set_(["bufferViews", 1], {"buffer": 0, "byteOffset": 2 ** 64 - 16, "byteLength": 32}), bv),
         ("bufferView buffer 7", set_(["bufferViews", 0, "buffer"], 7), bv),
         ("buffer byteLength past the BIN chunk", set_(["buffers", 0, "byteLength"], 1 << 20),
-         bv + ["bin", "length"]),
+         bv + ["bin", "length", "uri"]),
         ("stride 252 overruns", set_(["bufferViews", 0, "byteStride"], 252), acc + ["stride"]),
         ("stride 2^31", set_(["bufferViews", 0, "byteStride"], 2 ** 31), acc + ["stride"]),
         ("stride 2 (below the element)", set_(["bufferViews", 0, "byteStride"], 2),
@@ -345,11 +375,12 @@ def test_malformed(make, source):
     check(not failures, "%d malformed inputs not refused with a 4xx:\n  " % len(failures) +
           "\n  ".join(failures))
     named = tried
-    lenient = []
+    lenient, accepted = [], 0
     for name, body in lenient_inputs():
         s, h, b = upload(body, GLB)
         check(s < 500, "%s: answered %d %r" % (name, s, b[:300]))
         lenient.append("%s -> %d" % (name, s))
+        accepted += s in (200, 201)
         alive(conn, name)
         tried += 1
         named += 1
@@ -366,7 +397,8 @@ def test_malformed(make, source):
     time.sleep(0.3)
     check_near_baseline(d, base, "after %d malformed uploads" % tried)
     s, _, b = Conn(d.port).request("GET", "/v1/scenes")
-    check(s == 200 and len(json.loads(b)["scenes"]) == 2, "a malformed scene was stored: %r" % b)
+    stored = len(json.loads(b)["scenes"]) if s == 200 else -1
+    check(stored == 2 + accepted, "a malformed scene was stored: %d scenes" % stored)
     log("MALFORMED INPUTS TRIED: %d (%d hand-made, %d truncations) in %.1f s, every one a 4xx "
         "JSON error" % (tried, named, tried - named, took))
 
