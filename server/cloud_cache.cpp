@@ -46,6 +46,12 @@ std::shared_ptr<const BakedCloud> CloudCache::load_from_disk(const std::string& 
         return nullptr;
     }
     try {
+        // Issue 7: an oversized file must not be read into memory whole (a sparse 1 TiB file was
+        // std::bad_alloc and never set aside; one near the RAM size would be read in full). No
+        // file over --cache-disk-bytes survives trim_disk(), so a bigger one is corrupt.
+        const uintmax_t size = fs::file_size(path, ec);
+        if (!ec && size > max_disk_bytes_)
+            throw CorruptCloudFile(std::to_string(size) + " bytes, over --cache-disk-bytes");
         std::vector<uint8_t> bytes = read_file(path);
         auto cloud = decode_cloud(bytes.data(), bytes.size(), key);
         ::utimensat(AT_FDCWD, path.c_str(), nullptr, 0);  // disk LRU by mtime

@@ -244,6 +244,7 @@ void HttpApi::routes() {
     // Debian's compiled cpp-httplib ignores CPPHTTPLIB_THREAD_POOL_COUNT: size the pool here.
     svr.new_task_queue = [pool] { return new httplib::ThreadPool(size_t(pool)); };
     svr.set_payload_max_length(size_t(std::max(config_.max_upload_bytes, config_.max_json_bytes)));
+    svr.set_tcp_nodelay(true);  // small JSON answers must not wait for the client's delayed ACK
     svr.set_read_timeout(10);
     svr.set_write_timeout(30);
     svr.set_keep_alive_timeout(5);

@@ -32,6 +32,11 @@ Ray CameraRays::generate(float x, float y) const {
     return r;
 }
 
+float CameraRays::footprint(float distance) const {
+    if (cam_.orthographic) return 2.0f * cam_.ymag / float(height_);
+    return 2.0f * tan_half_y_ * distance / float(height_);
+}
+
 Camera default_camera(const Bounds3& bounds) {
     Camera c;
     c.name = "default";

@@ -12,6 +12,8 @@ class CameraRays {
     CameraRays(const Camera& camera, int width, int height);
     /// Ray through film position (x, y) in pixels, (0, 0) at the top-left corner.
     Ray generate(float x, float y) const;
+    /// World-space width of one pixel at `distance` along a ray.
+    float footprint(float distance) const;
 
   private:
     Camera cam_;

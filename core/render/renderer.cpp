@@ -6,6 +6,7 @@
 #include "gather/gather.h"
 #include "render/camera.h"
 #include "render/path_tracer.h"
+#include "render/screen_irradiance.h"
 #include "util/error.h"
 #include "util/parallel.h"
 #include "util/timer.h"
@@ -13,7 +14,7 @@
 namespace pbgi {
 namespace {
 
-constexpr int kTile = 16;
+constexpr int kTile = 32;
 
 // What one camera sample found.
 struct SampleValue {
@@ -96,14 +97,21 @@ RenderResult render(const PreparedScene& prepared, const RenderJob& job,
     const int tiles_y = (job.height + kTile - 1) / kTile;
     const int64_t tiles = int64_t(tiles_x) * tiles_y;
     std::vector<GatherStats> tile_stats(static_cast<size_t>(tiles));
+    std::vector<int64_t> tile_direct_gathers(static_cast<size_t>(tiles), 0);
     std::atomic<int64_t> done{0};
     Timer t;
     parallel_for(tiles, 1, [&](int64_t tb, int64_t te) {
         std::unique_ptr<Gatherer> gatherer;
         if (gather) gatherer = std::make_unique<Gatherer>(baked->octree, baked->cloud, gopt);
+        ScreenIrradiance cache(settings.gather_spacing);
+        const bool cached = gather && settings.gather_spacing > 1;
         for (int64_t tile = tb; tile < te; ++tile) {
             check_canceled(progress);
             const int x0 = int(tile % tiles_x) * kTile, y0 = int(tile / tiles_x) * kTile;
+            if (cached)
+                cache.build(x0, y0, std::min(x0 + kTile, job.width),
+                            std::min(y0 + kTile, job.height), job.width, job.height, camera, tracer,
+                            *gatherer, &tile_stats[size_t(tile)]);
             for (int y = y0; y < std::min(y0 + kTile, job.height); ++y) {
                 for (int x = x0; x < std::min(x0 + kTile, job.width); ++x) {
                     const uint32_t pixel_id = uint32_t(y) * uint32_t(job.width) + uint32_t(x);
@@ -120,9 +128,13 @@ RenderResult render(const PreparedScene& prepared, const RenderJob& job,
                         Color emitted = (hit.front_face || m.double_sided) ? m.emission : Color(0);
                         Color e_direct = lights.irradiance(hit.position, n, direct, stream);
                         Color e_indirect(0.0f);
-                        if (gatherer)
+                        const Vec2 film(float(x) + off.x, float(y) + off.y);
+                        if (gatherer && !(cached && cache.lookup(film, hit.position, n, hit.t,
+                                                                 camera, e_indirect))) {
                             e_indirect =
                                 gatherer->irradiance(hit.position, n, &tile_stats[size_t(tile)]);
+                            ++tile_direct_gathers[size_t(tile)];
+                        }
                         Color l_direct = m.albedo * kInvPi * e_direct;
                         Color l_indirect = m.albedo * kInvPi * e_indirect;
                         sum.beauty += emitted + l_direct + l_indirect;
@@ -154,6 +166,9 @@ RenderResult render(const PreparedScene& prepared, const RenderJob& job,
     for (const GatherStats& s : tile_stats) gs.add(s);
     if (gs.gathers > 0) {
         result.stats.counts["camera_gathers"] = double(gs.gathers);
+        int64_t own = 0;
+        for (int64_t g : tile_direct_gathers) own += g;
+        result.stats.counts["samples_gathered_directly"] = double(own);
         result.stats.counts["mean_nodes_visited"] = double(gs.nodes_visited) / double(gs.gathers);
         result.stats.counts["mean_clusters_splatted"] =
             double(gs.clusters_splatted) / double(gs.gathers);

@@ -106,6 +106,10 @@ const std::map<std::string, Setter>& setters() {
              else
                  throw InvalidSettings(k, "'" + v + "' is not sampled or surfels");
          }},
+        {"gather_spacing",
+         [](RenderSettings& s, const std::string& k, const std::string& v) {
+             s.gather_spacing = int(parse_integer(k, v, 1, 16));
+         }},
         {"half_float", [](RenderSettings& s, const std::string& k,
                           const std::string& v) { s.half_float = parse_bool(k, v); }},
         {"aovs", [](RenderSettings& s, const std::string& k,
@@ -185,7 +189,7 @@ std::string describe(const RenderSettings& s) {
     std::ostringstream o;
     o << "method=" << (s.method == RenderMethod::Pbgi ? "pbgi" : "pathtrace") << " spp=" << s.spp
       << " bounces=" << s.bounces << " " << bake_key(s) << " max_solid_angle=" << s.max_solid_angle
-      << " microbuffer_res=" << s.microbuffer_res;
+      << " microbuffer_res=" << s.microbuffer_res << " gather_spacing=" << s.gather_spacing;
     return o.str();
 }
 

@@ -30,6 +30,7 @@ struct RenderSettings {
     double max_solid_angle = 0.03;  ///< cut: clusters below this solid angle (sr) are splatted
     int microbuffer_res = 8;        ///< pixels per cube-face side
     AreaLightMode area_lights = AreaLightMode::Sampled;
+    int gather_spacing = 2;  ///< camera gathers at every Nth pixel, interpolated (1 = every sample)
 
     // Output.
     bool half_float = false;  ///< EXR as 16-bit half

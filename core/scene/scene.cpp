@@ -6,6 +6,9 @@
 #include "util/error.h"
 
 namespace pbgi {
+namespace {
+constexpr float kMaxEmission = 1e30f;
+}  // namespace
 
 Vec3 Scene::triangle_cross(uint32_t tri) const {
     const glm::uvec3& t = triangles[tri];
@@ -41,6 +44,10 @@ void Scene::finalize() {
             throw InvalidScene("materials[" + std::to_string(m) + "]", "NaN or Inf factor");
         if (mat.emissive.x < 0 || mat.emissive.y < 0 || mat.emissive.z < 0)
             throw InvalidScene("materials[" + std::to_string(m) + "]", "negative emission");
+        // Radiance x area x bounce sums must stay finite in float.
+        if (max_component(mat.emissive) > kMaxEmission)
+            throw InvalidScene("materials[" + std::to_string(m) + "]",
+                               "emission above 1e30 W/(m^2 sr) would overflow the renderer's sums");
     }
     std::vector<glm::uvec3> kept;
     std::vector<uint32_t> kept_material;

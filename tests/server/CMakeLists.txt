@@ -13,3 +13,16 @@ foreach(name ${PBGID_TESTS})
                      --client $<TARGET_FILE:pbgi> ${name})
     set_tests_properties(server.${name} PROPERTIES TIMEOUT 300 LABELS server)
 endforeach()
+
+# Issue 7's hardening tests (tests/server/test_hardening.py): each injects one kind of fault
+# (malformed GLB/glTF, extreme geometry and emission, overload, kill -9, dropped downloads, bad
+# cache files) and checks /livez, that nothing accepted was lost, and fds/RSS near baseline.
+# The long runs are bench/crash_loop.sh and bench/overload.sh.
+set(PBGID_HARDENING_TESTS malformed geometry overload crash dropped_download cache_corruption)
+foreach(name ${PBGID_HARDENING_TESTS})
+    add_test(NAME server.hardening_${name}
+             COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_hardening.py
+                     --pbgid $<TARGET_FILE:pbgid> --source ${PROJECT_SOURCE_DIR}
+                     --client $<TARGET_FILE:pbgi> ${name})
+    set_tests_properties(server.hardening_${name} PROPERTIES TIMEOUT 180 LABELS server)
+endforeach()

@@ -6,12 +6,10 @@ and (where it says so) that its open file handles and RSS come back near their b
 Each is one CTest test (`server.hardening_NAME`); run one by hand with
   python3 tests/server/test_hardening.py --pbgid build/server/pbgid --source . NAME
 Everything is bounded: tiny renders, short timeouts, only 127.0.0.1."""
-import base64
 import concurrent.futures
 import json
 import os
 import random
-import re
 import socket
 import struct
 import sys
@@ -341,7 +339,7 @@ def truncations(good):
 
 @test
 def test_malformed(make, source):
-    """Injects ~2900 malformed GLB/glTF uploads; each must be a 4xx JSON error naming the problem,
+    """Injects ~2700 malformed GLB/glTF uploads; each must be a 4xx JSON error naming the problem,
     /livez must stay up, and file handles and RSS must return near baseline."""
     d = make().start()
     conn = Conn(d.port)
@@ -454,9 +452,9 @@ def extreme_scene(kind):
                                     (0.2, 0.2, 0.2), (0.3, 0.2, 0.2), (v, v, v)],
                       [0, 1, 2, 3, 4, 5])
     elif kind == "all positions NaN":
-        struct.pack_into("<3f", binary, 0, nan, nan, nan)
-        for i in range(1, 4 * 3):
-            struct.pack_into("<3f", binary, 12 * i, nan, nan, nan) if i < 12 else None
+        view = doc["bufferViews"][doc["accessors"][0]["bufferView"]]
+        for i in range(doc["accessors"][0]["count"]):
+            struct.pack_into("<3f", binary, view["byteOffset"] + 12 * i, nan, nan, nan)
     elif kind.startswith("emission "):
         doc["materials"][3]["extensions"]["KHR_materials_emissive_strength"]["emissiveStrength"] = \
             float(kind.split()[1])
@@ -473,57 +471,553 @@ def extreme_scene(kind):
     return scenes.to_glb(doc, bytes(binary))
 
 
+def read_exr_rgb(data):
+    """The R, G, B floats of a scanline EXR (no or ZIP/ZIPS compression, HALF or FLOAT), as a
+    list of (r, g, b), standard library only. Raises on anything else."""
+    check(data[:4] == b"\x76\x2f\x31\x01", "not an EXR")
+    at, attrs = 8, {}
+    while data[at] != 0:
+        name_end = data.index(b"\0", at)
+        type_end = data.index(b"\0", name_end + 1)
+        size = struct.unpack_from("<i", data, type_end + 1)[0]
+        attrs[data[at:name_end].decode()] = data[type_end + 5:type_end + 5 + size]
+        at = type_end + 5 + size
+    at += 1
+    channels, c = [], attrs["channels"]
+    i = 0
+    while c[i] != 0:
+        e = c.index(b"\0", i)
+        channels.append((c[i:e].decode(), struct.unpack_from("<i", c, e + 1)[0]))
+        i = e + 17
+    comp = attrs["compression"][0]
+    check(comp in (0, 2, 3), "EXR compression %d not supported by this reader" % comp)
+    x0, y0, x1, y1 = struct.unpack("<4i", attrs["dataWindow"])
+    w, h = x1 - x0 + 1, y1 - y0 + 1
+    lines_per = {0: 1, 2: 1, 3: 16}[comp]
+    nchunks = (h + lines_per - 1) // lines_per
+    offsets = struct.unpack_from("<%dQ" % nchunks, data, at)
+    size_of = {1: 2, 2: 4}
+    line_bytes = sum(w * size_of[t] for _, t in channels)
+    values = {name: [] for name, _ in channels}
+    for off in offsets:
+        y, n = struct.unpack_from("<ii", data, off)
+        raw = data[off + 8:off + 8 + n]
+        lines = min(lines_per, y1 + 1 - y)
+        if n < line_bytes * lines:
+            import zlib
+            t = bytearray(zlib.decompress(raw))
+            for k in range(1, len(t)):
+                t[k] = (t[k - 1] + t[k] - 128) & 0xFF
+            half = (len(t) + 1) // 2
+            raw = bytearray(len(t))
+            raw[0::2], raw[1::2] = t[:half], t[half:]
+        pos = 0
+        for _ in range(lines):
+            for name, typ in channels:
+                fmt = "<%d%s" % (w, "e" if typ == 1 else "f")
+                values[name].extend(struct.unpack_from(fmt, raw, pos))
+                pos += w * size_of[typ]
+    return list(zip(values["R"], values["G"], values["B"]))
+
+
 EXTREMES = ["zero-area x4000", "area 1e-30 x1000", "NaN positions", "Inf positions",
             "-Inf positions", "1e19 positions", "3e38 positions", "all positions NaN",
             "emission 1e6", "emission 3e38", "emission 3.4e38", "emission NaN in the factor",
             "emission 1e39 (overflows float)", "emission 3e38 x factor 10"]
+# Cases known to render wrong; empty since core refuses emission above 1e30 (the 3e38 cases now
+# get a 422 instead of sums that overflowed to Inf).
+KNOWN_WRONG = set()
+METHODS = {"pbgi": dict(SMALL, aovs=False), "pathtrace": {"method": "pathtrace", "aovs": False}}
+
+
+def render_exr(d, conn, sid, method, what):
+    """Renders scene sid at 16x16; returns (job, pixels) or (job, None) when the job failed."""
+    body = json.dumps({"scene": sid, "width": 16, "height": 16, "settings": METHODS[method],
+                       "outputs": ["exr", "png"]}).encode()
+    s, h, jb = conn.request("POST", "/v1/jobs", body, {"Content-Type": "application/json"})
+    check(s == 202, "%s: submit answered %d %r" % (what, s, jb[:300]))
+    j = d.wait_job(json.loads(jb)["id"], timeout=60)
+    check(j["state"] in ("completed", "failed"), "%s: %s" % (what, j))
+    if j["state"] == "failed":
+        e = j["error"]
+        check(e and e.get("code") and e.get("message"),
+              "%s failed without a reason: %s" % (what, e))
+        return j, None
+    s, _, png = conn.request("GET", "/v1/jobs/%s/output.png" % j["id"])
+    check(s == 200 and png.startswith(PNG_MAGIC), "%s: output.png %d" % (what, s))
+    s, _, exr = conn.request("GET", "/v1/jobs/%s/output.exr" % j["id"])
+    check(s == 200, "%s: output.exr %d" % (what, s))
+    return j, read_exr_rgb(exr)
+
+
+def mean_lum(px):
+    return sum(sum(p) for p in px) / (3.0 * len(px))
 
 
 @test
 def test_geometry(make, source):
-    """Degenerate and non-finite geometry and emission: a 4xx at upload, or a job that completes
-    with a PNG and no NaN/Inf pixel (the encoder's nonfinite_replaced count must stay 0)."""
+    """Degenerate and non-finite geometry and emission over HTTP. Each scene is a 4xx at upload,
+    or renders (PBGI and the path tracer) to a PNG and an EXR whose pixels are all finite and
+    consistent with the plain box: junk geometry leaves the mean within 10%, emission E scales it
+    by E/8 within 2% (the encoder replaces NaN/Inf by 0, which this catches). Never a 5xx."""
     d = make(["--workers", "1"]).start()
     conn = Conn(d.port)
-    results = []
+    s, h, b = conn.request("POST", "/v1/scenes", scenes.box_glb(),
+                           {"Content-Type": "model/gltf-binary"})
+    check(s in (200, 201), "box upload %d" % s)
+    base_id = json.loads(b)["id"]
+    base = {}
+    for method in METHODS:
+        j, px = render_exr(d, conn, base_id, method, "plain box/" + method)
+        check(px is not None, "the plain box failed: %s" % j)
+        base[method] = mean_lum(px)
+    results, problems = [], []
     for kind in EXTREMES:
         glb = extreme_scene(kind)
         s, h, b = conn.request("POST", "/v1/scenes", glb, {"Content-Type": "model/gltf-binary"})
         check(s < 500, "%s: upload answered %d %r" % (kind, s, b[:300]))
         if s >= 400:
             e = error_of(s, h, b, kind)
-            results.append("%-32s upload %d %s (%s)" % (kind, s, e["code"], e.get("where", "")))
+            results.append("%-32s upload %d %s: %s (%s)" % (kind, s, e["code"], e["message"][:60],
+                                                           e.get("where", "")))
             alive(conn, kind)
             continue
         info = json.loads(b)
-        jobs = []
-        for method in ("pbgi", "pathtrace"):
-            settings = dict(SMALL, method=method) if method == "pbgi" else {"method": method}
-            body = json.dumps({"scene": info["id"], "width": 16, "height": 16, "settings": settings,
-                               "outputs": ["png", "exr"]}).encode()
-            s, h, jb = conn.request("POST", "/v1/jobs", body, {"Content-Type": "application/json"})
-            check(s == 202, "%s: submit answered %d %r" % (kind, s, jb[:300]))
-            jobs.append((method, json.loads(jb)["id"]))
-        for method, jid in jobs:
-            j = d.wait_job(jid, timeout=60)
-            check(j["state"] in ("completed", "failed"), "%s/%s: %s" % (kind, method, j))
-            if j["state"] == "failed":
-                e = j["error"]
-                check(e and e.get("code") and e.get("code") != "internal",
-                      "%s/%s failed without a clear reason: %s" % (kind, method, e))
-                results.append("%-32s %s job failed: %s" % (kind, method, e))
+        for method in METHODS:
+            what = "%s/%s" % (kind, method)
+            j, px = render_exr(d, conn, info["id"], method, what)
+            if px is None:
+                results.append("%-32s %s job failed: %s" % (kind, method, j["error"]))
                 continue
-            s, h, png = conn.request("GET", "/v1/jobs/%s/output.png" % jid)
-            check(s == 200 and png.startswith(PNG_MAGIC), "%s/%s: output.png %d" % (kind, method, s))
-            nonfinite = {k: v.get("nonfinite_replaced") for k, v in j.get("outputs", {}).items()}
-            check(all(v == 0 for v in nonfinite.values()),
-                  "%s/%s: the render had non-finite pixels: %s" % (kind, method, nonfinite))
-            results.append("%-32s %s completed, triangles %s dropped %s, nonfinite %s" % (
-                kind, method, info.get("triangles"), info.get("dropped_degenerate"), nonfinite))
+            finite = all(v == v and abs(v) != float("inf") for p in px for v in p)
+            m = mean_lum(px)
+            if kind.startswith("emission "):
+                want = base[method] * float(kind.split()[1]) / 8.0
+            else:
+                want = base[method]
+            ratio = m / want if want else float("nan")
+            tol = 0.02 if kind.startswith("emission ") else 0.10
+            ok = finite and abs(ratio - 1) <= tol
+            results.append("%-32s %s completed: triangles %s dropped %s, mean %.4g (expected "
+                           "%.4g)%s" % (kind, method, info.get("triangles"),
+                                        info.get("dropped_degenerate"), m, want,
+                                        "" if ok else "  <-- WRONG"))
+            if not ok and kind in KNOWN_WRONG:
+                results[-1] += " (KNOWN: overflow to Inf written as 0)"
+            elif ok and kind in KNOWN_WRONG:
+                results[-1] += " (known issue fixed: take it out of KNOWN_WRONG)"
+            elif not ok:
+                problems.append("%s: mean %.6g, expected %.6g, finite %s" % (what, m, want, finite))
         alive(conn, kind)
     for line in results:
         log("  " + line)
-    log("GEOMETRY EXTREMES TRIED: %d, no 5xx, no non-finite pixel" % len(EXTREMES))
+    check(not problems, "renders that are not finite or not consistent:\n  " +
+          "\n  ".join(problems))
+    log("GEOMETRY EXTREMES TRIED: %d, no 5xx, every image finite and consistent (known wrong: %s)"
+        % (len(EXTREMES), ", ".join(sorted(KNOWN_WRONG))))
+
+
+# --------------------------------------------------------------------------------------------
+def env_int(name, default):
+    return int(os.environ.get(name, default))
+
+
+def tiny_job(sid, **kw):
+    body = {"scene": sid, "width": 8, "height": 8, "settings": dict(TINY), "outputs": ["png"]}
+    body.update(kw)
+    return json.dumps(body).encode()
+
+
+def wait_all(d, ids, timeout):
+    """Polls until every job in ids is terminal; returns {id: job}."""
+    conn, done, deadline = Conn(d.port), {}, time.time() + timeout
+    pending = set(ids)
+    while pending and time.time() < deadline:
+        for jid in list(pending):
+            s, _, b = conn.request("GET", "/v1/jobs/" + jid)
+            check(s == 200, "GET job %s: %d %r" % (jid, s, b[:200]))
+            j = json.loads(b)
+            if j["state"] in ("completed", "failed", "canceled"):
+                done[jid] = j
+                pending.discard(jid)
+        if pending:
+            time.sleep(0.25)
+    conn.close()
+    check(not pending, "%d accepted jobs never finished (e.g. %s)" % (len(pending),
+                                                                      sorted(pending)[:3]))
+    return done
+
+
+@test
+def test_overload(make, source):
+    """N job submissions, P at a time, each on its own connection, against --max-queue Q
+    (HARDENING_N/P/QUEUE, default 300/60/16; bench/overload.sh runs 1000/200). Every answer is 202
+    or 429/503 with Retry-After and a JSON error; every 202 is a distinct job that completes; the
+    jobs listed equal the 202s; /livez answers within 3 s throughout; fds and RSS come back."""
+    n, p = env_int("HARDENING_N", 300), env_int("HARDENING_P", 60)
+    q = env_int("HARDENING_QUEUE", 16)
+    d = make(["--workers", "1", "--max-queue", str(q)]).start()
+    conn = Conn(d.port)
+    s, _, b = conn.request("POST", "/v1/scenes", scenes.box_glb(),
+                           {"Content-Type": "model/gltf-binary"})
+    check(s == 201, "upload %d" % s)
+    sid = json.loads(b)["id"]
+    warm = json.loads(conn.request("POST", "/v1/jobs", tiny_job(sid),
+                                   {"Content-Type": "application/json"})[2])["id"]
+    wait_all(d, [warm], 60)
+    conn.close()
+    time.sleep(0.5)
+    base = proc_usage(d.proc.pid)
+
+    stop = threading.Event()
+    livez = []
+
+    def probe():
+        c = Conn(d.port, timeout=10)
+        while not stop.is_set():
+            t = time.time()
+            st = c.request("GET", "/livez", headers={"Connection": "close"})[0]
+            livez.append((st, time.time() - t))
+            time.sleep(0.05)
+
+    def submit(i):
+        c = Conn(d.port, timeout=30)
+        try:
+            # The key makes a retried submission (a reset connection) safe.
+            st, h, body = c.request("POST", "/v1/jobs", tiny_job(sid), {
+                "Content-Type": "application/json", "Connection": "close",
+                "Idempotency-Key": "overload-%d" % i})
+        finally:
+            c.close()
+        if st == 202:
+            return st, json.loads(body)["id"]
+        e = error_of(st, h, body, "submission %d" % i) if st < 500 else None
+        check(st in (429, 503), "submission %d: %d %r" % (i, st, body[:300]))
+        if e is None:
+            e = json.loads(body)["error"]
+        check(int(h.get("retry-after", "0")) > 0, "%d without Retry-After" % st)
+        return st, e["code"]
+
+    prober = threading.Thread(target=probe)
+    prober.start()
+    t0 = time.time()
+    try:
+        with concurrent.futures.ThreadPoolExecutor(max_workers=p) as ex:
+            answers = list(ex.map(submit, range(n)))
+    finally:
+        stop.set()
+        prober.join()
+    storm = time.time() - t0
+    counts = {}
+    for st, _ in answers:
+        counts[st] = counts.get(st, 0) + 1
+    accepted = [x for st, x in answers if st == 202]
+    check(len(set(accepted)) == len(accepted), "duplicate job ids among the 202s")
+    check(accepted and counts.get(429, 0) + counts.get(503, 0) > 0,
+          "expected both 202s and 429/503s: %s" % counts)
+    bad_livez = [x for x in livez if x[0] != 200 or x[1] > 3.0]
+    worst = max(t for _, t in livez) if livez else 0
+    check(livez and not bad_livez, "/livez failed or slow during the storm: %s" % bad_livez[:5])
+    done = wait_all(d, accepted, timeout=60 + 0.5 * len(accepted))
+    states = {}
+    for j in done.values():
+        states[j["state"]] = states.get(j["state"], 0) + 1
+    check(states == {"completed": len(accepted)}, "accepted jobs did not all complete: %s" % states)
+    c = Conn(d.port)
+    listed = [j["id"] for j in json.loads(c.request("GET", "/v1/jobs?limit=1000")[2])["jobs"]]
+    c.close()
+    if len(accepted) + 1 <= 1000:
+        check(len(listed) == len(set(listed)) and set(listed) == set(accepted) | {warm},
+              "jobs listed (%d) != 202s (%d) + the warm-up job" % (len(listed), len(accepted)))
+    time.sleep(5.5)  # past the keep-alive timeout, so idle connections are gone
+    check_near_baseline(d, base, "after the storm")
+    check(d.get("/livez").status == 200, "daemon died")
+    log("OVERLOAD: %d submissions, %d in parallel, --max-queue %d: %d x 202, %d x 429, %d x 503 "
+        "in %.1f s; all %d accepted jobs completed, no duplicate ids; /livez %d probes, worst "
+        "%.0f ms" % (n, p, q, counts.get(202, 0), counts.get(429, 0), counts.get(503, 0), storm,
+                     len(accepted), len(livez), worst * 1000))
+
+
+
+# --------------------------------------------------------------------------------------------
+@test
+def test_crash(make, source):
+    """kill -9 at random moments (HARDENING_CYCLES, default 3; bench/crash_loop.sh runs 50) while a
+    client keeps submitting and renders run, then restart. Every job that got a 202 is still known
+    after each restart and ends completed; outputs finished before a kill still download intact.
+    (--max-attempts is raised so a job killed repeatedly keeps its runs; server.crash_loop tests
+    the failed-after-3 path.)"""
+    cycles = env_int("HARDENING_CYCLES", 3)
+    seed = env_int("HARDENING_SEED", int(time.time()))
+    rng = random.Random(seed)
+    d = make(["--workers", "1", "--max-attempts", "100"]).start()
+    c = Conn(d.port)
+    s, _, b = c.request("POST", "/v1/scenes", scenes.box_glb(),
+                        {"Content-Type": "model/gltf-binary"})
+    check(s == 201, "upload %d" % s)
+    sid = json.loads(b)["id"]
+    c.close()
+    accepted, outputs, kills_running, lost_answers = [], {}, 0, 0
+    lock = threading.Lock()
+
+    def submitter(stop, port, start):
+        nonlocal lost_answers
+        i = start
+        while not stop.is_set():
+            i += 1
+            size = rng.choice((16, 24, 32, 48, 64))
+            body = json.dumps({"scene": sid, "width": size, "height": size, "settings": SMALL,
+                               "outputs": ["png"], "camera": rng.choice((0, 1))}).encode()
+            k = Conn(port, timeout=5)
+            try:
+                st, _, jb = k.request("POST", "/v1/jobs", body, {
+                    "Content-Type": "application/json", "Connection": "close"})
+                if st == 202:
+                    with lock:
+                        accepted.append(json.loads(jb)["id"])
+            except TestFailure:
+                lost_answers += 1  # killed mid-request: not accepted, nothing promised
+            finally:
+                k.close()
+            time.sleep(rng.uniform(0.02, 0.3))
+
+    for cycle in range(cycles):
+        stop = threading.Event()
+        t = threading.Thread(target=submitter, args=(stop, d.port, cycle * 100000))
+        t.start()
+        time.sleep(rng.uniform(0.3, 2.0))
+        c = Conn(d.port)
+        running = json.loads(c.request("GET", "/v1/jobs?state=running")[2])["jobs"]
+        for j in json.loads(c.request("GET", "/v1/jobs?state=completed&limit=1000")[2])["jobs"]:
+            if j["id"] not in outputs and len(outputs) < 20:
+                st, _, png = c.request("GET", "/v1/jobs/%s/output.png" % j["id"])
+                if st == 200:
+                    outputs[j["id"]] = sha256(png)
+        c.close()
+        kills_running += bool(running)
+        d.kill9()  # mid-render when `running`, and likely mid-submission
+        stop.set()
+        t.join()
+        d.start()
+        c = Conn(d.port)
+        with lock:
+            ids = list(accepted)
+        for jid in ids:
+            st, _, b = c.request("GET", "/v1/jobs/" + jid)
+            check(st == 200, "cycle %d: accepted job %s lost after kill -9: %d" % (cycle, jid, st))
+        c.close()
+        log("cycle %d: killed with %d running, %d accepted so far" % (cycle, len(running),
+                                                                      len(ids)))
+    done = wait_all(d, accepted, timeout=120 + 2 * len(accepted))
+    bad = {jid: (j["state"], j["error"]) for jid, j in done.items() if j["state"] != "completed"}
+    check(not bad, "accepted jobs that did not complete: %s" % bad)
+    c = Conn(d.port)
+    for jid, digest in outputs.items():
+        st, _, png = c.request("GET", "/v1/jobs/%s/output.png" % jid)
+        check(st == 200 and sha256(png) == digest, "output of %s changed after kill -9" % jid)
+    reruns = sum(1 for j in done.values() if j["attempt"] > 1)
+    log("CRASH: %d kill -9/restart cycles (seed %d, %d mid-render), %d accepted jobs all "
+        "completed (%d re-run after a kill), %d earlier outputs intact, %d submissions cut "
+        "off unanswered" % (cycles, seed, kills_running, len(accepted), reruns, len(outputs),
+                            lost_answers))
+
+
+
+# --------------------------------------------------------------------------------------------
+def drop_download(port, path, after_bytes):
+    """GETs path, reads about after_bytes of the answer, then resets the connection (RST)."""
+    s = socket.create_connection(("127.0.0.1", port), timeout=10)
+    s.sendall(("GET %s HTTP/1.1\r\nHost: 127.0.0.1:%d\r\n\r\n" % (path, port)).encode())
+    got = 0
+    while got < after_bytes:
+        c = s.recv(min(1 << 16, after_bytes - got))
+        if not c:
+            break
+        got += len(c)
+    s.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, struct.pack("ii", 1, 0))
+    s.close()
+    return got
+
+
+@test
+def test_dropped_download(make, source):
+    """Clients that reset the connection halfway through a large EXR download, 32 of them, 16 at a
+    time (as many as the HTTP threads): the threads are freed (/livez at once, fds back to
+    baseline within 5 s) and the next full download has the same SHA-256."""
+    d = make(["--workers", "1", "--threads", "2", "--http-threads", "16"]).start()
+    c = Conn(d.port, timeout=60)
+    s, _, b = c.request("POST", "/v1/scenes", scenes.box_glb(),
+                        {"Content-Type": "model/gltf-binary"})
+    sid = json.loads(b)["id"]
+    size = env_int("HARDENING_DOWNLOAD_SIZE", 768)
+    s, _, b = c.request("POST", "/v1/jobs", tiny_job(sid, width=size, height=size,
+                                                      outputs=["exr"]),
+                        {"Content-Type": "application/json"})
+    check(s == 202, "submit %d %r" % (s, b[:200]))
+    j = d.wait_job(json.loads(b)["id"], timeout=120)
+    check(j["state"] == "completed", "big render: %s" % j)
+    path = "/v1/jobs/%s/output.exr" % j["id"]
+    s, h, whole = c.request("GET", path)
+    check(s == 200 and len(whole) > 4 << 20, "expected a large EXR, got %d bytes" % len(whole))
+    digest = sha256(whole)
+    c.close()
+    time.sleep(0.3)
+    base = proc_usage(d.proc.pid)
+    t0 = time.time()
+    with concurrent.futures.ThreadPoolExecutor(max_workers=16) as ex:
+        got = list(ex.map(lambda i: drop_download(d.port, path, len(whole) // 2), range(32)))
+    check(all(g > 0 for g in got), "a dropped download got no bytes")
+    t = time.time()
+    check(d.get("/livez", timeout=5).status == 200, "/livez after the dropped downloads")
+    livez_ms = (time.time() - t) * 1000
+    deadline = time.time() + 5
+    while time.time() < deadline and proc_usage(d.proc.pid)[0] > base[0] + 2:
+        time.sleep(0.1)
+    check_near_baseline(d, base, "after 32 dropped downloads", rss_slack_kib=64 * 1024)
+    c = Conn(d.port, timeout=60)
+    for _ in range(2):
+        s, _, again = c.request("GET", path)
+        check(s == 200 and sha256(again) == digest, "the next download differs (%d bytes)"
+              % len(again))
+    check(d.get("/livez").status == 200, "daemon died")
+    log("DROPPED DOWNLOADS: 32 resets halfway through a %d-byte EXR in %.1f s; /livez %.0f ms "
+        "after; next downloads intact (sha256 %s...)" % (len(whole), time.time() - t0, livez_ms,
+                                                        digest[:12]))
+
+
+
+# --------------------------------------------------------------------------------------------
+def fnv1a64(data):
+    h = 0xCBF29CE484222325
+    for b in data:
+        h = ((h ^ b) * 0x100000001B3) & 0xFFFFFFFFFFFFFFFF
+    return h
+
+
+def reseal(blob):
+    """Recomputes a cloud file's payload size and checksum, so the corruption gets past them."""
+    blob = bytearray(blob)
+    struct.pack_into("<QQ", blob, 16, len(blob) - 32, fnv1a64(bytes(blob[32:])))
+    return bytes(blob)
+
+
+def cloud_fields(blob):
+    """Offsets in a cloud file: (key length at, include_emission at, leaf at, count at)."""
+    klen = struct.unpack_from("<I", blob, 32)[0]
+    at = 36 + klen
+    return 32, at, at + 1, at + 1 + 4 + 1 + 4
+
+
+def cache_corruptions(pristine, key):
+    _, _, leaf_at, count_at = cloud_fields(pristine)
+    n = struct.unpack_from("<Q", pristine, count_at)[0]
+    pos_at = count_at + 8
+
+    def patched(at, fmt, *v):
+        b = bytearray(pristine)
+        struct.pack_into(fmt, b, at, *v)
+        return bytes(b)
+
+    flip = bytearray(pristine)
+    flip[len(flip) // 3] ^= 0x01
+    other_key = bytearray(pristine)
+    other_key[36] ^= 0x01  # first character of the key string
+    rng = random.Random(7)
+    return [
+        ("empty file", b""),
+        ("31 bytes (short header)", pristine[:31]),
+        ("truncated to half", pristine[:len(pristine) // 2]),
+        ("last byte cut", pristine[:-1]),
+        ("one bit flipped", bytes(flip)),
+        ("bad magic", b"XBGICLD\0" + pristine[8:]),
+        ("format version + 1", patched(8, "<I", struct.unpack_from("<I", pristine, 8)[0] + 1)),
+        ("header payload size 2^63", patched(16, "<Q", 1 << 63)),
+        ("1 byte appended", pristine + b"\0"),
+        ("1 MiB appended", pristine + b"\0" * (1 << 20)),
+        ("oversized, 1 MiB appended and resealed", reseal(pristine + b"\0" * (1 << 20))),
+        ("surfel count 2^40, resealed", reseal(patched(count_at, "<Q", 1 << 40))),
+        ("surfel count 2^32+1, resealed", reseal(patched(count_at, "<Q", (1 << 32) + 1))),
+        ("surfel count n+1, resealed", reseal(patched(count_at, "<Q", n + 1))),
+        ("NaN position, resealed", reseal(patched(pos_at, "<f", float("nan")))),
+        ("leaf_size 0, resealed", reseal(patched(leaf_at, "<i", 0))),
+        ("another key's file, resealed", reseal(bytes(other_key))),
+        ("random bytes", bytes(rng.getrandbits(8) for _ in range(len(pristine)))),
+    ]
+
+
+@test
+def test_cache_corruption(make, source):
+    """Extends server.cache_hit (one flipped byte, one truncation): 21 kinds of bad point-cloud
+    file (empty, short, truncated, bit flip, bad magic/version/size, oversized, counts of 2^40,
+    NaN surfels and another key's file, the last ones with a valid checksum, random bytes, a 1 TiB
+    sparse file, a symlink, a directory). --cache-bytes 1K keeps nothing in memory, so every job
+    reads the file (as after a restart, which server.cache_hit does): each bad file is detected,
+    set aside as *.corrupt, rebuilt, and the image is bit-identical to the first render."""
+    d = make(["--workers", "1", "--cache-disk-bytes", "64M", "--cache-bytes", "1K"]).start()
+    c = Conn(d.port)
+    s, _, b = c.request("POST", "/v1/scenes", scenes.box_glb(),
+                        {"Content-Type": "model/gltf-binary"})
+    sid = json.loads(b)["id"]
+    job = json.dumps({"scene": sid, "width": 24, "height": 24, "settings": SMALL,
+                      "outputs": ["png"]}).encode()
+
+    def render():
+        conn = Conn(d.port)
+        st, _, jb = conn.request("POST", "/v1/jobs", job, {"Content-Type": "application/json"})
+        check(st == 202, "submit %d %r" % (st, jb[:200]))
+        j = d.wait_job(json.loads(jb)["id"], timeout=60)
+        check(j["state"] == "completed", "render with a bad cache file: %s" % j)
+        st, _, png = conn.request("GET", "/v1/jobs/%s/output.png" % j["id"])
+        conn.close()
+        check(st == 200, "output %d" % st)
+        return j, sha256(png)
+
+    first, ref = render()
+    c.close()
+    key = first["cache"]["key"]
+    path = os.path.join(d.data, "cache", key + ".pbpc")
+    with open(path, "rb") as f:
+        pristine = f.read()
+    cases = cache_corruptions(pristine, key)
+    cases += [("1 TiB sparse file", "sparse"), ("symlink to /etc/passwd", "symlink"),
+              ("a directory", "dir")]
+    again, digest = render()
+    check(again["cache"]["point_cloud"] == "hit" and again["cache"].get("source") == "disk"
+          and digest == ref, "the pristine file was not read from disk: %s" % again["cache"])
+    for count, (name, blob) in enumerate(cases, 1):
+        for p in (path, path + ".corrupt"):
+            if os.path.islink(p) or os.path.isfile(p):
+                os.remove(p)
+            elif os.path.isdir(p):
+                os.rmdir(p)
+        if blob == "sparse":
+            with open(path, "wb") as f:
+                f.write(pristine[:32])
+                f.truncate(1 << 40)
+        elif blob == "symlink":
+            os.symlink("/etc/passwd", path)
+        elif blob == "dir":
+            os.mkdir(path)
+        else:
+            with open(path, "wb") as f:
+                f.write(blob)
+        t0 = time.time()
+        j, digest = render()
+        took = time.time() - t0
+        check(j["cache"]["point_cloud"] == "miss", "%s: the bad file was used: %s" % (name,
+                                                                                j["cache"]))
+        check(digest == ref, "%s: the rebuilt image differs" % name)
+        check(os.path.lexists(path + ".corrupt"), "%s: not set aside as .corrupt" % name)
+        check(os.path.isfile(path) and not os.path.islink(path), "%s: not rebuilt" % name)
+        with open(path, "rb") as f:
+            check(f.read(8) == pristine[:8], "%s: the rebuilt file is not a cloud file" % name)
+        corrupt = d.get("/v1/cache").json()["corrupt_files"]
+        check(corrupt == count, "%s: corrupt_files %d, expected %d" % (name, corrupt, count))
+        check(took < 30, "%s: took %.1f s" % (name, took))
+        log("  %-40s set aside and rebuilt in %.2f s" % (name, took))
+    check(d.get("/livez").status == 200, "daemon died")
+    check(os.path.realpath("/etc/passwd") and os.path.isfile("/etc/passwd"), "/etc/passwd")
+    log("CACHE CORRUPTION: %d bad cloud files, each detected, set aside and rebuilt" % len(cases))
 
 
 if __name__ == "__main__":
