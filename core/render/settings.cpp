@@ -123,25 +123,30 @@ const std::map<std::string, Setter>& setters() {
 }  // namespace
 
 void apply_preset(RenderSettings& s, const std::string& name) {
-    // Each preset is a point on the measured error/time Pareto front (README, "Presets").
+    // Points on the error/time front measured on the Cornell box against a 1024-spp path-traced
+    // reference (README, "Presets"). Camera sampling dominates the error there, so the presets
+    // mostly trade spp and the gather spacing; Step I stays at the default density.
     if (name == "draft") {
         s.spp = 1;
+        s.gather_spacing = 3;
         s.direct_samples = 4;
         s.surfel_count = 15000;
         s.microbuffer_res = 6;
         s.max_solid_angle = 0.06;
     } else if (name == "preview") {
-        s.spp = 1;
-        s.direct_samples = 16;
+        s.spp = 4;
+        s.gather_spacing = 3;
+        s.direct_samples = 4;
         s.surfel_count = 60000;
         s.microbuffer_res = 8;
         s.max_solid_angle = 0.03;
     } else if (name == "final") {
-        s.spp = 4;
-        s.direct_samples = 16;
-        s.surfel_count = 200000;
-        s.microbuffer_res = 12;
-        s.max_solid_angle = 0.01;
+        s.spp = 16;
+        s.gather_spacing = 4;
+        s.direct_samples = 4;
+        s.surfel_count = 60000;
+        s.microbuffer_res = 8;
+        s.max_solid_angle = 0.03;
     } else {
         throw InvalidSettings("preset", "'" + name + "' is not draft, preview or final");
     }
