@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "render/camera.h"
+#include "render/pixel_output.h"
 #include "render/sampling.h"
 #include "util/error.h"
 #include "util/parallel.h"
@@ -233,19 +234,7 @@ RenderResult render_path_traced(const PreparedScene& prepared, const RenderJob& 
     RenderResult result;
     Image& image = result.image;
     image = Image(job.width, job.height);
-    const bool aovs = settings.aovs;
-    float* aov_direct = nullptr;
-    float* aov_indirect = nullptr;
-    float* aov_albedo = nullptr;
-    float* aov_normal = nullptr;
-    float* aov_depth = nullptr;
-    if (aovs) {
-        aov_direct = image.add_aov("direct", {"R", "G", "B"}).data.data();
-        aov_indirect = image.add_aov("indirect", {"R", "G", "B"}).data.data();
-        aov_albedo = image.add_aov("albedo", {"R", "G", "B"}).data.data();
-        aov_normal = image.add_aov("normal", {"X", "Y", "Z"}).data.data();
-        aov_depth = image.add_aov("depth", {"Z"}).data.data();
-    }
+    PixelOutput output(image, settings.aovs);
 
     const int tiles_x = (job.width + kTile - 1) / kTile;
     const int tiles_y = (job.height + kTile - 1) / kTile;
@@ -262,34 +251,16 @@ RenderResult render_path_traced(const PreparedScene& prepared, const RenderJob& 
                 check_canceled(progress);  // per row: a tile at high spp can take seconds
                 for (int x = x0; x < std::min(x0 + kTile, job.width); ++x) {
                     const uint32_t pixel_id = uint32_t(y) * uint32_t(job.width) + uint32_t(x);
-                    // Sums in double: a pixel may average thousands of samples.
-                    glm::dvec3 beauty(0.0), direct(0.0), indirect(0.0), albedo(0.0), normal(0.0);
-                    double depth = 0.0;
+                    PixelSum sum;
                     for (int s = 0; s < settings.spp; ++s) {
                         const uint32_t stream = camera_stream(pixel_id, settings.seed, s);
                         const Vec2 off = stratified_pixel_sample(s, settings.spp, stream);
                         Pcg32 rng = sample_generator(settings.seed, pixel_id, uint32_t(s));
                         const PathValue v =
                             pt.trace(camera.generate(float(x) + off.x, float(y) + off.y), rng);
-                        beauty += glm::dvec3(v.emitted + v.direct + v.indirect);
-                        direct += glm::dvec3(v.direct);
-                        indirect += glm::dvec3(v.indirect);
-                        albedo += glm::dvec3(v.albedo);
-                        normal += glm::dvec3(v.normal);
-                        depth += double(v.depth);
+                        sum.add(v.emitted, v.direct, v.indirect, v.albedo, v.normal, v.depth);
                     }
-                    const double inv = 1.0 / double(settings.spp);
-                    const size_t i = size_t(pixel_id);
-                    image.pixels[i] = Color(beauty * inv);
-                    if (aovs) {
-                        for (int c = 0; c < 3; ++c) {
-                            aov_direct[3 * i + c] = float(direct[c] * inv);
-                            aov_indirect[3 * i + c] = float(indirect[c] * inv);
-                            aov_albedo[3 * i + c] = float(albedo[c] * inv);
-                            aov_normal[3 * i + c] = float(normal[c] * inv);
-                        }
-                        aov_depth[i] = float(depth * inv);
-                    }
+                    output.store(size_t(pixel_id), sum, settings.spp);
                 }
             }
             if (progress) progress->fraction(double(++done) / double(tiles));

@@ -6,6 +6,8 @@
 #include "gather/gather.h"
 #include "render/camera.h"
 #include "render/path_tracer.h"
+#include "render/pixel_output.h"
+#include "render/sampling.h"
 #include "render/screen_irradiance.h"
 #include "util/error.h"
 #include "util/parallel.h"
@@ -15,23 +17,6 @@ namespace pbgi {
 namespace {
 
 constexpr int kTile = 32;
-
-// What one camera sample found.
-struct SampleValue {
-    Color beauty{0.0f}, direct{0.0f}, indirect{0.0f}, albedo{0.0f};
-    Vec3 normal{0.0f};
-    float depth = 0.0f;
-};
-
-// Stratified sample s of n inside a pixel: a k x m grid with a hashed jitter per cell.
-Vec2 pixel_sample(int s, int n, uint32_t seed) {
-    int k = std::max(1, int(std::ceil(std::sqrt(float(n)))));
-    int m = (n + k - 1) / k;
-    uint32_t h = hash_u32(seed ^ uint32_t(s) * 0x27D4EB2Fu);
-    if (n == 1) return Vec2(0.5f);
-    float jx = u32_to_unit(h), jy = u32_to_unit(hash_u32(h + 0x165667B1u));
-    return Vec2((float(s % k) + jx) / float(k), (float(s / k) + jy) / float(m));
-}
 
 }  // namespace
 
@@ -79,19 +64,7 @@ RenderResult render(const PreparedScene& prepared, const RenderJob& job,
 
     Image& image = result.image;
     image = Image(job.width, job.height);
-    const bool aovs = settings.aovs;
-    float* aov_direct = nullptr;
-    float* aov_indirect = nullptr;
-    float* aov_albedo = nullptr;
-    float* aov_normal = nullptr;
-    float* aov_depth = nullptr;
-    if (aovs) {
-        aov_direct = image.add_aov("direct", {"R", "G", "B"}).data.data();
-        aov_indirect = image.add_aov("indirect", {"R", "G", "B"}).data.data();
-        aov_albedo = image.add_aov("albedo", {"R", "G", "B"}).data.data();
-        aov_normal = image.add_aov("normal", {"X", "Y", "Z"}).data.data();
-        aov_depth = image.add_aov("depth", {"Z"}).data.data();
-    }
+    PixelOutput output(image, settings.aovs);
 
     const int tiles_x = (job.width + kTile - 1) / kTile;
     const int tiles_y = (job.height + kTile - 1) / kTile;
@@ -115,11 +88,10 @@ RenderResult render(const PreparedScene& prepared, const RenderJob& job,
             for (int y = y0; y < std::min(y0 + kTile, job.height); ++y) {
                 for (int x = x0; x < std::min(x0 + kTile, job.width); ++x) {
                     const uint32_t pixel_id = uint32_t(y) * uint32_t(job.width) + uint32_t(x);
-                    SampleValue sum;
+                    PixelSum sum;
                     for (int s = 0; s < settings.spp; ++s) {
-                        const uint32_t stream = hash_u32(pixel_id ^ settings.seed * 0x9E3779B9u) +
-                                                uint32_t(s) * 0x68E31DA4u;
-                        Vec2 off = pixel_sample(s, settings.spp, stream);
+                        const uint32_t stream = camera_stream(pixel_id, settings.seed, s);
+                        Vec2 off = stratified_pixel_sample(s, settings.spp, stream);
                         Ray ray = camera.generate(float(x) + off.x, float(y) + off.y);
                         SurfaceHit hit;
                         if (!tracer.intersect(ray, hit)) continue;
@@ -135,27 +107,10 @@ RenderResult render(const PreparedScene& prepared, const RenderJob& job,
                                 gatherer->irradiance(hit.position, n, &tile_stats[size_t(tile)]);
                             ++tile_direct_gathers[size_t(tile)];
                         }
-                        Color l_direct = m.albedo * kInvPi * e_direct;
-                        Color l_indirect = m.albedo * kInvPi * e_indirect;
-                        sum.beauty += emitted + l_direct + l_indirect;
-                        sum.direct += l_direct;
-                        sum.indirect += l_indirect;
-                        sum.albedo += m.albedo;
-                        sum.normal += n;
-                        sum.depth += hit.t;
+                        sum.add(emitted, m.albedo * kInvPi * e_direct,
+                                m.albedo * kInvPi * e_indirect, m.albedo, n, hit.t);
                     }
-                    const float inv = 1.0f / float(settings.spp);
-                    const size_t i = size_t(pixel_id);
-                    image.pixels[i] = sum.beauty * inv;
-                    if (aovs) {
-                        for (int c = 0; c < 3; ++c) {
-                            aov_direct[3 * i + c] = sum.direct[c] * inv;
-                            aov_indirect[3 * i + c] = sum.indirect[c] * inv;
-                            aov_albedo[3 * i + c] = sum.albedo[c] * inv;
-                            aov_normal[3 * i + c] = sum.normal[c] * inv;
-                        }
-                        aov_depth[i] = sum.depth * inv;
-                    }
+                    output.store(size_t(pixel_id), sum, settings.spp);
                 }
             }
             if (progress) progress->fraction(double(++done) / double(tiles));

@@ -1,0 +1,42 @@
+#pragma once
+/// A pixel's camera samples summed (beauty and the standard AOVs), and the image layers their
+/// means go to. Shared by the PBGI renderer and the path tracer so both write the same outputs.
+#include <cstddef>
+
+#include "image/image.h"
+
+namespace pbgi {
+
+/// Sums of one pixel's samples, in double: a pixel may average thousands.
+struct PixelSum {
+    glm::dvec3 beauty{0.0}, direct{0.0}, indirect{0.0}, albedo{0.0}, normal{0.0};
+    double depth = 0.0;
+    /// Adds one sample; beauty = emitted + direct + indirect.
+    void add(const Color& emitted, const Color& direct_light, const Color& indirect_light,
+             const Color& surface_albedo, const Vec3& surface_normal, float hit_depth) {
+        beauty += glm::dvec3(emitted + direct_light + indirect_light);
+        direct += glm::dvec3(direct_light);
+        indirect += glm::dvec3(indirect_light);
+        albedo += glm::dvec3(surface_albedo);
+        normal += glm::dvec3(surface_normal);
+        depth += double(hit_depth);
+    }
+};
+
+/// The beauty pixels plus, when enabled, the direct, indirect, albedo, normal and depth AOVs.
+class PixelOutput {
+  public:
+    PixelOutput(Image& image, bool aovs);
+    /// Writes the mean of `samples` samples to pixel index i.
+    void store(size_t i, const PixelSum& sum, int samples);
+
+  private:
+    Image& image_;
+    float* direct_ = nullptr;
+    float* indirect_ = nullptr;
+    float* albedo_ = nullptr;
+    float* normal_ = nullptr;
+    float* depth_ = nullptr;
+};
+
+}  // namespace pbgi
