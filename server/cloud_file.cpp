@@ -45,6 +45,7 @@ class Reader {
     Reader(const uint8_t* p, size_t n) : p_(p), end_(p + n) {}
     void raw(void* dst, size_t n) {
         if (size_t(end_ - p_) < n) throw CorruptCloudFile("truncated payload");
+        if (n == 0) return;  // an empty cloud's vectors have data() == nullptr: memcpy UB
         std::memcpy(dst, p_, n);
         p_ += n;
     }

@@ -17,3 +17,11 @@ endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/server/CMakeLists.txt)
     add_subdirectory(server)
 endif()
+
+# libFuzzer smoke run: tests/fuzz is its own clang project, built by the script in the build
+# folder below; the script exits 0 with a message when clang or libclang-rt-14-dev is missing.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run_short.sh)
+    add_test(NAME fuzz.short COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run_short.sh 20
+                                     ${CMAKE_CURRENT_BINARY_DIR}/fuzz)
+    set_tests_properties(fuzz.short PROPERTIES TIMEOUT 600 LABELS fuzz)
+endif()

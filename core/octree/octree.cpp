@@ -24,10 +24,12 @@ uint64_t spread_bits(uint64_t x) {
 }
 
 uint64_t morton_code(const Vec3& p, const Bounds3& b, const Vec3& inv_extent) {
-    Vec3 u = glm::clamp((p - b.lo) * inv_extent, Vec3(0.0f), Vec3(1.0f));
+    const Vec3 u = (p - b.lo) * inv_extent;
     const float scale = float((1u << kMortonBits) - 1);
-    return spread_bits(uint64_t(u.x * scale)) << 2 | spread_bits(uint64_t(u.y * scale)) << 1 |
-           spread_bits(uint64_t(u.z * scale));
+    // Clamp to [0, 1] with NaN -> 0: a cloud wider than FLT_MAX has an infinite extent, so
+    // inv_extent is 0 and inf * 0 is NaN, and converting NaN to an integer is undefined.
+    auto cell = [scale](float t) { return t > 0.0f ? uint64_t(std::min(t, 1.0f) * scale) : 0; };
+    return spread_bits(cell(u.x)) << 2 | spread_bits(cell(u.y)) << 1 | spread_bits(cell(u.z));
 }
 
 float angle_between(const Vec3& a, const Vec3& b) {

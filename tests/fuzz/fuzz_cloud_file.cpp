@@ -4,6 +4,8 @@
 // rebuild instead of dying at the checksum. The expected key is the file's own key.
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <string>
 #include <vector>
@@ -15,6 +17,8 @@
 namespace {
 
 constexpr size_t kHeaderBytes = 32;
+// PBGI_FUZZ_VERBOSE=1 prints each decode's outcome (to check that seeds decode).
+const bool verbose = std::getenv("PBGI_FUZZ_VERBOSE") != nullptr;
 
 std::string key_of(const uint8_t* data, size_t size) {
     if (size < kHeaderBytes + 4) return "";
@@ -27,9 +31,11 @@ std::string key_of(const uint8_t* data, size_t size) {
 void decode(const uint8_t* data, size_t size, const std::string& key) {
     try {
         auto baked = pbgi::server::decode_cloud(data, size, key);
-        (void)baked;
-    } catch (const pbgi::server::CorruptCloudFile&) {
-    } catch (const pbgi::Error&) {
+        if (verbose) std::fprintf(stderr, "decoded %zu surfels\n", baked->cloud.size());
+    } catch (const pbgi::server::CorruptCloudFile& e) {
+        if (verbose) std::fprintf(stderr, "corrupt: %s\n", e.what());
+    } catch (const pbgi::Error& e) {
+        if (verbose) std::fprintf(stderr, "error: %s\n", e.what());
     }
 }
 

@@ -7,9 +7,14 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
+#include <cstdlib>
 
 #include "scene/gltf_loader.h"
 #include "util/error.h"
+
+// PBGI_FUZZ_VERBOSE=1 prints each load's outcome (to check that seeds load).
+static const bool verbose = std::getenv("PBGI_FUZZ_VERBOSE") != nullptr;
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     pbgi::LoadLimits limits;
@@ -19,9 +24,10 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     limits.max_texture_pixels = 1 << 16;
     try {
         pbgi::Scene scene = pbgi::load_gltf_memory(data, size, limits);
-        (void)scene;
-    } catch (const pbgi::Error&) {
+        if (verbose) std::fprintf(stderr, "loaded\n");
+    } catch (const pbgi::Error& e) {
         // InvalidScene / LimitExceeded: the expected answer to a bad file.
+        if (verbose) std::fprintf(stderr, "invalid: %s\n", e.what());
     }
     return 0;
 }

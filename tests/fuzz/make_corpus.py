@@ -5,7 +5,8 @@
               texture in a bufferView, a sparse accessor and a node hierarchy, and the broken
               accessor GLB the server tests use
   settings    key=value lines, one setting per line
-  cloud_file  small valid cache files in the server/cloud_file.h layout (FNV-1a 64 checksum)
+  cloud_file  small valid cache files in the server/cloud_file.h layout (FNV-1a 64 checksum),
+              one with an extent past FLT_MAX (a fixed octree.cpp bug)
 
 Run from anywhere: python3 tests/fuzz/make_corpus.py
 """
@@ -94,8 +95,8 @@ def fnv1a64(data):
     return h
 
 
-def cloud_file(key, n, include_emission=True, leaf_size=2):
-    """A valid cache file: n surfels on the unit square, normals +z."""
+def cloud_file(key, n, include_emission=True, leaf_size=2, position=None):
+    """A valid cache file: n surfels on the unit square (or at position(i)), normals +z."""
     def s(text):
         b = text.encode()
         return struct.pack("<I", len(b)) + b
@@ -104,7 +105,7 @@ def cloud_file(key, n, include_emission=True, leaf_size=2):
         return b"".join(struct.pack("<3f", *fn(i)) for i in range(n))
 
     p = s(key) + struct.pack("<BiBfQ", int(include_emission), leaf_size, 1, 0.05, n)
-    p += vec3s(lambda i: ((i % 4) / 4.0, (i // 4) / 4.0, 0.0))  # positions
+    p += vec3s(position or (lambda i: ((i % 4) / 4.0, (i // 4) / 4.0, 0.0)))  # positions
     p += vec3s(lambda i: (0.0, 0.0, 1.0))  # normals
     p += struct.pack("<%df" % n, *([0.05] * n))  # areas
     p += vec3s(lambda i: (0.5, 0.5, 0.5))  # albedo
@@ -139,6 +140,9 @@ def main():
     write("cloud_file", "empty.pbgicld", cloud_file("k", 0))
     write("cloud_file", "one.pbgicld", cloud_file("scene/abc|bake", 1))
     write("cloud_file", "sixteen.pbgicld", cloud_file("v1|0123456789abcdef", 16, leaf_size=3))
+    # Regression: finite positions whose extent overflows to +inf (NaN Morton input, octree.cpp).
+    write("cloud_file", "inf_extent.pbgicld",
+          cloud_file("wide", 3, position=lambda i: ((i - 1) * 3e38, 0.0, 0.0)))
 
 
 if __name__ == "__main__":

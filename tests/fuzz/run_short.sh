@@ -4,10 +4,11 @@
 #
 #   tests/fuzz/run_short.sh [seconds-per-target] [build-dir]     (defaults: 20, build-fuzz)
 #
-# Environment: PBGI_FUZZ_JOBS (build parallelism, default 2), PBGI_FUZZ_TARGETS (space-separated
-# subset of "gltf settings cloud_file"), PBGI_FUZZ_CORPUS (a folder whose <target>/ subfolders
-# keep the grown corpus between runs; default: a scratch folder inside the build dir, emptied
-# first). Exits 0 with a message, running nothing, when clang or its libFuzzer runtime is missing.
+# Environment: PBGI_FUZZ_CXX (the clang++ to use), PBGI_FUZZ_JOBS (build parallelism, default 2),
+# PBGI_FUZZ_TARGETS (a space-separated subset of "gltf settings cloud_file"), PBGI_FUZZ_CORPUS (a
+# folder whose <target>/ subfolders keep the grown corpus between runs; default: a scratch folder
+# in the build dir, emptied first). Exits 0 with a message, running nothing, when clang or its
+# libFuzzer runtime is missing. <target>.dict beside this script is passed as -dict.
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -17,7 +18,8 @@ build="${2:-$root/build-fuzz}"
 jobs="${PBGI_FUZZ_JOBS:-2}"
 targets="${PBGI_FUZZ_TARGETS:-gltf settings cloud_file}"
 
-cxx="$(command -v clang++ || command -v clang++-14 || true)"
+cxx="${PBGI_FUZZ_CXX:-$(command -v clang++ || command -v clang++-14 || true)}"
+command -v "$cxx" >/dev/null 2>&1 || cxx=""
 if [ -z "$cxx" ]; then
     echo "fuzz: SKIPPED, clang++ not found (deploy/install-deps.sh installs clang libclang-rt-14-dev)"
     exit 0
@@ -47,9 +49,11 @@ for t in $targets; do
     mkdir -p "$work/$t"
     log="$build/fuzz_$t.log"
     echo "fuzz: $t for ${seconds}s"
+    dict=()
+    [ -f "$here/$t.dict" ] && dict=(-dict="$here/$t.dict")
     # Seeds are read-only inputs (second folder); new inputs go to the working corpus (first).
     if "$build/fuzz_$t" -max_total_time="$seconds" -rss_limit_mb=2560 -timeout=25 \
-        -print_final_stats=1 -artifact_prefix="$build/artifacts/${t}-" \
+        -print_final_stats=1 -artifact_prefix="$build/artifacts/${t}-" "${dict[@]}" \
         "$work/$t" "$here/corpus/$t" >"$log" 2>&1; then
         execs="$(sed -n 's/^stat::number_of_executed_units: *//p' "$log")"
         rate="$(sed -n 's/^stat::average_exec_per_sec: *//p' "$log")"
