@@ -72,6 +72,21 @@ Camera top_down_camera(float height, float half) {
     return c;
 }
 
+Camera inside_box_camera() {
+    Camera c;
+    c.position = Vec3(0.1f, -0.2f, 0.15f);
+    c.forward = glm::normalize(Vec3(0.4f, 0.3f, -1.0f));
+    c.up = glm::normalize(glm::cross(glm::cross(c.forward, Vec3(0, 1, 0)), c.forward));
+    c.yfov = 1.2f;
+    return c;
+}
+
+double furnace_expected(double rho, int bounces) {
+    double sum = 0.0, term = 1.0;
+    for (int k = 0; k <= bounces + 1; ++k, term *= rho) sum += term;
+    return sum;
+}
+
 RenderResult render_scene(const Scene& scene, const Camera& camera, int width, int height,
                           const RenderSettings& settings) {
     PreparedScene prepared(scene);

@@ -20,6 +20,13 @@ Scene parallel_squares(float s, float d, float rho, float le, bool plate = false
 /// `half` x `half` world units (half extents).
 Camera top_down_camera(float height, float half);
 
+/// A perspective camera inside furnace_box looking at a corner region of the walls.
+Camera inside_box_camera();
+
+/// The furnace's analytic pixel value: sum of rho^k for k = 0..bounces+1 (emission, direct and
+/// `bounces` indirect bounces).
+double furnace_expected(double rho, int bounces);
+
 /// Renders with the given settings; width x height pixels.
 RenderResult render_scene(const Scene& scene, const Camera& camera, int width, int height,
                           const RenderSettings& settings);

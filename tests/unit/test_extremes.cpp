@@ -18,12 +18,6 @@ using namespace pbgi::test;
 
 namespace {
 
-double furnace_expected(double rho, int bounces) {
-    double sum = 0.0, term = 1.0;
-    for (int k = 0; k <= bounces + 1; ++k, term *= rho) sum += term;
-    return sum;
-}
-
 // The camera inside the unit box of test_pbgi, with its position scaled and moved by `offset`.
 Camera box_camera(float scale = 1.0f, Vec3 offset = Vec3(0.0f)) {
     Camera c;

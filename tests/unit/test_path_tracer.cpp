@@ -48,21 +48,6 @@ RenderSettings path_traced(int spp, int bounces, uint32_t seed = 0) {
     return s;
 }
 
-Camera inside_box_camera() {
-    Camera c;
-    c.position = Vec3(0.1f, -0.2f, 0.15f);
-    c.forward = glm::normalize(Vec3(0.4f, 0.3f, -1.0f));
-    c.up = glm::normalize(glm::cross(glm::cross(c.forward, Vec3(0, 1, 0)), c.forward));
-    c.yfov = 1.2f;
-    return c;
-}
-
-double furnace_expected(double rho, int bounces) {
-    double sum = 0.0, term = 1.0;
-    for (int k = 0; k <= bounces + 1; ++k, term *= rho) sum += term;
-    return sum;
-}
-
 const float* aov(const Image& image, const char* name) {
     const Aov* a = image.find_aov(name);
     REQUIRE(a != nullptr);

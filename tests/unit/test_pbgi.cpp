@@ -11,24 +11,7 @@
 using namespace pbgi;
 using namespace pbgi::test;
 
-namespace {
-
-Camera inside_box_camera() {
-    Camera c;
-    c.position = Vec3(0.1f, -0.2f, 0.15f);
-    c.forward = glm::normalize(Vec3(0.4f, 0.3f, -1.0f));
-    c.up = glm::normalize(glm::cross(glm::cross(c.forward, Vec3(0, 1, 0)), c.forward));
-    c.yfov = 1.2f;
-    return c;
-}
-
-double furnace_expected(double rho, int bounces) {
-    double sum = 0.0, term = 1.0;
-    for (int k = 0; k <= bounces + 1; ++k, term *= rho) sum += term;
-    return sum;
-}
-
-}  // namespace
+namespace {}  // namespace
 
 TEST_CASE("microbuffer: a uniform sky integrates to pi Le at every resolution", "[microbuffer]") {
     for (int res : {1, 2, 3, 4, 5, 8, 13, 16, 32, 64}) {
