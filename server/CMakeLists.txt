@@ -17,7 +17,7 @@ target_compile_definitions(pbgi_httplib INTERFACE CPPHTTPLIB_OPENSSL_SUPPORT
 file(GLOB PBGID_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(pbgid ${PBGID_SOURCES})
 target_compile_definitions(pbgid PRIVATE PBGI_VERSION="${PROJECT_VERSION}")
-target_link_libraries(pbgid PRIVATE pbgi::core pbgi_warnings spdlog::spdlog
+target_link_libraries(pbgid PRIVATE pbgi::core pbgi_settings_json pbgi_warnings spdlog::spdlog
                       nlohmann_json::nlohmann_json CLI11::CLI11 pbgi_httplib SQLite::SQLite3
                       OpenSSL::Crypto Threads::Threads)
 install(TARGETS pbgid RUNTIME DESTINATION bin)

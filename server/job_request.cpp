@@ -6,6 +6,7 @@
 
 #include "api_error.h"
 #include "render/camera.h"
+#include "settings_json.h"
 #include "util/error.h"
 
 namespace pbgi::server {
@@ -75,20 +76,6 @@ Json normalize_camera(const Json& c, int scene_cameras) {
 }
 
 }  // namespace
-
-std::vector<std::pair<std::string, std::string>> settings_pairs(const Json& j) {
-    if (!j.is_object()) throw InvalidSettings("settings", "must be a JSON object");
-    std::vector<std::pair<std::string, std::string>> out;
-    for (const auto& [key, value] : j.items()) {
-        if (value.is_string())
-            out.emplace_back(key, value.get<std::string>());
-        else if (value.is_number() || value.is_boolean())
-            out.emplace_back(key, value.dump());
-        else
-            throw InvalidSettings(key, "must be a number, boolean or string");
-    }
-    return out;
-}
 
 Json normalize_job_request(const Json& body, int scene_cameras, const RequestLimits& limits) {
     if (!body.is_object()) throw bad("", "the job must be a JSON object");

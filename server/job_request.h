@@ -32,8 +32,4 @@ RenderJob make_render_job(const Json& request, const Scene& scene, const Request
 /// Settings text pairs of a stored request.
 std::vector<std::pair<std::string, std::string>> request_settings(const Json& request);
 
-/// Turns a JSON settings object into the text pairs core's parser takes (the same rule as the
-/// CLI's settings_pairs). Throws InvalidSettings for a non-object or a nested value.
-std::vector<std::pair<std::string, std::string>> settings_pairs(const Json& j);
-
 }  // namespace pbgi::server
