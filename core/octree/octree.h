@@ -62,6 +62,13 @@ class Octree {
     /// gathered radiance is emission + reflected (area lights as surfels), else reflected only.
     void update_radiance(const PointCloud& cloud, bool include_emission);
 
+    /// Changes the SH settings the next update_radiance uses; the shape is kept (a relit cloud
+    /// reuses one geometry's tree under other cluster settings).
+    void set_sh_options(bool cluster_sh, float sh_tolerance) {
+        options_.cluster_sh = cluster_sh;
+        options_.sh_tolerance = sh_tolerance;
+    }
+
     /// Radiance a surfel sends into the gather.
     Color gathered_radiance(const PointCloud& cloud, uint32_t i) const {
         return include_emission_ ? cloud.reflected[i] + cloud.emission[i] : cloud.reflected[i];

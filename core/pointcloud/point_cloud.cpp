@@ -52,7 +52,8 @@ double resolve_spacing(const Scene& scene, const PlacementOptions& options) {
     return total > 0.0 ? std::sqrt(total / double(target)) : 1.0;
 }
 
-PointCloud place_surfels(const Scene& scene, const PlacementOptions& options) {
+PointCloud place_surfels(const Scene& scene, const PlacementOptions& options,
+                         std::vector<Vec2>* uvs) {
     const double spacing = resolve_spacing(scene, options);
     const size_t nt = scene.triangles.size();
     // Pass 1: surfels per triangle, with the count checked before anything is allocated.
@@ -72,6 +73,7 @@ PointCloud place_surfels(const Scene& scene, const PlacementOptions& options) {
     }
     PointCloud cloud;
     cloud.resize(size_t(offsets[nt]));
+    if (uvs) uvs->resize(cloud.size());
     parallel_for(int64_t(nt), 256, [&](int64_t begin, int64_t end) {
         for (int64_t ti = begin; ti < end; ++ti) {
             const uint32_t t = uint32_t(ti);
@@ -97,6 +99,7 @@ PointCloud place_surfels(const Scene& scene, const PlacementOptions& options) {
                     cloud.emission[out] = m.emission;
                     cloud.reflected[out] = Color(0.0f);
                     cloud.triangle[out] = t;
+                    if (uvs) (*uvs)[out] = uv;
                     // A downward sub-triangle is the upward one mirrored through its centroid.
                     cloud.edge1[out] = up ? e1 : -e1;
                     cloud.edge2[out] = up ? e2 : -e2;

@@ -50,6 +50,8 @@ double resolve_spacing(const Scene& scene, const PlacementOptions& options);
 /// the placement is deterministic, stratified and the surfels share the area exactly (and their
 /// footprints tile the surface). Double-sided
 /// materials get a second surfel per site facing the other way. Geometry and albedo only.
-PointCloud place_surfels(const Scene& scene, const PlacementOptions& options);
+/// With `uvs`, also returns each surfel's texture coordinate.
+PointCloud place_surfels(const Scene& scene, const PlacementOptions& options,
+                         std::vector<Vec2>* uvs = nullptr);
 
 }  // namespace pbgi

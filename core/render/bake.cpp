@@ -17,9 +17,35 @@ GatherOptions gather_options(const RenderSettings& s) {
 
 namespace {
 
+// Where each stage ends, as a fraction of the whole bake (the host's "baking" phase). The
+// geometry stage is cheap next to lighting; the gathers share what the direct light leaves.
+constexpr double kPlacedFraction = 0.10, kGeometryFraction = 0.15, kDirectFraction = 0.45;
+
+// One stage's items counted into its slice [lo, hi] of the bake's progress. Thread-safe; the
+// host keeps the reported fraction monotonic when chunks finish out of order.
+class StageProgress {
+  public:
+    StageProgress(Progress* p, double lo, double hi, int64_t total)
+        : p_(p), lo_(lo), hi_(hi), total_(std::max<int64_t>(1, total)) {
+        if (p_) p_->fraction(lo_);
+    }
+    void add(int64_t n) {
+        if (!p_) return;
+        const int64_t d = done_.fetch_add(n) + n;
+        p_->fraction(lo_ + (hi_ - lo_) * std::min(1.0, double(d) / double(total_)));
+    }
+
+  private:
+    Progress* p_;
+    double lo_, hi_;
+    int64_t total_;
+    std::atomic<int64_t> done_{0};
+};
+
 // Gathers onto every surfel: out[i] = albedo/pi x irradiance from the octree's current radiance.
 void gather_onto_surfels(const BakedCloud& baked, const GatherOptions& options,
-                         std::vector<Color>& out, GatherStats& stats, Progress* progress) {
+                         std::vector<Color>& out, GatherStats& stats, Progress* progress,
+                         StageProgress& stage) {
     const PointCloud& cloud = baked.cloud;
     const int64_t n = int64_t(cloud.size());
     const int64_t chunk = 512;
@@ -35,6 +61,7 @@ void gather_onto_surfels(const BakedCloud& baked, const GatherOptions& options,
                                               &per_chunk[size_t(c)]);
                 out[size_t(i)] = cloud.albedo[size_t(i)] * kInvPi * e;
             }
+            stage.add(1);
         }
     });
     for (const GatherStats& s : per_chunk) stats.add(s);
@@ -42,65 +69,110 @@ void gather_onto_surfels(const BakedCloud& baked, const GatherOptions& options,
 
 }  // namespace
 
-std::shared_ptr<const BakedCloud> bake_point_cloud(const PreparedScene& prepared,
+std::shared_ptr<const CloudGeometry> bake_geometry(const PreparedScene& prepared,
                                                    const RenderSettings& settings,
                                                    Progress* progress) {
     const Scene& scene = prepared.scene();
-    auto baked = std::make_shared<BakedCloud>();
-    RenderStats& stats = baked->stats;
-    const bool area_as_surfels = settings.area_lights == AreaLightMode::Surfels;
+    auto geometry = std::make_shared<CloudGeometry>();
+    RenderStats& stats = geometry->stats;
+    if (progress) progress->fraction(0.0);
 
     Timer t;
     PlacementOptions placement;
     placement.spacing = settings.surfel_spacing;
     placement.target_count =
         settings.surfel_count > 0 ? settings.surfel_count : RenderSettings::kDefaultSurfels;
-    baked->cloud = place_surfels(scene, placement);
-    PointCloud& cloud = baked->cloud;
+    std::vector<Vec2> uvs;
+    PointCloud& cloud = geometry->cloud;
+    cloud = place_surfels(scene, placement, &uvs);
     stats.timings_ms["surfel_placement"] = t.ms();
     stats.counts["surfels"] = double(cloud.size());
     stats.counts["surfel_spacing"] = resolve_spacing(scene, placement);
     stats.counts["bytes_per_surfel"] = double(PointCloud::kBytesPerSurfel);
+    // Emission belongs to the lighting stage: the geometry must not depend on it.
+    std::fill(cloud.emission.begin(), cloud.emission.end(), Color(0.0f));
+    if (progress) progress->fraction(kPlacedFraction);
     check_canceled(progress);
-
-    // Direct light at every surfel, with the same code camera points use.
-    t = Timer();
-    DirectOptions direct;
-    direct.samples = settings.direct_samples;
-    direct.area_lights = !area_as_surfels;
-    std::vector<Color> direct_reflected(cloud.size());
-    parallel_for(int64_t(cloud.size()), 256, [&](int64_t b, int64_t e) {
-        check_canceled(progress);
-        for (int64_t i = b; i < e; ++i) {
-            size_t k = size_t(i);
-            Color irr = prepared.lights().irradiance(cloud.positions[k], cloud.normals[k], direct,
-                                                     uint32_t(k) ^ settings.seed * 0x9E3779B9u);
-            direct_reflected[k] = cloud.albedo[k] * kInvPi * irr;
-        }
-    });
-    stats.timings_ms["surfel_direct"] = t.ms();
 
     t = Timer();
     OctreeOptions tree_options;
     tree_options.leaf_size = settings.leaf_size;
-    tree_options.cluster_sh = settings.cluster_sh;
-    tree_options.sh_tolerance = float(settings.sh_tolerance);
-    // The octree reorders the cloud: carry the direct term along through the triangle-free
-    // reflected array, then read it back.
-    cloud.reflected = direct_reflected;
-    baked->octree = Octree::build(cloud, tree_options, false);
-    direct_reflected = cloud.reflected;
+    tree_options.cluster_sh = false;  // the shape only; the lighting stage sets the SH options
+    // The octree reorders the cloud; carry each surfel's placement index through the triangle
+    // array (which the build does not read) to reorder uvs and keep the per-surfel seeds.
+    std::vector<uint32_t> triangles = cloud.triangle;
+    for (size_t i = 0; i < cloud.size(); ++i) cloud.triangle[i] = uint32_t(i);
+    geometry->octree = Octree::build(cloud, tree_options, false);
+    geometry->placement_index.swap(cloud.triangle);
+    const std::vector<uint32_t>& order = geometry->placement_index;
+    cloud.triangle.resize(order.size());
+    geometry->uvs.resize(order.size());
+    for (size_t i = 0; i < order.size(); ++i) {
+        cloud.triangle[i] = triangles[order[i]];
+        geometry->uvs[i] = uvs[order[i]];
+    }
     stats.timings_ms["octree_build"] = t.ms();
+    if (progress) progress->fraction(kGeometryFraction);
+    return geometry;
+}
+
+std::shared_ptr<const BakedCloud> light_point_cloud(const PreparedScene& prepared,
+                                                    const CloudGeometry& geometry,
+                                                    const RenderSettings& settings,
+                                                    Progress* progress) {
+    const Scene& scene = prepared.scene();
+    auto baked = std::make_shared<BakedCloud>();
+    RenderStats& stats = baked->stats;
+    stats = geometry.stats;
+    baked->cloud = geometry.cloud;
+    baked->octree = geometry.octree;
+    baked->octree.set_sh_options(settings.cluster_sh, float(settings.sh_tolerance));
+    PointCloud& cloud = baked->cloud;
+    const bool area_as_surfels = settings.area_lights == AreaLightMode::Surfels;
+    const bool area_gather =
+        area_as_surfels && settings.bounces >= 1 && prepared.lights().has_area_lights();
+    const int gathers = (area_gather ? 1 : 0) + std::max(0, settings.bounces - 1);
+    const double direct_end = gathers > 0 ? kDirectFraction : 1.0;
+    const double per_gather = (1.0 - kDirectFraction) / std::max(1, gathers);
+    const int64_t gather_chunks = (int64_t(cloud.size()) + 511) / 512;
+    double at = direct_end;
+
+    // Emission, then direct light at every surfel, with the same code camera points use.
+    Timer t;
+    DirectOptions direct;
+    direct.samples = settings.direct_samples;
+    direct.area_lights = !area_as_surfels;
+    std::vector<Color> direct_reflected(cloud.size());
+    StageProgress direct_stage(progress, kGeometryFraction, direct_end, int64_t(cloud.size()));
+    parallel_for(int64_t(cloud.size()), 256, [&](int64_t b, int64_t e) {
+        check_canceled(progress);
+        for (int64_t i = b; i < e; ++i) {
+            size_t k = size_t(i);
+            const uint32_t tri = cloud.triangle[k];
+            if (scene.materials[scene.triangle_material[tri]].emits())
+                cloud.emission[k] = evaluate_material(scene, tri, geometry.uvs[k]).emission;
+            // Seeded by the placement index, so the samples do not depend on the sort.
+            const uint32_t seed_index = geometry.placement_index[k];
+            Color irr = prepared.lights().irradiance(cloud.positions[k], cloud.normals[k], direct,
+                                                     seed_index ^ settings.seed * 0x9E3779B9u);
+            direct_reflected[k] = cloud.albedo[k] * kInvPi * irr;
+        }
+        direct_stage.add(e - b);
+    });
+    stats.timings_ms["surfel_direct"] = t.ms();
+    cloud.reflected = direct_reflected;
 
     const GatherOptions gopt = gather_options(settings);
     GatherStats gstats;
     std::vector<Color> gathered;
-    if (area_as_surfels && settings.bounces >= 1 && prepared.lights().has_area_lights()) {
+    if (area_gather) {
         // Area lights as surfels: their direct light on the cloud is itself a gather of emission.
         t = Timer();
+        StageProgress stage(progress, at, at + per_gather, gather_chunks);
+        at += per_gather;
         std::fill(cloud.reflected.begin(), cloud.reflected.end(), Color(0.0f));
         baked->octree.update_radiance(cloud, true);
-        gather_onto_surfels(*baked, gopt, gathered, gstats, progress);
+        gather_onto_surfels(*baked, gopt, gathered, gstats, progress, stage);
         for (size_t i = 0; i < cloud.size(); ++i) direct_reflected[i] += gathered[i];
         cloud.reflected = direct_reflected;
         stats.timings_ms["surfel_area_lights"] = t.ms();
@@ -108,7 +180,9 @@ std::shared_ptr<const BakedCloud> bake_point_cloud(const PreparedScene& prepared
     baked->octree.update_radiance(cloud, false);
     for (int b = 1; b < settings.bounces; ++b) {
         t = Timer();
-        gather_onto_surfels(*baked, gopt, gathered, gstats, progress);
+        StageProgress stage(progress, at, at + per_gather, gather_chunks);
+        at += per_gather;
+        gather_onto_surfels(*baked, gopt, gathered, gstats, progress, stage);
         for (size_t i = 0; i < cloud.size(); ++i)
             cloud.reflected[i] = direct_reflected[i] + gathered[i];
         baked->octree.update_radiance(cloud, false);
@@ -128,7 +202,15 @@ std::shared_ptr<const BakedCloud> bake_point_cloud(const PreparedScene& prepared
     stats.counts["cloud_bytes"] = double(cloud.bytes());
     stats.counts["octree_bytes"] = double(os.bytes);
     if (gstats.gathers > 0) stats.counts["surfel_gathers"] = double(gstats.gathers);
+    if (progress) progress->fraction(1.0);
     return baked;
+}
+
+std::shared_ptr<const BakedCloud> bake_point_cloud(const PreparedScene& prepared,
+                                                   const RenderSettings& settings,
+                                                   Progress* progress) {
+    auto geometry = bake_geometry(prepared, settings, progress);
+    return light_point_cloud(prepared, *geometry, settings, progress);
 }
 
 }  // namespace pbgi

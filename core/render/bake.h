@@ -1,7 +1,12 @@
 #pragma once
 /// Step I as a whole: place surfels, light them directly, cluster them, and gather the cloud onto
 /// itself for the extra bounces. Depends on the scene and bake_key(settings), never the camera.
+/// It runs in two stages so a relit scene reuses the first: the geometry stage (placement and the
+/// octree's shape, independent of lights and emission, keyed by geometry_bake_key) and the
+/// lighting stage (emission, direct light, area-light surfels, bounces, node radiance; keyed by
+/// lighting_bake_key).
 #include <memory>
+#include <vector>
 
 #include "octree/octree.h"
 #include "pointcloud/point_cloud.h"
@@ -21,7 +26,39 @@ struct BakedCloud {
     size_t bytes() const { return cloud.bytes() + octree.stats().bytes; }
 };
 
-/// Runs Step I (and the B-1 surfel bounces) for `settings`. Throws Canceled, LimitExceeded.
+/// The lighting-independent half of Step I: surfels in Morton order (albedo set, emission and
+/// reflected zero) and the octree's shape (nodes, bounds, cones; no radiance). Immutable once
+/// built, shared by every lighting of the same geometry.
+struct CloudGeometry {
+    PointCloud cloud;
+    Octree octree;
+    std::vector<Vec2> uvs;  ///< per surfel: texture coordinate, where emission is evaluated
+    /// Per surfel: its index before the Morton sort, which seeds its direct-light samples.
+    std::vector<uint32_t> placement_index;
+    RenderStats stats;  ///< placement and octree timings and counts
+    /// Bytes held.
+    size_t bytes() const {
+        return cloud.bytes() + octree.stats().bytes +
+               cloud.size() * (sizeof(Vec2) + sizeof(uint32_t));
+    }
+};
+
+/// The geometry stage for `settings` (surfel density, leaf size). Reports fractions 0..0.15 of
+/// the bake to `progress`. Throws Canceled, LimitExceeded.
+std::shared_ptr<const CloudGeometry> bake_geometry(const PreparedScene& scene,
+                                                   const RenderSettings& settings,
+                                                   Progress* progress = nullptr);
+
+/// The lighting stage: copies `geometry` (baked from a scene with the same geometry bytes as
+/// `scene`) and lights it with `scene`'s lights and emission. Reports fractions 0.15..1.
+/// Throws Canceled.
+std::shared_ptr<const BakedCloud> light_point_cloud(const PreparedScene& scene,
+                                                    const CloudGeometry& geometry,
+                                                    const RenderSettings& settings,
+                                                    Progress* progress = nullptr);
+
+/// Runs Step I (and the B-1 surfel bounces) for `settings`: bake_geometry then
+/// light_point_cloud. Throws Canceled, LimitExceeded.
 std::shared_ptr<const BakedCloud> bake_point_cloud(const PreparedScene& scene,
                                                    const RenderSettings& settings,
                                                    Progress* progress = nullptr);

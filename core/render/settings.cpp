@@ -178,16 +178,26 @@ std::vector<std::string> setting_keys() {
     return keys;
 }
 
-std::string bake_key(const RenderSettings& s) {
+std::string geometry_bake_key(const RenderSettings& s) {
     std::ostringstream o;
     o.precision(17);
-    o << "spacing=" << s.surfel_spacing << ";count=" << s.surfel_count
-      << ";direct_samples=" << s.direct_samples << ";leaf=" << s.leaf_size << ";sh=" << s.cluster_sh
+    o << "spacing=" << s.surfel_spacing << ";count=" << s.surfel_count << ";leaf=" << s.leaf_size;
+    return o.str();
+}
+
+std::string lighting_bake_key(const RenderSettings& s) {
+    std::ostringstream o;
+    o.precision(17);
+    o << "direct_samples=" << s.direct_samples << ";sh=" << s.cluster_sh
       << ";sh_tol=" << s.sh_tolerance << ";area=" << int(s.area_lights) << ";bounces=" << s.bounces
       << ";seed=" << s.seed;
     // The multi-bounce cloud depends on the gather settings used for its bounces.
     if (s.bounces > 1) o << ";msa=" << s.max_solid_angle << ";res=" << s.microbuffer_res;
     return o.str();
+}
+
+std::string bake_key(const RenderSettings& s) {
+    return geometry_bake_key(s) + ";" + lighting_bake_key(s);
 }
 
 std::string describe(const RenderSettings& s) {

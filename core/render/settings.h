@@ -55,8 +55,13 @@ void apply_preset(RenderSettings& s, const std::string& name);
 /// The list of accepted keys, for help texts and the API schema.
 std::vector<std::string> setting_keys();
 
-/// Canonical text of the settings Step I depends on (cache key material).
+/// Canonical text of the settings Step I depends on (cache key material): the geometry part,
+/// then the lighting part.
 std::string bake_key(const RenderSettings& s);
+/// The settings Step I's geometry stage depends on (surfel density, leaf size).
+std::string geometry_bake_key(const RenderSettings& s);
+/// The settings Step I's lighting stage depends on (samples, bounces, SH, area lights, seed).
+std::string lighting_bake_key(const RenderSettings& s);
 
 /// Canonical text of all settings, for logs and stats.
 std::string describe(const RenderSettings& s);
