@@ -24,11 +24,18 @@ CloudCache::CloudCache(std::string dir, uint64_t max_bytes, uint64_t max_disk_by
     fs::create_directories(dir_);
 }
 
-std::string CloudCache::key(const std::string& scene_id, const RenderSettings& settings) {
-    const std::string material = bake_key(settings) +
-                                 ";format=" + std::to_string(kCloudFormatVersion) +
-                                 ";pbgi=" PBGI_VERSION;
-    return scene_id + "-" + sha256_hex(material).substr(0, 32);
+CloudKeys CloudCache::keys(const std::string& geometry_digest, const std::string& lighting_digest,
+                           const RenderSettings& settings) {
+    const std::string version =
+        ";format=" + std::to_string(kCloudFormatVersion) + ";pbgi=" PBGI_VERSION;
+    CloudKeys k;
+    const std::string geometry =
+        "geometry=" + geometry_digest + ";" + geometry_bake_key(settings) + version;
+    k.geometry = "geo-" + sha256_hex(geometry).substr(0, 40);
+    k.lit = "pc-" + sha256_hex(geometry + ";lighting=" + lighting_digest + ";" +
+                               lighting_bake_key(settings))
+                        .substr(0, 40);
+    return k;
 }
 
 std::string CloudCache::path_for(const std::string& key) const { return dir_ + "/" + key + kExt; }
@@ -112,24 +119,96 @@ void CloudCache::trim_disk() {
     }
 }
 
-void CloudCache::insert_locked(const std::string& key, std::shared_ptr<const BakedCloud> cloud) {
-    const size_t bytes = cloud->bytes();
+void CloudCache::insert_locked(const std::string& key, Entry entry) {
+    const bool geometry = entry.geometry != nullptr;
+    entry.bytes = geometry ? entry.geometry->bytes() : entry.cloud->bytes();
     if (entries_.count(key)) return;
-    if (bytes > max_bytes_) return;  // too big to keep: the job still uses it
+    if (entry.bytes > max_bytes_) return;  // too big to keep: the job still uses it
     lru_.push_front(key);
-    entries_[key] = Entry{std::move(cloud), bytes, lru_.begin()};
-    bytes_ += bytes;
-    while (bytes_ > max_bytes_ && !lru_.empty()) {
+    entry.lru = lru_.begin();
+    (geometry ? geometry_bytes_ : bytes_) += entry.bytes;
+    entries_[key] = std::move(entry);
+    while (bytes_ + geometry_bytes_ > max_bytes_ && !lru_.empty()) {
         const std::string victim = lru_.back();
-        lru_.pop_back();
-        bytes_ -= entries_[victim].bytes;
-        entries_.erase(victim);
-        ++counters_.evictions;
+        ++(entries_[victim].geometry ? counters_.geometry_evictions : counters_.evictions);
+        erase_locked(victim);
     }
 }
 
-CloudCache::Result CloudCache::get_or_bake(const std::string& key, const PreparedScene& scene,
+void CloudCache::erase_locked(const std::string& key) {
+    auto it = entries_.find(key);
+    if (it == entries_.end()) return;
+    (it->second.geometry ? geometry_bytes_ : bytes_) -= it->second.bytes;
+    lru_.erase(it->second.lru);
+    entries_.erase(it);
+}
+
+CloudCache::GeometryResult CloudCache::get_or_bake_geometry(const std::string& key,
+                                                            const PreparedScene& scene,
+                                                            const RenderSettings& settings,
+                                                            Progress* progress) {
+    for (;;) {
+        std::shared_future<std::shared_ptr<const CloudGeometry>> shared;
+        std::promise<std::shared_ptr<const CloudGeometry>> promise;
+        {
+            std::lock_guard<std::mutex> lock(mutex_);
+            auto it = entries_.find(key);
+            if (it != entries_.end()) {
+                lru_.splice(lru_.begin(), lru_, it->second.lru);
+                ++counters_.geometry_hits;
+                counters_.geometry_saved_ms += it->second.bake_ms;
+                return GeometryResult{it->second.geometry, Source::Memory, 0.0, it->second.bake_ms};
+            }
+            auto f = geometry_in_flight_.find(key);
+            if (f != geometry_in_flight_.end())
+                shared = f->second;
+            else
+                geometry_in_flight_[key] = promise.get_future().share();
+        }
+        if (shared.valid()) {
+            Timer wait;
+            while (shared.wait_for(std::chrono::milliseconds(100)) != std::future_status::ready)
+                check_canceled(progress);
+            try {
+                auto geometry = shared.get();
+                std::lock_guard<std::mutex> lock(mutex_);
+                ++counters_.geometry_hits;
+                return GeometryResult{geometry, Source::Shared, wait.ms(), 0.0};
+            } catch (const Canceled&) {
+                check_canceled(progress);
+                continue;  // the baking job was canceled, not us: bake it ourselves
+            }
+        }
+        Timer t;
+        try {
+            auto geometry = bake_geometry(scene, settings, progress);
+            const double ms = t.ms();
+            std::lock_guard<std::mutex> lock(mutex_);
+            ++counters_.geometry_misses;
+            Entry e;
+            e.geometry = geometry;
+            e.bake_ms = ms;
+            insert_locked(key, std::move(e));
+            geometry_in_flight_.erase(key);
+            promise.set_value(geometry);
+            return GeometryResult{geometry, Source::Baked, ms, 0.0};
+        } catch (...) {
+            std::lock_guard<std::mutex> lock(mutex_);
+            geometry_in_flight_.erase(key);
+            promise.set_exception(std::current_exception());
+            throw;
+        }
+    }
+}
+
+CloudCache::Result CloudCache::get_or_bake(const CloudKeys& keys, const std::string& scene_id,
+                                           const PreparedScene& scene,
                                            const RenderSettings& settings, Progress* progress) {
+    const std::string& key = keys.lit;
+    {
+        std::lock_guard<std::mutex> lock(mutex_);
+        scene_keys_[scene_id].insert({keys.geometry, keys.lit});
+    }
     for (;;) {
         std::shared_future<std::shared_ptr<const BakedCloud>> shared;
         std::promise<std::shared_ptr<const BakedCloud>> promise;
@@ -140,7 +219,10 @@ CloudCache::Result CloudCache::get_or_bake(const std::string& key, const Prepare
                 lru_.splice(lru_.begin(), lru_, it->second.lru);
                 ++counters_.hits;
                 ++counters_.memory_hits;
-                return Result{it->second.cloud, Source::Memory, 0.0, 0.0};
+                Result r;
+                r.cloud = it->second.cloud;
+                r.source = Source::Memory;
+                return r;
             }
             auto f = in_flight_.find(key);
             if (f != in_flight_.end()) {
@@ -160,7 +242,11 @@ CloudCache::Result CloudCache::get_or_bake(const std::string& key, const Prepare
                 std::lock_guard<std::mutex> lock(mutex_);
                 ++counters_.hits;
                 ++counters_.shared_hits;
-                return Result{cloud, Source::Shared, wait.ms(), 0.0};
+                Result r;
+                r.cloud = cloud;
+                r.source = Source::Shared;
+                r.bake_ms = wait.ms();
+                return r;
             } catch (const Canceled&) {
                 check_canceled(progress);
                 continue;  // the baking job was canceled, not us: bake it ourselves
@@ -170,7 +256,11 @@ CloudCache::Result CloudCache::get_or_bake(const std::string& key, const Prepare
         // We own the bake for this key.
         auto finish = [&](std::shared_ptr<const BakedCloud> cloud, std::exception_ptr error) {
             std::lock_guard<std::mutex> lock(mutex_);
-            if (cloud) insert_locked(key, cloud);
+            if (cloud) {
+                Entry e;
+                e.cloud = cloud;
+                insert_locked(key, std::move(e));
+            }
             in_flight_.erase(key);
             if (error)
                 promise.set_exception(error);
@@ -180,7 +270,10 @@ CloudCache::Result CloudCache::get_or_bake(const std::string& key, const Prepare
         try {
             Timer t;
             if (auto cloud = load_from_disk(key)) {
-                Result r{cloud, Source::Disk, 0.0, t.ms()};
+                Result r;
+                r.cloud = cloud;
+                r.source = Source::Disk;
+                r.load_ms = t.ms();
                 {
                     std::lock_guard<std::mutex> lock(mutex_);
                     ++counters_.hits;
@@ -191,8 +284,16 @@ CloudCache::Result CloudCache::get_or_bake(const std::string& key, const Prepare
             }
             if (progress) progress->phase("baking");
             t = Timer();
-            auto cloud = bake_point_cloud(scene, settings, progress);
-            Result r{cloud, Source::Baked, t.ms(), 0.0};
+            Result r;
+            GeometryResult g = get_or_bake_geometry(keys.geometry, scene, settings, progress);
+            r.geometry = g.source;
+            r.geometry_ms = g.ms;
+            r.saved_ms = g.saved_ms;
+            Timer lighting;
+            auto cloud = light_point_cloud(scene, *g.geometry, settings, progress);
+            r.lighting_ms = lighting.ms();
+            r.cloud = cloud;
+            r.bake_ms = t.ms();
             {
                 std::lock_guard<std::mutex> lock(mutex_);
                 ++counters_.misses;
@@ -213,8 +314,9 @@ CacheStats CloudCache::stats() {
     {
         std::lock_guard<std::mutex> lock(mutex_);
         s = counters_;
-        s.entries = int64_t(entries_.size());
+        for (const auto& [k, e] : entries_) ++(e.geometry ? s.geometry_entries : s.entries);
         s.bytes = int64_t(bytes_);
+        s.geometry_bytes = int64_t(geometry_bytes_);
     }
     std::error_code ec;
     for (const auto& e : fs::directory_iterator(dir_, ec)) {
@@ -230,7 +332,8 @@ void CloudCache::clear() {
         std::lock_guard<std::mutex> lock(mutex_);
         entries_.clear();
         lru_.clear();
-        bytes_ = 0;
+        bytes_ = geometry_bytes_ = 0;
+        scene_keys_.clear();
     }
     std::lock_guard<std::mutex> lock(disk_mutex_);
     std::error_code ec;
@@ -241,25 +344,20 @@ void CloudCache::clear() {
 }
 
 void CloudCache::erase_scene(const std::string& scene_id) {
-    const std::string prefix = scene_id + "-";
+    std::set<std::string> drop;
     {
         std::lock_guard<std::mutex> lock(mutex_);
-        for (auto it = entries_.begin(); it != entries_.end();) {
-            if (it->first.compare(0, prefix.size(), prefix) == 0) {
-                bytes_ -= it->second.bytes;
-                lru_.erase(it->second.lru);
-                it = entries_.erase(it);
-            } else {
-                ++it;
-            }
-        }
+        auto it = scene_keys_.find(scene_id);
+        if (it == scene_keys_.end()) return;
+        drop = it->second;
+        scene_keys_.erase(it);
+        for (const auto& [other, keys] : scene_keys_)
+            for (const std::string& k : keys) drop.erase(k);
+        for (const std::string& k : drop) erase_locked(k);
     }
     std::lock_guard<std::mutex> lock(disk_mutex_);
     std::error_code ec;
-    for (const auto& e : fs::directory_iterator(dir_, ec)) {
-        const std::string name = e.path().filename().string();
-        if (name.compare(0, prefix.size(), prefix) == 0) fs::remove(e.path(), ec);
-    }
+    for (const std::string& k : drop) fs::remove(path_for(k), ec);
 }
 
 }  // namespace pbgi::server

@@ -387,6 +387,12 @@ void HttpApi::routes() {
                     c.disk_hits);
             counter("pbgid_cache_corrupt_files_total", "Cache files set aside as corrupt.",
                     c.corrupt_files);
+            counter("pbgid_cache_geometry_hits_total",
+                    "Lit-cloud misses that reused a cached surfel geometry.", c.geometry_hits);
+            counter("pbgid_cache_geometry_misses_total", "Surfel geometries baked.",
+                    c.geometry_misses);
+            gauge("pbgid_cache_geometry_bytes", "Bytes of surfel geometries held in memory.",
+                  c.geometry_bytes);
             gauge("pbgid_cache_bytes", "Bytes of point clouds held in memory.", c.bytes);
             gauge("pbgid_cache_entries", "Point clouds held in memory.", c.entries);
             gauge("pbgid_cache_disk_bytes", "Bytes of point-cloud files on disk.", c.disk_bytes);
@@ -657,7 +663,16 @@ void HttpApi::routes() {
                     {"disk_entries", c.disk_entries},
                     {"disk_bytes", c.disk_bytes},
                     {"max_bytes", config_.cache_bytes},
-                    {"max_disk_bytes", config_.cache_disk_bytes}};
+                    {"max_disk_bytes", config_.cache_disk_bytes},
+                    {"geometry",
+                     {{"entries", c.geometry_entries},
+                      {"bytes", c.geometry_bytes},
+                      {"hits", c.geometry_hits},
+                      {"misses", c.geometry_misses},
+                      {"evictions", c.geometry_evictions},
+                      {"saved_ms", c.geometry_saved_ms},
+                      {"persisted", false}}},
+                    {"total_bytes", c.bytes + c.geometry_bytes}};
     };
     svr.Get("/v1/cache", [cache_json](const Request&, Response& res) {
         guarded(res, [&] { send_json(res, 200, cache_json()); });

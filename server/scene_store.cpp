@@ -2,11 +2,13 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
 
 #include "api_error.h"
+#include "scene/scene_digest.h"
 #include "util/timer.h"
 
 namespace pbgi::server {
@@ -77,9 +79,83 @@ void precheck_scene_body(const std::string& body, const std::string& format, int
                        "chunks[0]");
 }
 
+size_t estimate_prepared_bytes(const Scene& scene) {
+    size_t bytes = scene.positions.size() * (2 * sizeof(Vec3) + sizeof(Vec2)) +
+                   scene.triangles.size() * (sizeof(glm::uvec3) + sizeof(uint32_t));
+    for (const Texture& t : scene.textures) bytes += t.texels.size() * sizeof(Vec4);
+    // Embree: vertex buffer (float3 padded to 16 B), index buffer, BVH; emitter table.
+    bytes += scene.positions.size() * 16 + scene.triangles.size() * (12 + 128);
+    bytes += size_t(scene.stats.emissive_triangles) * 64;
+    return bytes;
+}
+
 SceneStore::SceneStore(std::string dir, Database& db, LoadLimits limits, size_t prepared_slots)
     : dir_(std::move(dir)), db_(db), limits_(limits), slots_(std::max<size_t>(1, prepared_slots)) {
     fs::create_directories(dir_);
+}
+
+void SceneStore::set_budgets(uint64_t prepared_bytes, uint64_t store_bytes) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    prepared_budget_ = prepared_bytes;
+    store_budget_ = store_bytes;
+}
+
+void SceneStore::touch(const std::string& id) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    last_used_ms_[id] = now_ms();
+}
+
+uint64_t SceneStore::prepared_bytes() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return lru_bytes_;
+}
+
+uint64_t SceneStore::stored_bytes() {
+    uint64_t total = 0;
+    for (const SceneRow& r : db_.list_scenes()) total += uint64_t(r.bytes);
+    return total;
+}
+
+int64_t SceneStore::evictions() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return evictions_;
+}
+
+// Called under store_mutex_, so two uploads never evict for each other at once.
+void SceneStore::make_room(const std::string& id, uint64_t bytes) {
+    if (store_budget_ == 0) return;
+    std::vector<SceneRow> rows = db_.list_scenes();
+    uint64_t total = 0;
+    for (const SceneRow& r : rows) total += uint64_t(r.bytes);
+    if (total + bytes <= store_budget_) return;
+    auto last_use = [&](const SceneRow& r) {
+        std::lock_guard<std::mutex> lock(mutex_);
+        auto it = last_used_ms_.find(r.id);
+        return it != last_used_ms_.end() ? it->second : r.created_ms;
+    };
+    std::vector<std::pair<int64_t, SceneRow>> order;
+    for (const SceneRow& r : rows)
+        if (r.id != id) order.emplace_back(last_use(r), r);
+    std::sort(order.begin(), order.end(),
+              [](const auto& a, const auto& b) { return a.first < b.first; });
+    for (const auto& [used, r] : order) {
+        if (total + bytes <= store_budget_) break;
+        // A scene a queued or running job needs is never evicted.
+        if (db_.active_jobs_for_scene(r.id) > 0) continue;
+        spdlog::info("scene store over --scene-store-bytes: evicting scene {} ({} bytes)", r.id,
+                     r.bytes);
+        remove(r.id);
+        total -= uint64_t(r.bytes);
+        std::lock_guard<std::mutex> lock(mutex_);
+        ++evictions_;
+    }
+    if (total + bytes > store_budget_)
+        throw ApiError(507, "insufficient_storage",
+                       "the scene store holds " + std::to_string(total) +
+                           " bytes of scenes that queued or running jobs need; this upload of " +
+                           std::to_string(bytes) + " bytes does not fit under the limit of " +
+                           std::to_string(store_budget_) + " bytes (--scene-store-bytes)",
+                       "body");
 }
 
 std::string SceneStore::path_for(const std::string& id, const std::string& format) const {
@@ -108,7 +184,10 @@ SceneRow SceneStore::store(const std::string& body, const std::string& format, b
     const std::string id = sha256_hex(body);
     *created = false;
     if (auto row = db_.get_scene(id)) {
-        if (fs::exists(path_for(id, row->format))) return *row;
+        if (fs::exists(path_for(id, row->format))) {
+            touch(id);
+            return *row;
+        }
     }
     Scene scene =
         load_gltf_memory(reinterpret_cast<const uint8_t*>(body.data()), body.size(), limits_);
@@ -124,17 +203,20 @@ SceneRow SceneStore::store(const std::string& body, const std::string& format, b
     if (auto existing = db_.get_scene(id)) {
         if (fs::exists(path_for(id, existing->format))) return *existing;
     }
+    make_room(id, body.size());
+    touch(id);
     write_file_atomic(path_for(id, format), body.data(), body.size());
     db_.put_scene(row);
     *created = true;
     return row;
 }
 
-std::shared_ptr<const PreparedScene> SceneStore::prepared(const std::string& id) {
-    std::promise<std::shared_ptr<const PreparedScene>> promise;
-    std::shared_future<std::shared_ptr<const PreparedScene>> wait;
+std::shared_ptr<const PreparedEntry> SceneStore::prepared(const std::string& id) {
+    std::promise<std::shared_ptr<const PreparedEntry>> promise;
+    std::shared_future<std::shared_ptr<const PreparedEntry>> wait;
     {
         std::lock_guard<std::mutex> lock(mutex_);
+        last_used_ms_[id] = now_ms();
         for (auto it = lru_.begin(); it != lru_.end(); ++it) {
             if (it->first == id) {
                 lru_.splice(lru_.begin(), lru_, it);
@@ -154,11 +236,26 @@ std::shared_ptr<const PreparedScene> SceneStore::prepared(const std::string& id)
         std::vector<uint8_t> bytes = read_file(path_for(id, row->format));
         Timer t;
         Scene scene = load_gltf_memory(bytes.data(), bytes.size(), limits_);
-        auto prepared = std::make_shared<const PreparedScene>(std::move(scene));
-        spdlog::debug("scene {} prepared in {:.1f} ms", id, t.ms());
+        auto entry = std::make_shared<PreparedEntry>();
+        entry->bytes = estimate_prepared_bytes(scene);
+        entry->scene = std::make_shared<const PreparedScene>(std::move(scene));
+        Sha256 geometry, lighting;
+        write_geometry_bytes(entry->scene->scene(),
+                             [&](const void* p, size_t n) { geometry.update(p, n); });
+        write_lighting_bytes(entry->scene->scene(),
+                             [&](const void* p, size_t n) { lighting.update(p, n); });
+        entry->geometry_digest = geometry.hex();
+        entry->lighting_digest = lighting.hex();
+        std::shared_ptr<const PreparedEntry> prepared = entry;
+        spdlog::debug("scene {} prepared in {:.1f} ms (about {} bytes)", id, t.ms(), entry->bytes);
         std::lock_guard<std::mutex> lock(mutex_);
         lru_.emplace_front(id, prepared);
-        while (lru_.size() > slots_) lru_.pop_back();
+        lru_bytes_ += prepared->bytes;
+        // Keep the newest even when it alone is over budget: its jobs are running anyway.
+        while (lru_.size() > 1 && (lru_.size() > slots_ || lru_bytes_ > prepared_budget_)) {
+            lru_bytes_ -= lru_.back().second->bytes;
+            lru_.pop_back();
+        }
         loading_.erase(id);
         promise.set_value(prepared);
         return prepared;
@@ -173,7 +270,15 @@ std::shared_ptr<const PreparedScene> SceneStore::prepared(const std::string& id)
 void SceneStore::remove(const std::string& id) {
     {
         std::lock_guard<std::mutex> lock(mutex_);
-        lru_.remove_if([&](const auto& e) { return e.first == id; });
+        for (auto it = lru_.begin(); it != lru_.end();) {
+            if (it->first == id) {
+                lru_bytes_ -= it->second->bytes;
+                it = lru_.erase(it);
+            } else {
+                ++it;
+            }
+        }
+        last_used_ms_.erase(id);
     }
     std::error_code ec;
     fs::remove(path_for(id, "glb"), ec);

@@ -1,7 +1,9 @@
 #pragma once
 /// Uploaded scenes: files named by the SHA-256 of their bytes in `<data>/scenes`, their records in
-/// the database, and a small LRU of PreparedScenes (BVH + lights) so a scene's second job starts
-/// rendering at once.
+/// the database, and an LRU of PreparedScenes (BVH + lights) so a scene's second job starts
+/// rendering at once. Both are bounded in bytes: the prepared LRU by an estimate of what a
+/// PreparedScene holds (--prepared-bytes), the stored files by --scene-store-bytes (an upload
+/// evicts the least recently used scenes no queued or running job needs, else gets 507).
 #include <cstdint>
 #include <future>
 #include <list>
@@ -16,16 +18,39 @@
 
 namespace pbgi::server {
 
+/// A prepared scene and what the point-cloud cache keys it by.
+struct PreparedEntry {
+    std::shared_ptr<const PreparedScene> scene;
+    std::string geometry_digest;  ///< SHA-256 hex of write_geometry_bytes
+    std::string lighting_digest;  ///< SHA-256 hex of write_lighting_bytes
+    size_t bytes = 0;             ///< estimate_prepared_bytes
+};
+
+/// Bytes a PreparedScene holds, estimated: the scene's arrays and textures, plus Embree's copy of
+/// the vertices (16 B each) and indices (12 B per triangle) and its high-quality BVH, which runs
+/// about 100 B per triangle (we count 128), plus the emitter table.
+size_t estimate_prepared_bytes(const Scene& scene);
+
 class SceneStore {
   public:
     SceneStore(std::string dir, Database& db, LoadLimits limits, size_t prepared_slots);
 
+    /// Byte budgets: prepared scenes kept in memory, and stored scene files (0 = unbounded).
+    void set_budgets(uint64_t prepared_bytes, uint64_t store_bytes);
+
     /// Validates and stores an upload (`format` "glb" or "gltf"); returns its record and whether
-    /// it was new. Throws InvalidScene (422), ApiError (400 for a broken GLB container).
+    /// it was new. Throws InvalidScene (422), ApiError (400 for a broken GLB container, 507 when
+    /// it does not fit under --scene-store-bytes after evicting unused scenes).
     SceneRow store(const std::string& body, const std::string& format, bool* created);
 
-    /// The prepared scene for a stored id (loaded and built once, then shared).
-    std::shared_ptr<const PreparedScene> prepared(const std::string& id);
+    /// The prepared scene for a stored id (loaded, built and digested once, then shared).
+    std::shared_ptr<const PreparedEntry> prepared(const std::string& id);
+
+    /// Bytes of the prepared scenes kept, and of the stored scene files.
+    uint64_t prepared_bytes();
+    uint64_t stored_bytes();
+    /// Scenes evicted to make room for uploads since the start.
+    int64_t evictions();
 
     /// Removes the file and record; the caller checks no job still needs it.
     void remove(const std::string& id);
@@ -36,14 +61,20 @@ class SceneStore {
 
   private:
     std::string path_for(const std::string& id, const std::string& format) const;
+    void make_room(const std::string& id, uint64_t bytes);
+    void touch(const std::string& id);
 
     std::string dir_;
     Database& db_;
     LoadLimits limits_;
     size_t slots_;
+    uint64_t prepared_budget_ = 2ull << 30, store_budget_ = 0;
     std::mutex mutex_;
-    std::list<std::pair<std::string, std::shared_ptr<const PreparedScene>>> lru_;
-    std::map<std::string, std::shared_future<std::shared_ptr<const PreparedScene>>> loading_;
+    std::list<std::pair<std::string, std::shared_ptr<const PreparedEntry>>> lru_;
+    size_t lru_bytes_ = 0;
+    std::map<std::string, std::shared_future<std::shared_ptr<const PreparedEntry>>> loading_;
+    std::map<std::string, int64_t> last_used_ms_;  ///< this process's uses; else created_ms
+    int64_t evictions_ = 0;
     std::mutex store_mutex_;
 };
 

@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -21,6 +22,13 @@ void JobProgress::phase(const std::string& name) {
     fraction_.store(0.0);
 }
 
+void JobProgress::fraction(double done) {
+    // Parallel chunks report out of order: keep the highest, so progress never goes back.
+    double seen = fraction_.load();
+    while (done > seen && !fraction_.compare_exchange_weak(seen, done)) {
+    }
+}
+
 std::string JobProgress::current_phase() const {
     std::lock_guard<std::mutex> lock(mutex_);
     return phase_;
@@ -33,11 +41,13 @@ std::vector<std::string> JobProgress::phases() const {
 
 namespace {
 
-// Overall progress from the phase and its fraction (bake reports no fractions of its own).
-double overall_progress(const std::string& phase, double f) {
+// Overall progress from the phase and its fraction. A job that bakes spends about as long baking
+// as gathering (the README's Cornell figures), so the bake gets the first half.
+double overall_progress(const std::string& phase, double f, bool baked) {
+    f = std::clamp(f, 0.0, 1.0);
     if (phase == "loading") return 0.02;
-    if (phase == "baking") return 0.05;
-    if (phase == "gathering") return 0.1 + 0.85 * std::clamp(f, 0.0, 1.0);
+    if (phase == "baking") return 0.03 + 0.47 * f;
+    if (phase == "gathering") return baked ? 0.5 + 0.45 * f : 0.05 + 0.9 * f;
     if (phase == "encoding") return 0.96;
     return 0.0;
 }
@@ -205,21 +215,36 @@ void Scheduler::run(const std::shared_ptr<Active>& a) {
         ThreadLimit limit(config_.threads);
         progress.phase("loading");
         Timer t;
-        auto prepared = scenes_.prepared(row.scene);
-        RenderJob job = make_render_job(row.request, prepared->scene(), limits_);
+        auto entry = scenes_.prepared(row.scene);
+        const PreparedScene& prepared = *entry->scene;
+        RenderJob job = make_render_job(row.request, prepared.scene(), limits_);
         double load_ms = t.ms();
         std::shared_ptr<const BakedCloud> baked;
         Json cache = {{"point_cloud", "not_needed"}};
         if (job.settings.method == RenderMethod::Pbgi && job.settings.bounces >= 1) {
-            const std::string key = CloudCache::key(row.scene, job.settings);
-            CloudCache::Result r = cache_.get_or_bake(key, *prepared, job.settings, &progress);
+            const CloudKeys keys =
+                CloudCache::keys(entry->geometry_digest, entry->lighting_digest, job.settings);
+            CloudCache::Result r =
+                cache_.get_or_bake(keys, row.scene, prepared, job.settings, &progress);
             baked = r.cloud;
-            static const char* sources[] = {"memory", "disk", "shared", "baked"};
+            static const char* sources[] = {"memory", "disk", "shared", "baked", "not_needed"};
+            const bool geometry_hit = r.geometry != CloudCache::Source::Baked;
             cache = {{"point_cloud", r.hit() ? "hit" : "miss"},
                      {"source", sources[int(r.source)]},
-                     {"key", key}};
+                     {"key", keys.lit},
+                     {"geometry", r.hit()        ? "not_needed"
+                                  : geometry_hit ? "hit"
+                                                 : "miss"},
+                     {"geometry_key", keys.geometry}};
+            if (!r.hit()) cache["geometry_source"] = sources[int(r.geometry)];
             load_ms += r.load_ms;
             timings["bake"] = r.bake_ms;
+            if (!r.hit()) {
+                // The two stages, and what a geometry hit saved (its original geometry bake).
+                timings["bake_geometry"] = r.geometry_ms;
+                timings["bake_lighting"] = r.lighting_ms;
+                timings["bake_saved"] = r.saved_ms;
+            }
         }
         timings["load"] = load_ms;
         {
@@ -228,7 +253,7 @@ void Scheduler::run(const std::shared_ptr<Active>& a) {
         }
         progress.check();
         t = Timer();
-        RenderResult rendered = render(*prepared, job, baked, &progress);
+        RenderResult rendered = render(prepared, job, baked, &progress);
         timings["gather"] = t.ms();
 
         progress.phase("encoding");
@@ -315,9 +340,11 @@ Json Scheduler::view_locked(const JobRow& row, const Active* active) {
     double progress = row.state == "completed" ? 1.0 : 0.0;
     if (active && active->running && !row.terminal()) {
         phase = active->progress.current_phase();
-        progress = overall_progress(phase, active->progress.current_fraction());
+        const std::vector<std::string> phases = active->progress.phases();
+        const bool baked = std::find(phases.begin(), phases.end(), "baking") != phases.end();
+        progress = overall_progress(phase, active->progress.current_fraction(), baked);
         for (const auto& [k, v] : active->live.items()) result[k] = v;
-        result["phases"] = active->progress.phases();
+        result["phases"] = phases;
     }
     j["phase"] = phase.empty() ? Json(nullptr) : Json(phase);
     j["progress"] = progress;

@@ -27,7 +27,8 @@ namespace pbgi::server {
 class JobProgress : public Progress {
   public:
     void phase(const std::string& name) override;
-    void fraction(double done) override { fraction_.store(done); }
+    /// Monotonic within a phase.
+    void fraction(double done) override;
     std::string current_phase() const;
     std::vector<std::string> phases() const;
     double current_fraction() const { return fraction_.load(); }

@@ -16,6 +16,21 @@ using Json = nlohmann::json;
 std::string sha256_hex(const void* data, size_t n);
 inline std::string sha256_hex(std::string_view s) { return sha256_hex(s.data(), s.size()); }
 
+/// Incremental SHA-256, for canonical bytes written in pieces (scene digests).
+class Sha256 {
+  public:
+    Sha256();
+    ~Sha256();
+    Sha256(const Sha256&) = delete;
+    Sha256& operator=(const Sha256&) = delete;
+    void update(const void* data, size_t n);
+    /// Lowercase hex of everything given so far; call once.
+    std::string hex();
+
+  private:
+    void* ctx_;  // EVP_MD_CTX, kept out of the header
+};
+
 /// FNV-1a 64-bit hash (the cache file checksum).
 uint64_t fnv1a64(const void* data, size_t n, uint64_t h = 0xcbf29ce484222325ull);
 

@@ -181,8 +181,10 @@ def test_cache_hit(make, source):
     d.stop()
     d.start()
     again = d.wait_job(d.submit(sid, width=32, height=32, camera=0, settings=SMALL)["id"])
-    check(again["cache"] == dict(first["cache"], point_cloud="hit", source="disk"),
-          "after restart: %s" % again["cache"])
+    # Same keys; the lit cloud came from disk, so the geometry level was not consulted.
+    expected = {k: v for k, v in first["cache"].items() if k != "geometry_source"}
+    expected.update(point_cloud="hit", source="disk", geometry="not_needed")
+    check(again["cache"] == expected, "after restart: %s" % again["cache"])
     check(again["timings_ms"]["bake"] == 0, "no bake after restart")
     check(d.get("/v1/jobs/%s/output.png" % again["id"]).body == png1, "disk cloud differs")
     check(d.get("/v1/jobs/%s/output.png" % first["id"]).body == png1, "old output after restart")
@@ -656,6 +658,156 @@ def test_client(make, source):
     check(r.returncode == 0 and r.stdout.count("completed") == 2, "pbgi jobs: %s" % r.stdout)
     r = subprocess.run([exe, "cancel", "0" * 32] + server, capture_output=True, text=True)
     check(r.returncode != 0 and "not found" in r.stderr, "pbgi cancel unknown: %s" % r.stderr)
+
+
+def png_pixels(data):
+    """Decodes an 8-bit, non-interlaced RGB or RGBA PNG (what pbgid writes) to a flat list."""
+    import zlib
+    check(data[:8] == PNG_MAGIC, "not a PNG")
+    at, idat, width, height, channels = 8, b"", 0, 0, 0
+    while at < len(data):
+        n, kind = struct.unpack_from(">I4s", data, at)
+        body = data[at + 8:at + 8 + n]
+        if kind == b"IHDR":
+            width, height, depth, colour = struct.unpack_from(">IIBB", body)
+            check(depth == 8 and colour in (2, 6), "PNG depth %d colour %d" % (depth, colour))
+            channels = 3 if colour == 2 else 4
+        elif kind == b"IDAT":
+            idat += body
+        at += 12 + n
+    raw, stride, out, prev = zlib.decompress(idat), width * channels, [], [0] * width * channels
+    for y in range(height):
+        f, line = raw[y * (stride + 1)], list(raw[y * (stride + 1) + 1:(y + 1) * (stride + 1)])
+        for i in range(stride):
+            a = line[i - channels] if i >= channels else 0
+            b, c = prev[i], prev[i - channels] if i >= channels else 0
+            if f == 1:
+                line[i] = (line[i] + a) & 255
+            elif f == 2:
+                line[i] = (line[i] + b) & 255
+            elif f == 3:
+                line[i] = (line[i] + (a + b) // 2) & 255
+            elif f == 4:
+                pa, pb, pc = abs(b - c), abs(a - c), abs(a + b - 2 * c)
+                pred = a if pa <= pb and pa <= pc else b if pb <= pc else c
+                line[i] = (line[i] + pred) & 255
+        out.extend(line)
+        prev = line
+    return out
+
+
+def cornell(source, strength=None):
+    with open(os.path.join(source, "examples", "cornell.gltf"), "rb") as f:
+        doc = json.loads(f.read())
+    if strength is not None:
+        for m in doc["materials"]:
+            if "KHR_materials_emissive_strength" in m.get("extensions", {}):
+                m["extensions"]["KHR_materials_emissive_strength"]["emissiveStrength"] = strength
+    return json.dumps(doc).encode()
+
+
+@test
+def test_relight(make, source):
+    """A scene uploaded again with other emission reuses the cached surfel geometry and octree
+    shape, re-lights only, and renders exactly what a from-scratch bake of it renders."""
+    d = make(["--workers", "1"]).start()
+    settings = {"surfel_count": 3000, "bounces": 2}
+    job = dict(width=32, height=32, camera=0, settings=settings)
+
+    def render(body):
+        r = d.upload(body, "model/gltf+json")
+        check(r.status in (200, 201), "upload: %r" % r)
+        j = d.wait_job(d.submit(r.json()["id"], **job)["id"])
+        check(j["state"] == "completed", str(j))
+        return j, png_pixels(d.get("/v1/jobs/%s/output.png" % j["id"]).body)
+
+    first, px1 = render(cornell(source))
+    check(first["cache"]["point_cloud"] == "miss" and first["cache"]["geometry"] == "miss",
+          "first: %s" % first["cache"])
+    relit, px2 = render(cornell(source, strength=6.0))  # another body, same geometry
+    log("full bake timings_ms:", first["timings_ms"])
+    log("relight timings_ms:  ", relit["timings_ms"])
+    check(relit["scene"] != first["scene"], "the second body must hash differently")
+    check(relit["cache"]["point_cloud"] == "miss", "other emission hit the lit cloud: %s"
+          % relit["cache"])
+    check(relit["cache"]["geometry"] == "hit", "geometry not reused: %s" % relit["cache"])
+    check(relit["cache"]["geometry_key"] == first["cache"]["geometry_key"], "geometry keys")
+    check(relit["cache"]["key"] != first["cache"]["key"], "lit keys must differ")
+    t1, t2 = first["timings_ms"], relit["timings_ms"]
+    check(t2["bake_geometry"] == 0 and t1["bake_geometry"] > 0, "geometry stage ran again")
+    check(t2["bake_saved"] == t1["bake_geometry"], "saved time is the first geometry bake")
+    # The relight spent its bake time on lighting alone (wall-clock totals are only logged: the
+    # geometry stage is a small share of Step I, below the noise of a shared machine).
+    check(abs(t2["bake"] - t2["bake_lighting"]) < 1 and
+          abs(t1["bake"] - t1["bake_geometry"] - t1["bake_lighting"]) < 1,
+          "bake is not the sum of its stages: %s %s" % (t1, t2))
+    log("bake: full %.1f ms, relight %.1f ms (geometry stage %.1f ms saved)"
+        % (t1["bake"], t2["bake"], t2["bake_saved"]))
+    # Dimmer light: every channel's mean drops (17 -> 6 is a factor of ~2.8 in the direct part).
+    mean1, mean2 = sum(px1) / len(px1), sum(px2) / len(px2)
+    log("mean 8-bit value: first %.2f, relit %.2f" % (mean1, mean2))
+    check(mean2 < 0.8 * mean1, "the relit image is not darker: %.2f vs %.2f" % (mean2, mean1))
+    c = d.get("/v1/cache").json()
+    log("cache:", c)
+    g = c["geometry"]
+    check(g["entries"] == 1 and g["hits"] == 1 and g["misses"] == 1 and g["bytes"] > 0, str(g))
+    check(c["entries"] == 2 and c["misses"] == 2, "two lit clouds: %s" % c)
+    check(c["total_bytes"] == c["bytes"] + g["bytes"], "total bytes")
+
+    # From scratch: both levels emptied, the second scene baked whole gives the same pixels.
+    c = d.curl("/v1/cache", method="DELETE").json()
+    check(c["entries"] == 0 and c["geometry"]["entries"] == 0, "DELETE /v1/cache: %s" % c)
+    scratch, px3 = render(cornell(source, strength=6.0))
+    check(scratch["cache"]["geometry"] == "miss" and scratch["cache"]["point_cloud"] == "miss",
+          "scratch: %s" % scratch["cache"])
+    check(scratch["cache"]["key"] == relit["cache"]["key"], "same lit key from scratch")
+    diff = sum(1 for a, b in zip(px2, px3) if a != b)
+    check(diff == 0, "relit and from-scratch images differ in %d of %d values" % (diff, len(px2)))
+    # After a restart the lit cloud comes from disk (the geometry level is memory-only and is
+    # not needed then), with the same pixels.
+    d.stop()
+    d.start()
+    again, px4 = render(cornell(source, strength=6.0))
+    check(again["cache"]["point_cloud"] == "hit" and again["cache"]["source"] == "disk" and
+          again["cache"]["geometry"] == "not_needed", "after restart: %s" % again["cache"])
+    check(px4 == px3, "disk cloud renders differently")
+
+
+@test
+def test_bake_progress(make, source):
+    """The job's progress rises during baking (placement, direct, bounces), in GET and SSE."""
+    d = make(["--workers", "1"]).start()
+    r = d.upload(cornell(source), "model/gltf+json")
+    sid = r.json()["id"]
+    j = d.submit(sid, width=16, height=16, settings={"surfel_count": 12000, "bounces": 3})
+    events = []
+
+    def listen():
+        r = d.curl("/v1/jobs/%s/events" % j["id"], timeout=120)
+        events.append(r.body.decode())
+
+    t = threading.Thread(target=listen)
+    t.start()
+    seen = []
+    while True:
+        v = d.job(j["id"])
+        if v["state"] not in ("queued", "running"):
+            break
+        if v["phase"] == "baking":
+            seen.append(v["progress"])
+        time.sleep(0.02)
+    t.join()
+    check(v["state"] == "completed", str(v))
+    log("progress while baking (%d polls): %s" % (len(seen), sorted(set(seen))[:12]))
+    check(len(set(seen)) >= 3, "progress did not move during baking: %s" % sorted(set(seen)))
+    check(seen == sorted(seen), "progress went back during baking")
+    check(min(seen) >= 0.03 and max(seen) <= 0.5, "baking outside its share: %s" % seen)
+    sse = [json.loads(line[6:]) for line in events[0].splitlines() if line.startswith("data: ")]
+    baking = [e["progress"] for e in sse if e.get("phase") == "baking"]
+    log("SSE progress while baking:", baking)
+    check(len(set(baking)) >= 2, "SSE showed no bake progress: %s" % baking)
+    overall = [e["progress"] for e in sse if e.get("state") == "running"]
+    check(overall == sorted(overall), "SSE progress went back: %s" % overall)
 
 
 if __name__ == "__main__":
