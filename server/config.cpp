@@ -31,6 +31,38 @@ bool split_listen(const std::string& listen, std::string& host, int& port) {
     return port <= 65535;
 }
 
+// "1000" keeps that many finished jobs; "90s", "30m", "12h", "7d" keep them that long; "0" all.
+bool parse_retention(const std::string& text, int64_t& count, int64_t& age_ms) {
+    count = age_ms = 0;
+    if (text.empty() || text.size() > 12) return false;
+    std::string digits = text;
+    int64_t unit_ms = 0;
+    switch (text.back()) {
+        case 's':
+            unit_ms = 1000;
+            break;
+        case 'm':
+            unit_ms = 60 * 1000;
+            break;
+        case 'h':
+            unit_ms = 3600 * 1000;
+            break;
+        case 'd':
+            unit_ms = 86400 * 1000;
+            break;
+        default:
+            break;
+    }
+    if (unit_ms) digits.pop_back();
+    if (digits.empty() || digits.find_first_not_of("0123456789") != std::string::npos) return false;
+    const int64_t n = std::stoll(digits);
+    if (unit_ms)
+        age_ms = n * unit_ms;
+    else
+        count = n;
+    return true;
+}
+
 }  // namespace
 
 bool is_loopback_host(const std::string& host) {
@@ -41,6 +73,7 @@ bool parse_config(int argc, char** argv, Config& c, int& exit_code) {
     CLI::App app{"pbgid: the pbgi render daemon (HTTP API, job queue, point-cloud cache)"};
     app.set_version_flag("--version", PBGI_VERSION);
     std::string cache_bytes = "2G", cache_disk_bytes = "8G", max_upload = "256M", min_free = "64M";
+    std::string prepared_bytes = "2G", scene_store_bytes = "16G", job_retention = "10000";
     app.add_option("--listen", c.listen, "host:port to listen on (port 0: any free port)")
         ->envname("PBGID_LISTEN")
         ->capture_default_str();
@@ -64,6 +97,21 @@ bool parse_config(int argc, char** argv, Config& c, int& exit_code) {
         ->capture_default_str();
     app.add_option("--cache-disk-bytes", cache_disk_bytes, "point-cloud files kept on disk")
         ->envname("PBGID_CACHE_DISK_BYTES")
+        ->capture_default_str();
+    app.add_option("--prepared-bytes", prepared_bytes,
+                   "loaded scenes with their BVH kept in memory (estimated from triangle count)")
+        ->envname("PBGID_PREPARED_BYTES")
+        ->capture_default_str();
+    app.add_option("--scene-store-bytes", scene_store_bytes,
+                   "stored scene files; an upload evicts unused least-recently-used scenes, "
+                   "else gets 507 (0 = unbounded)")
+        ->envname("PBGID_SCENE_STORE_BYTES")
+        ->capture_default_str();
+    app.add_option(
+           "--job-retention", job_retention,
+           "finished jobs kept, as a count (1000) or an age (90s, 30m, 12h, 7d); older ones "
+           "are deleted with their outputs (0 = keep all)")
+        ->envname("PBGID_JOB_RETENTION")
         ->capture_default_str();
     app.add_option("--max-upload-bytes", max_upload, "largest scene upload")
         ->envname("PBGID_MAX_UPLOAD_BYTES")
@@ -128,9 +176,14 @@ bool parse_config(int argc, char** argv, Config& c, int& exit_code) {
         c.cache_disk_bytes = parse_bytes(cache_disk_bytes);
         c.max_upload_bytes = parse_bytes(max_upload);
         c.min_free_disk = parse_bytes(min_free);
+        c.prepared_bytes = parse_bytes(prepared_bytes);
+        c.scene_store_bytes = parse_bytes(scene_store_bytes);
     } catch (const std::exception& e) {
         return fail(std::string("bad size: ") + e.what());
     }
+    if (!parse_retention(job_retention, c.job_retention_count, c.job_retention_ms))
+        return fail("--job-retention takes a count (1000) or an age (90s, 30m, 12h, 7d), not '" +
+                    job_retention + "'");
     if (c.max_upload_bytes == 0 || c.max_upload_bytes > (4ull << 30) - 1)
         return fail("--max-upload-bytes must be in 1..4G (GLB sizes are 32-bit)");
     if (!split_listen(c.listen, c.host, c.port))

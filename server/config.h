@@ -28,8 +28,12 @@ struct Config {
     int max_path_bytes = 256;
     int max_target_bytes = 2048;  ///< path plus query string
     int max_headers = 64;
-    int sync_timeout_s = 600;        ///< POST /v1/render waits this long, then answers 202
-    int prepared_scenes = 4;         ///< PreparedScenes (BVH) kept in memory
+    int sync_timeout_s = 600;              ///< POST /v1/render waits this long, then answers 202
+    int prepared_scenes = 4;               ///< PreparedScenes (BVH) kept in memory, at most
+    uint64_t prepared_bytes = 2ull << 30;  ///< and under this estimate of their bytes
+    uint64_t scene_store_bytes = 16ull << 30;  ///< stored scene files; 0 = unbounded
+    int64_t job_retention_count = 10000;       ///< finished jobs kept; 0 = any number
+    int64_t job_retention_ms = 0;              ///< finished jobs kept this long; 0 = forever
     double min_upload_rate = 16384;  ///< bytes/s below which an upload is cut off (after 10 s)
     std::string token_file;
     std::string token;                     ///< read from token_file

@@ -2,6 +2,7 @@
 
 #include <sqlite3.h>
 
+#include <algorithm>
 #include <stdexcept>
 
 namespace pbgi::server {
@@ -272,6 +273,34 @@ std::map<std::string, int64_t> Database::count_jobs_by_state() {
     Stmt s(db_, "SELECT state, COUNT(*) FROM jobs GROUP BY state");
     while (s.step()) out[s.text(0)] = s.integer(1);
     return out;
+}
+
+std::vector<std::string> Database::prunable_jobs(int64_t keep, int64_t before_ms) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    std::vector<std::string> out;
+    const char* finished = "state IN ('completed', 'failed', 'canceled')";
+    if (keep > 0) {
+        Stmt s(db_, (std::string("SELECT id FROM jobs WHERE ") + finished +
+                     " ORDER BY finished_ms DESC, seq DESC LIMIT -1 OFFSET ?")
+                        .c_str());
+        s.bind(1, keep);
+        while (s.step()) out.push_back(s.text(0));
+    }
+    if (before_ms > 0) {
+        Stmt s(db_, (std::string("SELECT id FROM jobs WHERE ") + finished + " AND finished_ms < ?")
+                        .c_str());
+        s.bind(1, before_ms);
+        while (s.step()) out.push_back(s.text(0));
+    }
+    std::sort(out.begin(), out.end());
+    out.erase(std::unique(out.begin(), out.end()), out.end());
+    return out;
+}
+
+void Database::delete_job(const std::string& id) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    Stmt s(db_, "DELETE FROM jobs WHERE id = ?");
+    s.bind(1, id).step();
 }
 
 int64_t Database::active_jobs_for_scene(const std::string& scene) {

@@ -67,6 +67,11 @@ class Database {
     std::vector<JobRow> jobs_in_state(const std::string& state);
     void update_job(const JobRow& row);
     std::map<std::string, int64_t> count_jobs_by_state();
+    /// Finished jobs (completed, failed, canceled) beyond the newest `keep` by finish time
+    /// (keep 0: none by count), plus those finished before `before_ms` (0: none by age).
+    std::vector<std::string> prunable_jobs(int64_t keep, int64_t before_ms);
+    /// Deletes a job's row.
+    void delete_job(const std::string& id);
     /// Queued or running jobs of a scene.
     int64_t active_jobs_for_scene(const std::string& scene);
 

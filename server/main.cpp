@@ -102,6 +102,7 @@ int main(int argc, char** argv) {
         pbgi::LoadLimits limits;
         limits.max_file_bytes = config.max_upload_bytes;
         SceneStore scenes(config.data_dir + "/scenes", db, limits, size_t(config.prepared_scenes));
+        scenes.set_budgets(config.prepared_bytes, config.scene_store_bytes);
         Scheduler scheduler(config, db, scenes, cache, metrics);
         HttpApi api(config, db, scenes, cache, scheduler, metrics);
 

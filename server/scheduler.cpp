@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 
 #include "api_error.h"
 #include "image/image.h"
@@ -96,6 +97,7 @@ void Scheduler::start() {
         active_[row.id] = a;
     }
     if (!queue_.empty()) spdlog::info("{} queued jobs recovered", queue_.size());
+    prune_jobs();
     stopping_ = false;
     for (int i = 0; i < std::max(1, config_.workers); ++i)
         workers_.emplace_back([this, i] { worker_loop(i); });
@@ -319,11 +321,29 @@ void Scheduler::run(const std::shared_ptr<Active>& a) {
         std::lock_guard<std::mutex> lock(mutex_);
         a->row = row;
     }
+    if (row.state != "queued") prune_jobs();
     if (row.state == "failed")
         spdlog::warn("job {} failed: {}", row.id, row.error.value("message", ""));
     else
         spdlog::info("job {} {} in {:.0f} ms (cache {})", row.id, row.state, total.ms(),
                      result.value("cache", Json::object()).value("point_cloud", "-"));
+}
+
+void Scheduler::prune_jobs() {
+    if (config_.job_retention_count <= 0 && config_.job_retention_ms <= 0) return;
+    try {
+        const int64_t before =
+            config_.job_retention_ms > 0 ? now_ms() - config_.job_retention_ms : 0;
+        for (const std::string& id : db_.prunable_jobs(config_.job_retention_count, before)) {
+            std::error_code ec;
+            for (const char* ext : {".png", ".exr"})
+                std::filesystem::remove(config_.data_dir + "/outputs/" + id + ext, ec);
+            db_.delete_job(id);
+            spdlog::debug("job {} pruned (--job-retention)", id);
+        }
+    } catch (const std::exception& e) {
+        spdlog::warn("cannot prune finished jobs: {}", e.what());
+    }
 }
 
 Json Scheduler::view_locked(const JobRow& row, const Active* active) {

@@ -86,6 +86,8 @@ class Scheduler {
     using QueueKey = std::tuple<int, int64_t, std::string>;  // (-priority, seq, id)
 
     void worker_loop(int index);
+    /// Deletes finished jobs beyond --job-retention, with their outputs.
+    void prune_jobs();
     void run(const std::shared_ptr<Active>& job);
     Json view_locked(const JobRow& row, const Active* active);
 

@@ -5,7 +5,8 @@ if(NOT TARGET pbgid)
 endif()
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 set(PBGID_TESTS upload job_states cache_hit single_flight cancel priority render errors limits
-    restart crash_loop metrics openapi systemd client relight bake_progress)
+    restart crash_loop metrics openapi systemd client relight bake_progress
+    bounded)
 foreach(name ${PBGID_TESTS})
     add_test(NAME server.${name}
              COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_pbgid.py

@@ -779,7 +779,7 @@ def test_bake_progress(make, source):
     d = make(["--workers", "1"]).start()
     r = d.upload(cornell(source), "model/gltf+json")
     sid = r.json()["id"]
-    j = d.submit(sid, width=16, height=16, settings={"surfel_count": 12000, "bounces": 3})
+    j = d.submit(sid, width=16, height=16, settings={"surfel_count": 5000, "bounces": 3})
     events = []
 
     def listen():
@@ -808,6 +808,58 @@ def test_bake_progress(make, source):
     check(len(set(baking)) >= 2, "SSE showed no bake progress: %s" % baking)
     overall = [e["progress"] for e in sse if e.get("state") == "running"]
     check(overall == sorted(overall), "SSE progress went back: %s" % overall)
+
+
+@test
+def test_bounded(make, source):
+    """--scene-store-bytes evicts unused least-recently-used scenes and answers 507 when only
+    scenes that jobs need are left; --job-retention deletes old finished jobs and outputs."""
+    bodies = [scenes.box_glb(emission=e) for e in (8.0, 9.0, 10.0)]
+    size = max(len(b) for b in bodies)
+    budget = 2 * size + size // 2  # room for two scenes
+    d = make(["--workers", "1", "--scene-store-bytes", str(budget), "--job-retention", "2"]).start()
+    help_text = subprocess.run([d.exe, "--help"], capture_output=True, text=True).stdout
+    for flag in ("--scene-store-bytes", "--prepared-bytes", "--job-retention"):
+        check(flag in help_text, "%s missing from --help" % flag)
+    bad = subprocess.run([d.exe, "--job-retention", "7 days"], capture_output=True, text=True)
+    check(bad.returncode == 2 and "--job-retention" in bad.stderr, "bad retention: %s" % bad.stderr)
+
+    ids = []
+    for b in bodies[:2]:
+        r = d.upload(b)
+        check(r.status == 201, "upload: %r" % r)
+        ids.append(r.json()["id"])
+    # Both scenes are needed by jobs (one running, one queued): the third upload does not fit.
+    running = slow_job(d, ids[0], size=160)
+    queued = slow_job(d, ids[1], size=16)
+    d.wait_phase(running["id"], "gathering")
+    r = d.upload(bodies[2])
+    err = check_error(r, 507, "insufficient_storage")
+    check(str(budget) in err["message"], "507 names no limit: %s" % err)
+    check(d.get("/v1/scenes/" + ids[0]).status == 200 and d.get("/v1/scenes/" + ids[1]).status
+          == 200, "a scene a job needs was evicted")
+    d.curl("/v1/jobs/%s/cancel" % running["id"], method="POST")
+    d.wait_job(running["id"])
+    d.wait_job(queued["id"])
+    # Now the least recently used scene goes (the first: its job ran before the second's).
+    r = d.upload(bodies[2])
+    check(r.status == 201, "upload after the jobs ended: %r" % r)
+    check(d.get("/v1/scenes/" + ids[0]).status == 404, "LRU scene not evicted")
+    check(d.get("/v1/scenes/" + ids[1]).status == 200, "the wrong scene was evicted")
+    third = r.json()["id"]
+
+    # Retention 2: of four finished jobs the two oldest are deleted with their outputs.
+    jobs = [running, queued]
+    for cam in (0, 1):
+        jobs.append(d.wait_job(d.submit(third, width=16, height=16, camera=cam,
+                                        settings=SMALL)["id"]))
+    outputs = os.path.join(d.data, "outputs")
+    for j in jobs[:2]:
+        check(d.get("/v1/jobs/" + j["id"]).status == 404, "job %s not pruned" % j["id"])
+        check(not glob.glob(os.path.join(outputs, j["id"] + ".*")), "output left")
+    for j in jobs[2:]:
+        check(d.get("/v1/jobs/" + j["id"]).status == 200, "kept job %s gone" % j["id"])
+        check(d.get("/v1/jobs/%s/output.png" % j["id"]).status == 200, "kept output gone")
 
 
 if __name__ == "__main__":
