@@ -4,9 +4,18 @@ info:
   version: 0.1.0
   description: |
     POST a glTF scene, get an image back. Every further shot of a scene reuses its baked point
-    cloud (Step I of point-based global illumination): the cache key is the scene's SHA-256 plus
-    only the settings Step I depends on, so camera, resolution and gather settings never
-    invalidate it.
+    cloud (Step I of point-based global illumination), cached in two levels keyed by the loaded
+    scene's content, not the upload's bytes: the surfel geometry and octree shape by a digest of
+    the geometry (positions, normals, uvs, triangles, materials without emission, their textures)
+    plus the surfel settings, and the lit cloud by that plus a digest of the lighting (punctual
+    lights, emission) plus the lighting settings. Camera, resolution and gather settings never
+    invalidate either; a scene uploaded again with other lights or emission only re-lights the
+    cached geometry (`cache.geometry: hit`).
+
+    Bounded resources: stored scene files under `--scene-store-bytes` (an upload evicts the least
+    recently used scenes that no queued or running job needs, else 507); loaded scenes with their
+    BVH under `--prepared-bytes`; finished jobs beyond `--job-retention` (a count or an age) are
+    deleted with their outputs.
 
     Limits enforced before any body is read: uploads up to `--max-upload-bytes` (default 256 MiB,
     413 and the connection closed above it), job bodies up to 64 KiB and 64 levels of JSON
@@ -144,6 +153,7 @@ paths:
         "415": {$ref: "#/components/responses/UnsupportedMediaType"}
         "422": {$ref: "#/components/responses/InvalidScene"}
         "503": {$ref: "#/components/responses/Unavailable"}
+        "507": {$ref: "#/components/responses/InsufficientStorage"}
     get:
       tags: [scenes]
       summary: List stored scenes.
@@ -356,7 +366,10 @@ paths:
             text/event-stream:
               example: |
                 event: progress
-                data: {"id":"4be1...","state":"running","phase":"gathering","progress":0.52,"attempt":1,"cache":{"point_cloud":"hit"}}
+                data: {"id":"4be1...","state":"running","phase":"baking","progress":0.24,"attempt":1,"cache":{"point_cloud":null}}
+
+                event: progress
+                data: {"id":"4be1...","state":"running","phase":"gathering","progress":0.52,"attempt":1,"cache":{"point_cloud":"miss","geometry":"hit"}}
 
                 event: completed
                 data: {"id":"4be1...","state":"completed", ...}
@@ -449,6 +462,7 @@ paths:
         "422": {$ref: "#/components/responses/InvalidScene"}
         "429": {$ref: "#/components/responses/QueueFull"}
         "503": {$ref: "#/components/responses/Unavailable"}
+        "507": {$ref: "#/components/responses/InsufficientStorage"}
 
   /v1/cache:
     get:
@@ -583,7 +597,14 @@ components:
         scene: {type: string}
         state: {type: string, enum: [queued, running, completed, failed, canceled]}
         phase: {type: string, nullable: true, enum: [loading, baking, gathering, encoding]}
-        progress: {type: number, minimum: 0, maximum: 1}
+        progress:
+          type: number
+          minimum: 0
+          maximum: 1
+          description: >-
+            never decreases within a run: loading 0.02, baking 0.03-0.5 (surfel placement, then
+            direct light, then the surfel bounces), gathering up to 0.95 (from 0.05 when the
+            cloud was cached), encoding 0.96, completed 1
         attempt: {type: integer, description: "runs started; a job interrupted by a crash runs again, and fails after 3"}
         priority: {type: integer}
         width: {type: integer}
@@ -596,7 +617,15 @@ components:
           properties:
             point_cloud: {type: string, nullable: true, enum: [hit, miss, not_needed]}
             source: {type: string, enum: [memory, disk, shared, baked]}
-            key: {type: string}
+            key: {type: string, description: "the lit cloud's key (also its cache file's name)"}
+            geometry:
+              type: string
+              enum: [hit, miss, not_needed]
+              description: >-
+                the geometry level, consulted on a lit-cloud miss: hit = surfel placement and
+                octree shape reused, only re-lit; not_needed = the lit cloud was found
+            geometry_key: {type: string}
+            geometry_source: {type: string, enum: [memory, shared, baked], description: on a lit-cloud miss}
         phases: {type: array, items: {type: string}, description: phases this run went through}
         timings_ms:
           type: object
@@ -604,6 +633,9 @@ components:
             queued: {type: number}
             load: {type: number}
             bake: {type: number}
+            bake_geometry: {type: number, description: "of bake: the geometry stage (0 on a geometry hit)"}
+            bake_lighting: {type: number, description: "of bake: the lighting stage"}
+            bake_saved: {type: number, description: "the geometry bake time a geometry hit did not repeat"}
             gather: {type: number}
             encode: {type: number}
             total: {type: number}
@@ -631,9 +663,28 @@ components:
         disk_write_failures: {type: integer}
         disk_entries: {type: integer}
         disk_bytes: {type: integer}
-        max_bytes: {type: integer}
+        max_bytes: {type: integer, description: "--cache-bytes, shared by both levels"}
         max_disk_bytes: {type: integer}
+        total_bytes: {type: integer, description: bytes of both levels in memory}
+        geometry:
+          type: object
+          description: The geometry level (memory only, not persisted).
+          properties:
+            entries: {type: integer}
+            bytes: {type: integer}
+            hits: {type: integer}
+            misses: {type: integer}
+            evictions: {type: integer}
+            saved_ms: {type: number, description: geometry bake time the hits saved}
+            persisted: {type: boolean}
+          example: {entries: 1, bytes: 844352, hits: 3, misses: 1, evictions: 0, saved_ms: 64.2, persisted: false}
   responses:
+    InsufficientStorage:
+      description: The upload does not fit under --scene-store-bytes even after evicting every scene no queued or running job needs.
+      content:
+        application/json:
+          schema: {$ref: "#/components/schemas/Error"}
+          example: {error: {code: insufficient_storage, message: "the scene store holds 15032385536 bytes of scenes that queued or running jobs need; this upload of 2000000000 bytes does not fit under the limit of 17179869184 bytes (--scene-store-bytes)", where: body}}
     BadRequest:
       description: Malformed JSON, an unknown field, a bad setting, a bad id or a broken GLB header.
       content:
