@@ -396,6 +396,15 @@ void HttpApi::routes() {
             gauge("pbgid_cache_bytes", "Bytes of point clouds held in memory.", c.bytes);
             gauge("pbgid_cache_entries", "Point clouds held in memory.", c.entries);
             gauge("pbgid_cache_disk_bytes", "Bytes of point-cloud files on disk.", c.disk_bytes);
+            gauge("pbgid_prepared_scenes", "Loaded scenes with their BVH kept in memory.",
+                  int64_t(scenes_.prepared_count()));
+            gauge("pbgid_prepared_bytes", "Estimated bytes of the prepared scenes kept.",
+                  int64_t(scenes_.prepared_bytes()));
+            gauge("pbgid_scene_store_bytes", "Bytes of stored scene files.",
+                  int64_t(scenes_.stored_bytes()));
+            counter("pbgid_scene_evictions_total",
+                    "Scenes evicted to fit uploads under --scene-store-bytes.",
+                    scenes_.evictions());
             gauge("pbgid_uptime_seconds", "Seconds since the daemon started.",
                   (now_ms() - started_ms_) / 1000);
             o << metrics_.render_text();

@@ -110,6 +110,11 @@ uint64_t SceneStore::prepared_bytes() {
     return lru_bytes_;
 }
 
+size_t SceneStore::prepared_count() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return lru_.size();
+}
+
 uint64_t SceneStore::stored_bytes() {
     uint64_t total = 0;
     for (const SceneRow& r : db_.list_scenes()) total += uint64_t(r.bytes);

@@ -46,8 +46,9 @@ class SceneStore {
     /// The prepared scene for a stored id (loaded, built and digested once, then shared).
     std::shared_ptr<const PreparedEntry> prepared(const std::string& id);
 
-    /// Bytes of the prepared scenes kept, and of the stored scene files.
+    /// Bytes (estimated) and number of the prepared scenes kept, and bytes of the stored files.
     uint64_t prepared_bytes();
+    size_t prepared_count();
     uint64_t stored_bytes();
     /// Scenes evicted to make room for uploads since the start.
     int64_t evictions();

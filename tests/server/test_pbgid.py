@@ -817,7 +817,8 @@ def test_bounded(make, source):
     bodies = [scenes.box_glb(emission=e) for e in (8.0, 9.0, 10.0)]
     size = max(len(b) for b in bodies)
     budget = 2 * size + size // 2  # room for two scenes
-    d = make(["--workers", "1", "--scene-store-bytes", str(budget), "--job-retention", "2"]).start()
+    d = make(["--workers", "1", "--scene-store-bytes", str(budget), "--job-retention", "2",
+              "--prepared-bytes", "1"]).start()
     help_text = subprocess.run([d.exe, "--help"], capture_output=True, text=True).stdout
     for flag in ("--scene-store-bytes", "--prepared-bytes", "--job-retention"):
         check(flag in help_text, "%s missing from --help" % flag)
@@ -860,6 +861,15 @@ def test_bounded(make, source):
     for j in jobs[2:]:
         check(d.get("/v1/jobs/" + j["id"]).status == 200, "kept job %s gone" % j["id"])
         check(d.get("/v1/jobs/%s/output.png" % j["id"]).status == 200, "kept output gone")
+    # --prepared-bytes 1: only the newest prepared scene stays loaded (three were prepared).
+    samples, _ = parse_prometheus(d.get("/metrics").body.decode())
+    log("prepared:", samples["pbgid_prepared_scenes"], samples["pbgid_prepared_bytes"],
+        "stored:", samples["pbgid_scene_store_bytes"], "evictions:",
+        samples["pbgid_scene_evictions_total"])
+    check(samples["pbgid_prepared_scenes"][0][1] == 1, "prepared LRU ignores --prepared-bytes")
+    check(samples["pbgid_prepared_bytes"][0][1] > 0, "prepared bytes")
+    check(samples["pbgid_scene_store_bytes"][0][1] <= budget, "store over budget")
+    check(samples["pbgid_scene_evictions_total"][0][1] == 1, "one scene evicted")
 
 
 if __name__ == "__main__":
