@@ -196,7 +196,7 @@ paths:
         "404": {description: Not stored.}
     delete:
       tags: [scenes]
-      summary: Delete a scene and its cached point clouds.
+      summary: Delete a scene and the cached point clouds only it used (cache entries are content-addressed; shared ones stay).
       operationId: deleteScene
       responses:
         "204": {description: Deleted.}
