@@ -77,6 +77,7 @@ RenderResult render(const PreparedScene& prepared, const RenderJob& job,
         std::unique_ptr<Gatherer> gatherer;
         if (gather) gatherer = std::make_unique<Gatherer>(baked->octree, baked->cloud, gopt);
         ScreenIrradiance cache(settings.gather_spacing);
+        PixelGathers own;  // this pixel's own gathers, where the anchors failed it
         const bool cached = gather && settings.gather_spacing > 1;
         for (int64_t tile = tb; tile < te; ++tile) {
             check_canceled(progress);
@@ -89,6 +90,7 @@ RenderResult render(const PreparedScene& prepared, const RenderJob& job,
                 for (int x = x0; x < std::min(x0 + kTile, job.width); ++x) {
                     const uint32_t pixel_id = uint32_t(y) * uint32_t(job.width) + uint32_t(x);
                     PixelSum sum;
+                    own.clear();
                     for (int s = 0; s < settings.spp; ++s) {
                         const uint32_t stream = camera_stream(pixel_id, settings.seed, s);
                         Vec2 off = stratified_pixel_sample(s, settings.spp, stream);
@@ -103,9 +105,14 @@ RenderResult render(const PreparedScene& prepared, const RenderJob& job,
                         const Vec2 film(float(x) + off.x, float(y) + off.y);
                         if (gatherer && !(cached && cache.lookup(film, hit.position, n, hit.t,
                                                                  camera, e_indirect))) {
-                            e_indirect =
-                                gatherer->irradiance(hit.position, n, &tile_stats[size_t(tile)]);
-                            ++tile_direct_gathers[size_t(tile)];
+                            const float reach = PixelGathers::reach(camera.footprint(hit.t),
+                                                                    glm::dot(n, ray.direction));
+                            if (!(cached && own.find(hit.position, n, reach, e_indirect))) {
+                                e_indirect = gatherer->irradiance(hit.position, n,
+                                                                  &tile_stats[size_t(tile)]);
+                                ++tile_direct_gathers[size_t(tile)];
+                                if (cached) own.add(hit.position, n, e_indirect);
+                            }
                         }
                         sum.add(emitted, m.albedo * kInvPi * e_direct,
                                 m.albedo * kInvPi * e_indirect, m.albedo, n, hit.t);
