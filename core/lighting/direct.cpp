@@ -42,8 +42,8 @@ Color DirectLighting::irradiance(const Vec3& p, const Vec3& n, const DirectOptio
     return e;
 }
 
-Color DirectLighting::punctual_irradiance(const Vec3& p, const Vec3& n) const {
-    Color e(0.0f);
+template <class Add>
+void DirectLighting::visit_punctual(const Vec3& p, const Vec3& n, Add add) const {
     for (const PunctualLight& light : scene_.lights) {
         if (light.type == LightType::Directional) {
             Vec3 l = -light.direction;
@@ -52,7 +52,7 @@ Color DirectLighting::punctual_irradiance(const Vec3& p, const Vec3& n) const {
             // Shadow ray to a point beyond the scene's bounds.
             float far = 2.0f * scene_.bounds.diagonal() + glm::length(p - scene_.bounds.center());
             if (tracer_.occluded(p, n, p + far * l)) continue;
-            e += light.intensity * cos_r;
+            add(l, light.intensity * cos_r);
             continue;
         }
         Vec3 d = light.position - p;
@@ -71,13 +71,30 @@ Color DirectLighting::punctual_irradiance(const Vec3& p, const Vec3& n) const {
             att *= spot_falloff(light, glm::dot(light.direction, -l));
         if (att <= 0.0f) continue;
         if (tracer_.occluded(p, n, light.position)) continue;
-        e += light.intensity * (cos_r * att);
+        add(l, light.intensity * (cos_r * att));
     }
+}
+
+Color DirectLighting::punctual_irradiance(const Vec3& p, const Vec3& n) const {
+    Color e(0.0f);
+    visit_punctual(p, n, [&](const Vec3&, const Color& c) { e += c; });
     return e;
 }
 
-Color DirectLighting::area_irradiance(const Vec3& p, const Vec3& n, int samples,
-                                      uint32_t stream) const {
+Color DirectLighting::punctual_reflected(const Vec3& p, const Vec3& n, const Vec3& wo,
+                                         const Bsdf& bsdf) const {
+    const Frame frame = Frame::from_normal(n);
+    const Vec3 wo_local = frame.to_local(wo);
+    Color l_out(0.0f);
+    visit_punctual(p, n, [&](const Vec3& l, const Color& e) {
+        l_out += bsdf.eval(wo_local, frame.to_local(l)) * e;
+    });
+    return l_out;
+}
+
+template <class Response>
+Color DirectLighting::area_light(const Vec3& p, const Vec3& n, int samples, uint32_t stream,
+                                 Response response) const {
     Color total(0.0f);
     const int grid = std::max(1, int(std::ceil(std::sqrt(float(std::max(samples, 1))))));
     for (size_t j = 0; j < emitters_.size(); ++j) {
@@ -115,7 +132,7 @@ Color DirectLighting::area_irradiance(const Vec3& p, const Vec3& n, int samples,
                     Vec2 uv = b0 * scene_.uvs[t.x] + b1 * scene_.uvs[t.y] + b2 * scene_.uvs[t.z];
                     le = evaluate_material(scene_, em.triangle, uv).emission;
                 }
-                if (!tracer_.occluded(p, n, x)) visible_sum += w * glm::dvec3(le);
+                if (!tracer_.occluded(p, n, x)) visible_sum += w * glm::dvec3(le * response(l));
             }
         }
         if (weight_sum > 0.0) {
@@ -123,10 +140,34 @@ Color DirectLighting::area_irradiance(const Vec3& p, const Vec3& n, int samples,
         } else {
             // Only a sliver is above the horizon: judge its visibility by the centroid.
             Vec3 c = (em.v0 + em.v1 + em.v2) / 3.0f;
-            if (!tracer_.occluded(p, n, c)) total += geometric * em.radiance;
+            if (!tracer_.occluded(p, n, c))
+                total += geometric * (em.radiance * response(glm::normalize(c - p)));
         }
     }
     return total;
+}
+
+Color DirectLighting::area_irradiance(const Vec3& p, const Vec3& n, int samples,
+                                      uint32_t stream) const {
+    return area_light(p, n, samples, stream, [](const Vec3&) { return Color(1.0f); });
+}
+
+Color DirectLighting::area_reflected(const Vec3& p, const Vec3& n, const Vec3& wo, const Bsdf& bsdf,
+                                     int samples, uint32_t stream) const {
+    const Frame frame = Frame::from_normal(n);
+    const Vec3 wo_local = frame.to_local(wo);
+    return area_light(p, n, samples, stream,
+                      [&](const Vec3& l) { return bsdf.eval(wo_local, frame.to_local(l)); });
+}
+
+Color DirectLighting::reflected(const Vec3& p, const Vec3& n, const Vec3& wo, const Bsdf& bsdf,
+                                const DirectOptions& options, uint32_t stream) const {
+    if (bsdf.lambert_only()) return bsdf.base() * kInvPi * irradiance(p, n, options, stream);
+    Color l_out(0.0f);
+    if (options.punctual) l_out += punctual_reflected(p, n, wo, bsdf);
+    if (options.area_lights && !emitters_.empty())
+        l_out += area_reflected(p, n, wo, bsdf, options.samples, stream);
+    return l_out;
 }
 
 }  // namespace pbgi

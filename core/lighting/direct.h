@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "material/bsdf.h"
 #include "raytrace/raytracer.h"
 #include "scene/scene.h"
 
@@ -31,10 +32,30 @@ class DirectLighting {
     /// part above the receiver's horizon) times a shadow-ray estimate of the visible fraction.
     Color area_irradiance(const Vec3& p, const Vec3& n, int samples, uint32_t stream) const;
 
+    /// Radiance reflected towards unit world direction wo (from p to the viewer) by a surface
+    /// with `bsdf` at p, shading normal n, from the lights `options` selects. Lambert: exactly
+    /// base / pi x irradiance(). Otherwise punctual lights are exact (f cos E) and emitters use
+    /// the same stratified points as area_irradiance, weighted by f.
+    Color reflected(const Vec3& p, const Vec3& n, const Vec3& wo, const Bsdf& bsdf,
+                    const DirectOptions& options, uint32_t stream) const;
+    /// Punctual lights only: sum of f(wo, l) cos E_light.
+    Color punctual_reflected(const Vec3& p, const Vec3& n, const Vec3& wo, const Bsdf& bsdf) const;
+    /// Emissive triangles only: the analytic unoccluded irradiance times the geometry-weighted
+    /// mean over stratified points of f x visibility x radiance (area_irradiance with f = 1).
+    Color area_reflected(const Vec3& p, const Vec3& n, const Vec3& wo, const Bsdf& bsdf,
+                         int samples, uint32_t stream) const;
+
     bool has_area_lights() const { return !emitters_.empty(); }
     size_t emitter_count() const { return emitters_.size(); }
 
   private:
+    /// Calls add(l, E) per unshadowed punctual light: unit direction to it and its irradiance.
+    template <class Add>
+    void visit_punctual(const Vec3& p, const Vec3& n, Add add) const;
+    /// area_irradiance with each point's radiance scaled by response(l), l the unit direction.
+    template <class Response>
+    Color area_light(const Vec3& p, const Vec3& n, int samples, uint32_t stream,
+                     Response response) const;
     struct Emitter {
         uint32_t triangle;
         Vec3 v0, v1, v2;

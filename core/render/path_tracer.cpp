@@ -1,5 +1,6 @@
 // The reference path tracer: unidirectional paths from the camera with next-event estimation of
-// punctual lights (exact) and emissive triangles (sampled by power), emitters hit by BSDF rays
+// punctual lights (exact) and emissive triangles (sampled by power), the glTF BRDF
+// (material/bsdf) at every vertex, emitters hit by BSDF rays
 // weighted by multiple importance sampling (Veach 1997, ch. 9, power heuristic), unbiased Russian
 // roulette after a few bounces, no clamping. Structure, AOVs and sample streams mirror
 // render/renderer.cpp, so a pixel depends only on (seed, pixel, sample), never on threads.
@@ -10,6 +11,7 @@
 #include <cmath>
 #include <vector>
 
+#include "material/bsdf.h"
 #include "render/camera.h"
 #include "render/pixel_output.h"
 #include "render/sampling.h"
@@ -138,17 +140,24 @@ struct PathTracer {
         if (hit.front_face || m.double_sided) out.emitted = m.emission;
 
         Color beta(1.0f);  // path throughput up to the current vertex
+        Vec3 toward_viewer = -camera_ray.direction;
         for (int depth = 0; depth <= bounces; ++depth) {
             // Light arriving at the camera hit is direct lighting; anything later is indirect.
             Color& target = depth == 0 ? out.direct : out.indirect;
-            if (!(max_component(m.albedo) > 0.0f)) break;  // a black surface reflects nothing
+            const Bsdf bsdf(m);
+            // A black Lambertian surface reflects nothing (a black dielectric keeps its 4%).
+            if (bsdf.lambert_only() && !(max_component(m.albedo) > 0.0f)) break;
             const Vec3 p = hit.position, n = hit.shading_normal, ng = hit.geometric_normal;
-            const Color brdf = m.albedo * kInvPi;  // Lambertian
+            const Frame frame = Frame::from_normal(n);
+            const Vec3 wo = frame.to_local(toward_viewer);
 
             // Punctual lights: delta distributions, so next-event estimation is the only way.
             if (!scene.lights.empty()) {
                 *rays += int64_t(scene.lights.size());
-                target += beta * brdf * lights.punctual_irradiance(p, n);
+                if (bsdf.lambert_only())
+                    target += beta * (m.albedo * kInvPi) * lights.punctual_irradiance(p, n);
+                else
+                    target += beta * lights.punctual_reflected(p, n, toward_viewer, bsdf);
             }
 
             // Emissive triangles: one point by power, MIS-weighted against the cosine lobe.
@@ -168,7 +177,10 @@ struct PathTracer {
                         ++*rays;
                         if (!tracer.occluded(p, ng, ls.position)) {
                             const float pdf_light = ls.pdf_area * dist2 / cos_e;  // per sr
-                            const float pdf_bsdf = cos_r * kInvPi;
+                            // Lambert: eval = albedo / pi and pdf = cos / pi exactly.
+                            const Vec3 wi_local = frame.to_local(wi);
+                            const float pdf_bsdf = bsdf.pdf(wo, wi_local);
+                            const Color brdf = bsdf.eval(wo, wi_local);
                             const float w = power_heuristic(pdf_light, pdf_bsdf);
                             if (pdf_light > 0.0f && std::isfinite(pdf_light))
                                 target += beta * brdf * ls.radiance * (cos_r * w / pdf_light);
@@ -179,13 +191,14 @@ struct PathTracer {
 
             // The last vertex's BSDF ray is traced only to find emitters for MIS.
             if (depth == bounces && emitters.empty()) break;
-            const Frame frame = Frame::from_normal(n);
-            const Vec3 local = cosine_hemisphere(rng.next_2d());
-            const Vec3 wi = glm::normalize(frame.to_world(local));
-            const float pdf_bsdf = local.z * kInvPi;
+            // Lambert draws no lobe choice, so diffuse scenes keep their random streams.
+            const float u_lobe = bsdf.lambert_only() ? 0.0f : rng.next_float();
+            const BsdfSample bs = bsdf.sample(wo, u_lobe, rng.next_2d());
+            const Vec3 wi = glm::normalize(frame.to_world(bs.wi));
+            const float pdf_bsdf = bs.pdf;
             // Below the true surface (interpolated normals): the path ends rather than leak.
             if (!(pdf_bsdf > 0.0f) || !(glm::dot(ng, wi) > 0.0f)) break;
-            beta *= m.albedo;  // brdf x cos / pdf for a cosine-sampled Lambertian lobe
+            beta *= bs.weight;  // f cos / pdf; the albedo for a cosine-sampled Lambertian lobe
             if (depth >= kRouletteAfter) {
                 // Unbiased roulette: survivors are divided by their survival probability.
                 const float q = std::min(1.0f, max_component(beta));
@@ -212,6 +225,7 @@ struct PathTracer {
             }
             hit = next;
             m = nm;
+            toward_viewer = -wi;
         }
         return out;
     }

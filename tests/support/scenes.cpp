@@ -81,6 +81,88 @@ Camera inside_box_camera() {
     return c;
 }
 
+namespace {
+Material diffuse(Color albedo) {
+    Material m;
+    m.base_color = albedo;
+    m.metallic = 0.0f;  // glTF's default is 1: diffuse walls must say 0
+    return m;
+}
+Material glossy(Color base, float metallic, float roughness) {
+    Material m;
+    m.base_color = base;
+    m.metallic = metallic;
+    m.roughness = roughness;
+    return m;
+}
+}  // namespace
+
+Scene glossy_panel_scene(float metallic, float roughness, Color base) {
+    Scene s;
+    const uint32_t panel = s.add_material(glossy(base, metallic, roughness));
+    const uint32_t white = s.add_material(diffuse(Color(0.8f)));
+    const uint32_t red = s.add_material(diffuse(Color(0.7f, 0.15f, 0.1f)));
+    const uint32_t green = s.add_material(diffuse(Color(0.15f, 0.6f, 0.1f)));
+    s.add_quad({-0.5f, -0.5f, 0}, {0.5f, -0.5f, 0}, {0.5f, 0.5f, 0}, {-0.5f, 0.5f, 0}, panel);
+    s.add_quad({-1.5f, 1, 0}, {1.5f, 1, 0}, {1.5f, 1, 2}, {-1.5f, 1, 2}, white);  // faces -y
+    s.add_quad({-1.5f, -1.5f, 0}, {-1.5f, 1, 0}, {-1.5f, 1, 2}, {-1.5f, -1.5f, 2},
+               red);  // faces +x
+    s.add_quad({1.5f, -1.5f, 0}, {1.5f, -1.5f, 2}, {1.5f, 1, 2}, {1.5f, 1, 0},
+               green);  // faces -x
+    PunctualLight spot;
+    spot.type = LightType::Spot;
+    spot.position = Vec3(0.0f, -1.0f, 1.2f);
+    spot.direction = glm::normalize(-spot.position);
+    spot.intensity = Color(6.0f);
+    spot.inner_cone = 0.25f;
+    spot.outer_cone = 0.4f;
+    s.lights.push_back(spot);
+    PunctualLight fill;
+    fill.position = Vec3(0.0f, 0.3f, 1.9f);
+    fill.intensity = Color(2.0f);
+    s.lights.push_back(fill);
+    s.finalize();
+    return s;
+}
+
+Camera glossy_panel_camera() {
+    Camera c;
+    c.position = Vec3(0.0f, -1.6f, 1.0f);
+    c.forward = glm::normalize(-c.position);
+    c.up = glm::normalize(glm::cross(glm::cross(c.forward, Vec3(0, 0, 1)), c.forward));
+    c.yfov = 0.5f;
+    return c;
+}
+
+Scene glossy_floor_box(float metallic, float roughness, float le) {
+    Scene s;
+    const uint32_t floor = s.add_material(glossy(Color(0.8f), metallic, roughness));
+    const uint32_t white = s.add_material(diffuse(Color(0.75f)));
+    const uint32_t red = s.add_material(diffuse(Color(0.63f, 0.065f, 0.05f)));
+    const uint32_t green = s.add_material(diffuse(Color(0.14f, 0.45f, 0.09f)));
+    Material lamp = diffuse(Color(0.0f));
+    lamp.emissive = Color(le);
+    const uint32_t light = s.add_material(lamp);
+    s.add_quad({-1, -1, 0}, {1, -1, 0}, {1, 1, 0}, {-1, 1, 0}, floor);  // faces +z
+    s.add_quad({-1, -1, 2}, {-1, 1, 2}, {1, 1, 2}, {1, -1, 2}, white);  // ceiling, faces -z
+    s.add_quad({-1, 1, 0}, {1, 1, 0}, {1, 1, 2}, {-1, 1, 2}, white);    // back, faces -y
+    s.add_quad({-1, -1, 0}, {-1, 1, 0}, {-1, 1, 2}, {-1, -1, 2}, red);  // left, faces +x
+    s.add_quad({1, -1, 0}, {1, -1, 2}, {1, 1, 2}, {1, 1, 0}, green);    // right, faces -x
+    const float h = 0.25f, z = 1.99f;
+    s.add_quad({-h, -h, z}, {-h, h, z}, {h, h, z}, {h, -h, z}, light);  // faces -z
+    s.finalize();
+    return s;
+}
+
+Camera glossy_floor_camera() {
+    Camera c;
+    c.position = Vec3(0.0f, -3.2f, 1.0f);
+    c.forward = Vec3(0.0f, 1.0f, 0.0f);
+    c.up = Vec3(0.0f, 0.0f, 1.0f);
+    c.yfov = 0.75f;
+    return c;
+}
+
 double furnace_expected(double rho, int bounces) {
     double sum = 0.0, term = 1.0;
     for (int k = 0; k <= bounces + 1; ++k, term *= rho) sum += term;

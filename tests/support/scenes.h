@@ -23,6 +23,23 @@ Camera top_down_camera(float height, float half);
 /// A perspective camera inside furnace_box looking at a corner region of the walls.
 Camera inside_box_camera();
 
+/// A glossy square panel (side 1, z = 0, facing +z, base `base`, the given metallic and
+/// roughness) in an open room of diffuse walls: back (y = 1, albedo 0.8), left (x = -1.5, red)
+/// and right (x = 1.5, green), z in [0, 2]. A spot light at (0, -1, 1.2) aims at the panel only
+/// (outer cone 0.4 rad), so its reflection lights the back wall; a point light at (0, 0.3, 1.9)
+/// lights the walls, which the panel then reflects towards glossy_panel_camera().
+Scene glossy_panel_scene(float metallic = 1.0f, float roughness = 0.3f,
+                         Color base = Color(0.9f, 0.9f, 0.9f));
+/// Looks at the panel's centre from (0, -1.6, 1); the mirror direction there meets the back wall.
+Camera glossy_panel_camera();
+
+/// A Cornell-like box [-1, 1] x [-1, 1] x [0, 2], open at y = -1: diffuse white back wall and
+/// ceiling, red left and green right walls, a glossy floor (base 0.8, `metallic`, `roughness`)
+/// and a square area light (side 0.5, radiance `le`) just below the ceiling, facing down.
+Scene glossy_floor_box(float metallic = 0.5f, float roughness = 0.3f, float le = 12.0f);
+/// Looks into glossy_floor_box from its open side.
+Camera glossy_floor_camera();
+
 /// The furnace's analytic pixel value: sum of rho^k for k = 0..bounces+1 (emission, direct and
 /// `bounces` indirect bounces).
 double furnace_expected(double rho, int bounces);

@@ -3,75 +3,32 @@
 // agree with eval (an MC albedo against deterministic quadrature of eval, pdf against the
 // histogram of sampled directions), and metallicRoughness texels are honoured.
 //
-// Reference integrals are deterministic quadrature of eval, independent of sample() and pdf():
-// the hemisphere is covered twice, once with a cosine-mapped grid and once with a grid mapped
-// through the GGX half-vector distribution, and each point is weighted by the balance heuristic
-// of the two grid densities (computed here from the formulas, not from Bsdf::pdf). The
-// integrand divided by either density stays bounded even for alpha = 2e-3.
+// Reference integrals: tests/support/bsdf_quadrature (deterministic, independent of sample()).
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <vector>
 
 #include "material/bsdf.h"
 #include "render/sampling.h"
+#include "support/bsdf_quadrature.h"
 
 using namespace pbgi;
+using namespace pbgi::test;
 
 namespace {
 
-Vec3 direction(float cos_theta, float phi) {
-    const float s = std::sqrt(std::max(0.0f, 1.0f - cos_theta * cos_theta));
-    return Vec3(s * std::cos(phi), s * std::sin(phi), cos_theta);
-}
+Vec3 direction(float cos_theta, float phi) { return hemisphere_direction(cos_theta, phi); }
 
-// Density over wi of reflecting wo about a half vector drawn from D(h) cos(theta_h).
-double ggx_reflection_density(double alpha, const Vec3& wo, const Vec3& wi) {
-    const Vec3 sum = wo + wi;
-    const float len = glm::length(sum);
-    if (!(len > 0.0f)) return 0.0;
-    const Vec3 h = sum / len;
-    if (h.z <= 0.0f) return 0.0;
-    const double a2 = alpha * alpha, c2 = double(h.z) * h.z;
-    const double d = c2 * (a2 - 1.0) + 1.0;
-    const double D = a2 / (M_PI * d * d);
-    return D * h.z / (4.0 * std::max(1e-12, double(glm::dot(wo, h))));
-}
-
-// Visits the quadrature points of the upper hemisphere (see the file comment): visit(wi, w) where
-// the sum of w g(wi) approximates the integral of g. n x n points per grid.
 template <class V>
-void quadrature(const Bsdf& bsdf, const Vec3& wo, V visit, int n = 384) {
-    const double alpha = bsdf.alpha();
-    const double cell = 1.0 / (double(n) * n);
-    auto weight = [&](const Vec3& wi) {  // 1 / (p_cos + p_ggx) per point
-        return cell / (wi.z / M_PI + ggx_reflection_density(alpha, wo, wi));
-    };
-    for (int j = 0; j < n; ++j) {
-        for (int i = 0; i < n; ++i) {
-            const double u = (i + 0.5) / n, v = (j + 0.5) / n;
-            // Cosine-mapped grid: cos(theta) = sqrt(1 - u).
-            const Vec3 wc = direction(float(std::sqrt(1.0 - u)), float(2.0 * M_PI * v));
-            if (wc.z > 0.0f) visit(wc, weight(wc));
-            // GGX-mapped grid: tan^2(theta_h) = alpha^2 u / (1 - u).
-            const double t2 = alpha * alpha * u / (1.0 - u);
-            const Vec3 h = direction(float(1.0 / std::sqrt(1.0 + t2)), float(2.0 * M_PI * v));
-            const Vec3 wh = 2.0f * glm::dot(wo, h) * h - wo;
-            if (wh.z > 0.0f && glm::dot(wo, h) > 0.0f) visit(wh, weight(wh));
-        }
-    }
+void quadrature(const Bsdf& bsdf, const Vec3& wo, V visit) {
+    hemisphere_quadrature(bsdf.alpha(), wo, visit);
 }
 
-// Integral of g(wi) over the upper hemisphere.
 template <class G>
-glm::dvec3 integrate(const Bsdf& bsdf, const Vec3& wo, G g, int n = 384) {
+glm::dvec3 integrate(const Bsdf& bsdf, const Vec3& wo, G g) {
     glm::dvec3 total(0.0);
-    quadrature(
-        bsdf, wo, [&](const Vec3& wi, double w) { total += glm::dvec3(g(wi)) * w; }, n);
+    quadrature(bsdf, wo, [&](const Vec3& wi, double w) { total += glm::dvec3(g(wi)) * w; });
     return total;
-}
-
-glm::dvec3 quadrature_albedo(const Bsdf& bsdf, const Vec3& wo) {
-    return integrate(bsdf, wo, [&](const Vec3& wi) { return bsdf.eval(wo, wi) * wi.z; });
 }
 
 glm::dvec3 sampled_albedo(const Bsdf& bsdf, const Vec3& wo, int samples, uint64_t seed) {

@@ -9,7 +9,9 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 
+#include "material/bsdf.h"
 #include "render/path_tracer.h"
+#include "support/bsdf_quadrature.h"
 #include "support/scenes.h"
 #include "util/parallel.h"
 
@@ -270,4 +272,101 @@ TEST_CASE("pathtrace honours cancellation and refuses bad settings", "[pathtrace
     RenderResult r = render_path_traced(prepared_empty, job, nullptr);
     REQUIRE(image_finite(r.image));
     REQUIRE(image_mean(r.image).x == 0.0f);
+}
+
+namespace {
+
+// The furnace box with black, emitting (Le = 1) walls, except the floor (z = -1), which is
+// `floor` and does not emit. The floor sees only walls, so its radiance towards any wo is its
+// directional albedo for wo, at every bounce count.
+Scene glossy_furnace(const Material& floor) {
+    Scene s = furnace_box(0.0f, 1.0f);
+    const uint32_t mat = s.add_material(floor);
+    s.triangle_material[0] = s.triangle_material[1] = mat;  // the z = -h face
+    s.finalize();
+    return s;
+}
+
+// A narrow orthographic view of the floor's centre from direction wo (unit, z > 0).
+Camera floor_view(const Vec3& wo) {
+    Camera c;
+    c.orthographic = true;
+    c.position = Vec3(0.0f, 0.0f, -1.0f) + 0.5f * wo;
+    c.forward = -wo;
+    c.up = glm::normalize(glm::cross(glm::cross(c.forward, Vec3(0, 1, 0)), c.forward));
+    c.xmag = c.ymag = 1e-3f;
+    return c;
+}
+
+}  // namespace
+
+TEST_CASE("pathtrace glossy furnace: floor = directional albedo by quadrature, 4 std errors",
+          "[pathtrace][furnace][bsdf]") {
+    struct Case {
+        float metallic, roughness, base, cos_view;
+    };
+    // Rough and fairly smooth metals, a glossy dielectric (both lobes), normal and oblique views.
+    for (Case c : {Case{1.0f, 0.3f, 0.9f, 1.0f}, Case{1.0f, 0.3f, 0.9f, 0.4f},
+                   Case{1.0f, 0.6f, 0.7f, 0.7f}, Case{1.0f, 0.15f, 0.9f, 0.6f},
+                   Case{0.0f, 0.3f, 0.5f, 0.5f}, Case{0.5f, 0.45f, 0.8f, 0.3f}}) {
+        Material m;
+        m.base_color = Color(c.base);
+        m.metallic = c.metallic;
+        m.roughness = c.roughness;
+        const Scene scene = glossy_furnace(m);
+        const Vec3 wo = hemisphere_direction(c.cos_view, 0.4f);
+        const double expected = quadrature_albedo(Bsdf(m.base_color, c.metallic, c.roughness),
+                                                  Vec3(0.0f, 0.0f, 1.0f) * wo.z +
+                                                      Vec3(std::sqrt(1.0f - wo.z * wo.z), 0, 0))
+                                    .x;
+        for (int bounces : {0, 2}) {
+            RenderResult r = render_scene(scene, floor_view(wo), 16, 16, path_traced(64, bounces));
+            REQUIRE(image_finite(r.image));
+            const Estimate e = pixel_estimate(r.image);
+            CAPTURE(c.metallic, c.roughness, c.cos_view, bounces, expected, e.mean, e.std_error);
+            REQUIRE(std::abs(e.mean - expected) < kSigmas * e.std_error);
+            REQUIRE(e.std_error < 0.005 * expected);
+        }
+    }
+}
+
+TEST_CASE("pathtrace point light over a glossy plane: f cos I / d^2 per pixel within 0.1%",
+          "[pathtrace][direct][bsdf]") {
+    const float intensity = 50.0f, half = 2.0f;
+    for (float roughness : {0.2f, 0.5f}) {
+        Scene scene;
+        Material m;
+        m.base_color = Color(0.9f, 0.6f, 0.3f);
+        m.metallic = 1.0f;
+        m.roughness = roughness;
+        const uint32_t mat = scene.add_material(m);
+        scene.add_quad({-5, -5, 0}, {5, -5, 0}, {5, 5, 0}, {-5, 5, 0}, mat);
+        PunctualLight light;
+        light.position = Vec3(0.4f, -0.3f, 1.5f);
+        light.intensity = Color(intensity);
+        scene.lights.push_back(light);
+        scene.finalize();
+        const Bsdf bsdf(m.base_color, m.metallic, m.roughness);
+        const int w = 24, h = 24;
+        RenderResult r = render_scene(scene, top_down_camera(5.0f, half), w, h, path_traced(1, 0));
+        double peak = 0.0;
+        for (int y = 0; y < h; ++y) {
+            for (int x = 0; x < w; ++x) {
+                const Vec3 p((2.0f * (x + 0.5f) / w - 1.0f) * half,
+                             (1.0f - 2.0f * (y + 0.5f) / h) * half, 0.0f);
+                const Vec3 d = light.position - p;
+                const double d2 = glm::dot(d, d);
+                const Vec3 l = d / float(std::sqrt(d2));
+                const Color f = bsdf.eval(Vec3(0, 0, 1), l);
+                for (int ch = 0; ch < 3; ++ch) {
+                    const double expected = f[ch] * intensity * l.z / d2;
+                    CAPTURE(roughness, x, y, ch);
+                    REQUIRE(r.image.at(x, y)[ch] == Approx(expected).epsilon(1e-3));
+                    peak = std::max(peak, expected);
+                }
+            }
+        }
+        // The highlight is there: far brighter than a Lambertian plane of the same albedo.
+        REQUIRE(peak > 3.0 * 0.9 / M_PI * intensity / (1.5 * 1.5));
+    }
 }
