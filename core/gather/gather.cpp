@@ -38,6 +38,15 @@ Gatherer::Gatherer(const Octree& octree, const PointCloud& cloud, const GatherOp
 
 Color Gatherer::irradiance(const Vec3& p, const Vec3& n, GatherStats* stats) {
     if (octree_.empty()) return Color(0.0f);
+    rasterize(p, n, stats);
+    return buffer_.irradiance();
+}
+
+void Gatherer::rasterize(const Vec3& p, const Vec3& n, GatherStats* stats) {
+    if (octree_.empty()) {
+        buffer_.clear();
+        return;
+    }
     GatherStats local;
     const Frame frame = Frame::from_normal(n);
     splats_.clear();
@@ -156,7 +165,6 @@ Color Gatherer::irradiance(const Vec3& p, const Vec3& n, GatherStats* stats) {
     }
     local.gathers = 1;
     if (stats) stats->add(local);
-    return buffer_.irradiance();
 }
 
 }  // namespace pbgi

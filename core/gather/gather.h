@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "material/bsdf.h"
 #include "microbuffer/microbuffer.h"
 #include "octree/octree.h"
 #include "pointcloud/point_cloud.h"
@@ -37,8 +38,19 @@ class Gatherer {
   public:
     Gatherer(const Octree& octree, const PointCloud& cloud, const GatherOptions& options);
 
+    /// Rasterises the cloud's cut seen from p, over the hemisphere of unit normal n, into the
+    /// microbuffer (which the two queries below then integrate).
+    void rasterize(const Vec3& p, const Vec3& n, GatherStats* stats = nullptr);
     /// Irradiance at p from the cloud, over the hemisphere of unit normal n.
     Color irradiance(const Vec3& p, const Vec3& n, GatherStats* stats = nullptr);
+    /// Radiance reflected towards unit world direction wo by a glossy receiver with `bsdf`: the
+    /// microbuffer's per-pixel radiance convolved with f(wo, w) cos over each pixel (gather/
+    /// reflect.cpp). `diffuse_only` keeps only the BRDF's diffuse part (smooth receivers trace
+    /// their specular part instead).
+    Color reflected(const Vec3& p, const Vec3& n, const Vec3& wo, const Bsdf& bsdf,
+                    GatherStats* stats = nullptr, bool diffuse_only = false);
+    /// The convolution of the current microbuffer alone; wo in the receiver's local frame.
+    Color convolve(const Vec3& wo_local, const Bsdf& bsdf, bool diffuse_only) const;
 
     /// The microbuffer of the last gather (tests, debugging).
     const Microbuffer& microbuffer() const { return buffer_; }

@@ -153,11 +153,13 @@ Color DirectLighting::area_irradiance(const Vec3& p, const Vec3& n, int samples,
 }
 
 Color DirectLighting::area_reflected(const Vec3& p, const Vec3& n, const Vec3& wo, const Bsdf& bsdf,
-                                     int samples, uint32_t stream) const {
+                                     int samples, uint32_t stream, bool diffuse_only) const {
     const Frame frame = Frame::from_normal(n);
     const Vec3 wo_local = frame.to_local(wo);
-    return area_light(p, n, samples, stream,
-                      [&](const Vec3& l) { return bsdf.eval(wo_local, frame.to_local(l)); });
+    return area_light(p, n, samples, stream, [&](const Vec3& l) {
+        const Vec3 wi = frame.to_local(l);
+        return diffuse_only ? bsdf.eval_diffuse(wo_local, wi) : bsdf.eval(wo_local, wi);
+    });
 }
 
 Color DirectLighting::reflected(const Vec3& p, const Vec3& n, const Vec3& wo, const Bsdf& bsdf,
@@ -166,7 +168,7 @@ Color DirectLighting::reflected(const Vec3& p, const Vec3& n, const Vec3& wo, co
     Color l_out(0.0f);
     if (options.punctual) l_out += punctual_reflected(p, n, wo, bsdf);
     if (options.area_lights && !emitters_.empty())
-        l_out += area_reflected(p, n, wo, bsdf, options.samples, stream);
+        l_out += area_reflected(p, n, wo, bsdf, options.samples, stream, !options.area_specular);
     return l_out;
 }
 

@@ -15,6 +15,9 @@ struct DirectOptions {
     int samples = 16;         ///< shadow-ray samples per emissive triangle (stratified)
     bool punctual = true;     ///< KHR_lights_punctual lights
     bool area_lights = true;  ///< emissive triangles sampled with shadow rays
+    /// reflected(): false lights a glossy surface by emitters through the BRDF's diffuse part
+    /// only, for callers that trace the specular part (smooth receivers) and meet emitters there.
+    bool area_specular = true;
 };
 
 /// Precomputed emitter data plus the queries.
@@ -43,7 +46,7 @@ class DirectLighting {
     /// Emissive triangles only: the analytic unoccluded irradiance times the geometry-weighted
     /// mean over stratified points of f x visibility x radiance (area_irradiance with f = 1).
     Color area_reflected(const Vec3& p, const Vec3& n, const Vec3& wo, const Bsdf& bsdf,
-                         int samples, uint32_t stream) const;
+                         int samples, uint32_t stream, bool diffuse_only = false) const;
 
     bool has_area_lights() const { return !emitters_.empty(); }
     size_t emitter_count() const { return emitters_.size(); }

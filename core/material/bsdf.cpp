@@ -114,15 +114,41 @@ float Bsdf::specular_probability(float nv) const {
 Color Bsdf::eval(const Vec3& wo_in, const Vec3& wi) const {
     if (!(wi.z > 0.0f)) return Color(0.0f);
     if (lambert_only_) return base_ * kInvPi;
+    return eval_diffuse(wo_in, wi) + eval_specular(wo_in, wi);
+}
+
+Color Bsdf::eval_diffuse(const Vec3& wo_in, const Vec3& wi) const {
+    if (!(wi.z > 0.0f)) return Color(0.0f);
+    if (lambert_only_) return base_ * kInvPi;
+    return diffuse_weight(above_surface(wo_in).z, wi.z) * c_diff_ * kInvPi;
+}
+
+Color Bsdf::eval_specular(const Vec3& wo_in, const Vec3& wi) const {
+    if (!(wi.z > 0.0f) || lambert_only_) return Color(0.0f);
     const Vec3 wo = above_surface(wo_in);
     const Vec3 sum = wo + wi;
     const float len = glm::length(sum);
-    if (!(len > 0.0f)) return diffuse_weight(wo.z, wi.z) * c_diff_ * kInvPi;
+    if (!(len > 0.0f)) return Color(0.0f);
     const Vec3 h = sum / len;
     const float vh = std::clamp(glm::dot(wo, h), 0.0f, 1.0f);
-    const Color f = schlick(f0_, vh);
-    const float spec = distribution(h.z) * visibility(wi.z, wo.z);
-    return diffuse_weight(wo.z, wi.z) * c_diff_ * kInvPi + f * spec;
+    return schlick(f0_, vh) * (distribution(h.z) * visibility(wi.z, wo.z));
+}
+
+BsdfSample Bsdf::sample_specular(const Vec3& wo_in, Vec2 u2) const {
+    BsdfSample s;
+    if (lambert_only_) return s;
+    const Vec3 wo = above_surface(wo_in);
+    const Vec3 h = sample_visible_normal(wo, alpha_, u2);
+    Vec3 wi = 2.0f * glm::dot(wo, h) * h - wo;
+    if (!(wi.z > 0.0f)) return s;
+    wi = glm::normalize(wi);
+    const Vec3 hh = glm::normalize(wo + wi);
+    const float pdf_wi = masking(wo.z) * distribution(hh.z) / (4.0f * wo.z);
+    if (!(pdf_wi > 0.0f) || !std::isfinite(pdf_wi)) return s;
+    s.wi = wi;
+    s.pdf = pdf_wi;
+    s.weight = eval_specular(wo, wi) * (wi.z / pdf_wi);
+    return s;
 }
 
 float Bsdf::pdf(const Vec3& wo_in, const Vec3& wi) const {

@@ -52,6 +52,11 @@ class Bsdf {
 
     /// f(wo, wi) without the cosine; 0 when wi is below the surface.
     Color eval(const Vec3& wo, const Vec3& wi) const;
+    /// The diffuse and the specular (GGX) parts of eval(): eval = eval_diffuse + eval_specular.
+    Color eval_diffuse(const Vec3& wo, const Vec3& wi) const;
+    Color eval_specular(const Vec3& wo, const Vec3& wi) const;
+    /// Samples the GGX lobe alone by visible normals: weight = eval_specular cos / pdf.
+    BsdfSample sample_specular(const Vec3& wo, Vec2 u2) const;
     /// Picks the GGX lobe (visible normals, Heitz 2018) or the cosine lobe with u_lobe, by an
     /// estimate of their weights, and warps u2 within it. Lambert: cosine sampling only, u_lobe
     /// unused, weight = albedo exactly.

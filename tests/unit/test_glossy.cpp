@@ -1,0 +1,146 @@
+// PBGI glossy receivers against the path tracer, and the microbuffer convolution against its
+// definition. Metric for images: the relative error of the mean over the panel (a central crop
+// that sees only the panel) of the indirect AOV and of the beauty, PBGI against a path-traced
+// reference at the same bounce count (bounces 1: light -> wall -> panel -> camera).
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <cstdio>
+
+#include "gather/gather.h"
+#include "material/bsdf.h"
+#include "microbuffer/microbuffer.h"
+#include "render/bake.h"
+#include "support/bsdf_quadrature.h"
+#include "support/scenes.h"
+#include "util/timer.h"
+
+using namespace pbgi;
+using namespace pbgi::test;
+
+namespace {
+
+// Mean over the central crop (half the width and height) of the beauty, or of an AOV.
+double crop_mean(const Image& image, const char* aov = nullptr) {
+    const Aov* a = aov ? image.find_aov(aov) : nullptr;
+    double sum = 0.0;
+    int count = 0;
+    for (int y = image.height / 4; y < 3 * image.height / 4; ++y)
+        for (int x = image.width / 4; x < 3 * image.width / 4; ++x) {
+            const size_t i = size_t(y) * size_t(image.width) + size_t(x);
+            sum += a ? double(a->data[3 * i]) + a->data[3 * i + 1] + a->data[3 * i + 2]
+                     : double(image.pixels[i].x) + image.pixels[i].y + image.pixels[i].z;
+            ++count;
+        }
+    return sum / count;
+}
+
+RenderSettings pbgi_settings(int res) {
+    RenderSettings s;
+    s.bounces = 1;
+    s.spp = 4;
+    s.surfel_count = 20000;
+    s.microbuffer_res = res;
+    return s;
+}
+
+RenderSettings reference_settings(int spp) {
+    RenderSettings s;
+    s.method = RenderMethod::PathTrace;
+    s.bounces = 1;
+    s.spp = spp;
+    return s;
+}
+
+struct Errors {
+    double indirect, beauty, ms;
+};
+
+Errors panel_errors(float metallic, float roughness, int res, int size, const Image& reference) {
+    const Scene scene = glossy_panel_scene(metallic, roughness);
+    Timer t;
+    const RenderResult r =
+        render_scene(scene, glossy_panel_camera(), size, size, pbgi_settings(res));
+    REQUIRE(image_finite(r.image));
+    Errors e;
+    e.ms = t.ms();
+    e.indirect = crop_mean(r.image, "indirect") / crop_mean(reference, "indirect") - 1.0;
+    e.beauty = crop_mean(r.image) / crop_mean(reference) - 1.0;
+    return e;
+}
+
+}  // namespace
+
+TEST_CASE("gather: a Lambertian lobe through reflected() is albedo / pi x irradiance",
+          "[bsdf][gather]") {
+    // Metric: relative difference, 1e-5. The convolution's per-pixel weight is cos_weight x the
+    // cosine-weighted mean of a constant, so only float rounding may differ.
+    const Scene scene = furnace_box(0.5f, 1.0f);
+    PreparedScene prepared(scene);
+    RenderSettings s;
+    s.surfel_count = 4000;
+    auto baked = bake_point_cloud(prepared, s, nullptr);
+    Gatherer g(baked->octree, baked->cloud, gather_options(s));
+    const Vec3 p(0.2f, -0.3f, -1.0f + 1e-4f), n(0, 0, 1);
+    const Color e = g.irradiance(p, n);
+    const Bsdf lambert(Color(0.6f, 0.3f, 0.1f), 0.0f, 1.0f);
+    const Color l = g.reflected(p, n, glm::normalize(Vec3(0.3f, 0.1f, 1.0f)), lambert);
+    REQUIRE(e.x > 1.0f);
+    for (int c = 0; c < 3; ++c)
+        REQUIRE(l[c] == Approx(lambert.base()[c] * kInvPi * e[c]).epsilon(1e-5));
+    // In the furnace the cloud's radiance is near uniform (L = E / pi), so a glossy lobe
+    // reflects albedo(wo) x L: the convolution's weights integrate f cos to the directional
+    // albedo (quadrature of eval) within 2% at res 8, 16, 32 and roughness 0.3 to 0.85
+    // (measured worst: +0.8% at res 8, +1.3% at res 32 from the buffer's own non-uniformity;
+    // 3 x 3 weights without the fine subsamples gave +2.1% at res 8, roughness 0.3).
+    for (int res : {8, 16, 32}) {
+        RenderSettings sr = s;
+        sr.microbuffer_res = res;
+        Gatherer gr(baked->octree, baked->cloud, gather_options(sr));
+        const Color er = gr.irradiance(p, n);
+        for (float roughness : {0.3f, 0.6f, 0.85f}) {
+            for (float c : {1.0f, 0.5f}) {
+                const Bsdf metal(Color(0.9f), 1.0f, roughness);
+                const Vec3 wo = hemisphere_direction(c, 0.7f);
+                const double albedo = quadrature_albedo(metal, wo).x;
+                const Color r = gr.reflected(p, n, wo, metal);
+                CAPTURE(res, roughness, c, albedo, r.x, er.x);
+                REQUIRE(r.x / (albedo * er.x / M_PI) == Approx(1.0).epsilon(0.02));
+            }
+        }
+    }
+}
+
+TEST_CASE("pbgi glossy panel against the path tracer: mean over the panel within 5%",
+          "[bsdf][pbgi][glossy]") {
+    // Rough metal (roughness 0.6, convolved at res 8) and a glossy one (0.3, convolved at res
+    // 16; traced at res 8, alpha 0.09 > 0.075 so still convolved). Threshold 5% on the panel's
+    // mean indirect and beauty; measured figures are in the README's Materials section.
+    struct Case {
+        float roughness;
+        int res;
+    };
+    for (Case c : {Case{0.6f, 8}, Case{0.3f, 16}, Case{0.15f, 8}}) {
+        const Scene scene = glossy_panel_scene(1.0f, c.roughness);
+        const Image ref =
+            render_scene(scene, glossy_panel_camera(), 24, 24, reference_settings(512)).image;
+        const Errors e = panel_errors(1.0f, c.roughness, c.res, 24, ref);
+        CAPTURE(c.roughness, c.res, e.indirect, e.beauty);
+        REQUIRE(crop_mean(ref, "indirect") > 0.05 * crop_mean(ref));  // indirect matters here
+        REQUIRE(std::abs(e.indirect) < 0.05);
+        REQUIRE(std::abs(e.beauty) < 0.05);
+    }
+}
+
+TEST_CASE("measure: glossy receiver error vs microbuffer_res and roughness", "[.measure]") {
+    // Not run by default: prints the table quoted in the README.
+    for (float roughness : {0.1f, 0.3f, 0.6f}) {
+        const Scene scene = glossy_panel_scene(1.0f, roughness);
+        const Image ref =
+            render_scene(scene, glossy_panel_camera(), 32, 32, reference_settings(1024)).image;
+        for (int res : {8, 16, 32}) {
+            const Errors e = panel_errors(1.0f, roughness, res, 32, ref);
+            std::printf("roughness %.1f res %2d: indirect %+6.2f%% beauty %+6.2f%% (%.0f ms)\n",
+                        roughness, res, 100 * e.indirect, 100 * e.beauty, e.ms);
+        }
+    }
+}
