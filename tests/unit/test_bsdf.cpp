@@ -255,3 +255,29 @@ TEST_CASE("bsdf: metallicRoughness texture, roughness from G, metallic from B", 
     REQUIRE(bh.f0().x == Approx(0.32f));
     REQUIRE(bh.diffuse_color().x == Approx(0.3f));
 }
+
+TEST_CASE("bsdf: sample_specular() matches eval_specular, eval = diffuse + specular", "[bsdf]") {
+    for (float metallic : {0.0f, 1.0f}) {
+        for (float r : {0.05f, 0.3f, 0.6f}) {
+            const Bsdf b(Color(0.9f, 0.5f, 0.2f), metallic, r);
+            for (float c : {1.0f, 0.4f, 0.1f}) {
+                const Vec3 wo = direction(c, 0.2f);
+                const glm::dvec3 ref = integrate(
+                    b, wo, [&](const Vec3& wi) { return b.eval_specular(wo, wi) * wi.z; });
+                Pcg32 rng(23, 5);
+                glm::dvec3 mc(0.0);
+                const int n = 100000;
+                for (int k = 0; k < n; ++k) {
+                    const BsdfSample s = b.sample_specular(wo, rng.next_2d());
+                    if (s.pdf > 0.0f) mc += glm::dvec3(s.weight);
+                }
+                mc /= double(n);
+                CAPTURE(metallic, r, c, ref.x, mc.x);
+                REQUIRE(mc.x == Approx(ref.x).epsilon(0.01));
+                const Vec3 wi = direction(0.6f, 2.0f);
+                const Color sum = b.eval_diffuse(wo, wi) + b.eval_specular(wo, wi);
+                REQUIRE(b.eval(wo, wi).x == Approx(sum.x).epsilon(1e-6));
+            }
+        }
+    }
+}

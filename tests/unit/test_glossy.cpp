@@ -43,16 +43,32 @@ RenderSettings pbgi_settings(int res) {
     return s;
 }
 
-RenderSettings reference_settings(int spp) {
+RenderSettings reference_settings(int spp, uint32_t seed = 0) {
     RenderSettings s;
+    s.seed = seed;
     s.method = RenderMethod::PathTrace;
     s.bounces = 1;
     s.spp = spp;
     return s;
 }
 
+// Root-mean-square pixel difference over the crop (beauty, channel sums), relative to the
+// reference's crop mean: unlike the means, it sees a reflection blurred by the microbuffer.
+double crop_rms(const Image& image, const Image& reference) {
+    double sum = 0.0;
+    int count = 0;
+    for (int y = image.height / 4; y < 3 * image.height / 4; ++y)
+        for (int x = image.width / 4; x < 3 * image.width / 4; ++x) {
+            const Color a = image.at(x, y), b = reference.at(x, y);
+            const double d = double(a.x + a.y + a.z) - double(b.x + b.y + b.z);
+            sum += d * d;
+            ++count;
+        }
+    return std::sqrt(sum / count) / crop_mean(reference);
+}
+
 struct Errors {
-    double indirect, beauty, ms;
+    double indirect, beauty, rms, ms;
 };
 
 Errors panel_errors(float metallic, float roughness, int res, int size, const Image& reference) {
@@ -65,6 +81,7 @@ Errors panel_errors(float metallic, float roughness, int res, int size, const Im
     e.ms = t.ms();
     e.indirect = crop_mean(r.image, "indirect") / crop_mean(reference, "indirect") - 1.0;
     e.beauty = crop_mean(r.image) / crop_mean(reference) - 1.0;
+    e.rms = crop_rms(r.image, reference);
     return e;
 }
 
@@ -137,10 +154,16 @@ TEST_CASE("measure: glossy receiver error vs microbuffer_res and roughness", "[.
         const Scene scene = glossy_panel_scene(1.0f, roughness);
         const Image ref =
             render_scene(scene, glossy_panel_camera(), 32, 32, reference_settings(1024)).image;
+        const Image ref2 =
+            render_scene(scene, glossy_panel_camera(), 32, 32, reference_settings(1024, 1)).image;
+        std::printf("roughness %.1f: two path-traced references differ by pixel rms %.1f%%\n",
+                    roughness, 100 * crop_rms(ref2, ref));
         for (int res : {8, 16, 32}) {
             const Errors e = panel_errors(1.0f, roughness, res, 32, ref);
-            std::printf("roughness %.1f res %2d: indirect %+6.2f%% beauty %+6.2f%% (%.0f ms)\n",
-                        roughness, res, 100 * e.indirect, 100 * e.beauty, e.ms);
+            std::printf(
+                "roughness %.1f res %2d: indirect %+6.2f%% beauty %+6.2f%% pixel rms %5.1f%% "
+                "(%.0f ms)\n",
+                roughness, res, 100 * e.indirect, 100 * e.beauty, 100 * e.rms, e.ms);
         }
     }
 }
