@@ -176,9 +176,11 @@ RenderResult render(const PreparedScene& prepared, const RenderJob& job,
                         if (!bsdf.lambert_only()) {
                             // Glossy: view-dependent, so gathered here, never interpolated.
                             Color l_direct, l_indirect;
+                            const int64_t before = tile_stats[size_t(tile)].gathers;
                             glossy.shade(hit, -ray.direction, bsdf, stream,
                                          &tile_stats[size_t(tile)], l_direct, l_indirect);
-                            if (gatherer) ++tile_direct_gathers[size_t(tile)];
+                            if (tile_stats[size_t(tile)].gathers > before)
+                                ++tile_direct_gathers[size_t(tile)];
                             sum.add(emitted, l_direct, l_indirect, m.albedo, n, hit.t);
                             continue;
                         }
