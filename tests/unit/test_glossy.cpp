@@ -167,3 +167,58 @@ TEST_CASE("measure: glossy receiver error vs microbuffer_res and roughness", "[.
         }
     }
 }
+
+TEST_CASE("pbgi glossy floor under an area light against the path tracer: lower half within 5%",
+          "[bsdf][pbgi][glossy]") {
+    // The box's floor fills the lower half of the image. Roughness 0.3 is convolved; 0.1 is a
+    // smooth receiver (alpha 0.01 < 0.075), whose traced ray meets the emitter, so emitter
+    // handling is checked too (direct AOV = emitter via the ray + its diffuse part).
+    for (float roughness : {0.3f, 0.1f}) {
+        for (float metallic : {1.0f, 0.0f}) {
+            const Scene scene = glossy_floor_box(metallic, roughness);
+            const int size = 24;
+            const Image ref =
+                render_scene(scene, glossy_floor_camera(), size, size, reference_settings(512))
+                    .image;
+            const Image img =
+                render_scene(scene, glossy_floor_camera(), size, size, pbgi_settings(8)).image;
+            REQUIRE(image_finite(img));
+            auto lower = [&](const Image& im) {
+                double s = 0.0;
+                for (int y = size / 2 + 2; y < size; ++y)
+                    for (int x = size / 4; x < 3 * size / 4; ++x) {
+                        const Color c = im.at(x, y);
+                        s += double(c.x) + c.y + c.z;
+                    }
+                return s;
+            };
+            CAPTURE(roughness, metallic, lower(img), lower(ref));
+            REQUIRE(lower(img) / lower(ref) == Approx(1.0).epsilon(0.05));
+        }
+    }
+}
+
+TEST_CASE("the Lambert rule in both renderers: roughness >= 0.9 dielectrics render bit-identical",
+          "[bsdf][pbgi][pathtrace]") {
+    // Diffuse scenes must not change: a dielectric at roughness 0.95 is the same Lambertian
+    // surface as at roughness 1 (identical images, every AOV), while 0.85 (below the threshold)
+    // adds the specular lobe and changes the image.
+    auto render_with = [](float roughness, RenderMethod method) {
+        Scene scene = glossy_floor_box(0.0f, roughness);
+        RenderSettings s =
+            method == RenderMethod::PathTrace ? reference_settings(8) : pbgi_settings(8);
+        s.spp = method == RenderMethod::PathTrace ? 8 : 1;
+        s.surfel_count = 4000;
+        return render_scene(scene, glossy_floor_camera(), 16, 16, s).image;
+    };
+    for (RenderMethod method : {RenderMethod::Pbgi, RenderMethod::PathTrace}) {
+        const Image one = render_with(1.0f, method);
+        const Image rule = render_with(0.95f, method);
+        const Image glossy = render_with(0.85f, method);
+        CAPTURE(int(method));
+        REQUIRE(one.pixels == rule.pixels);
+        REQUIRE(one.aovs.size() == rule.aovs.size());
+        for (size_t i = 0; i < one.aovs.size(); ++i) REQUIRE(one.aovs[i].data == rule.aovs[i].data);
+        REQUIRE(one.pixels != glossy.pixels);
+    }
+}
