@@ -56,7 +56,7 @@ Color Gatherer::convolve(const Vec3& wo, const Bsdf& bsdf, bool diffuse_only) co
     const bool fine =
         !bsdf.lambert_only() && !diffuse_only && bsdf.alpha() * float(L.res) < kFineAlphaRes;
     const Vec3 mirror(-wo.x, -wo.y, wo.z);
-    const float near_cos = std::cos(std::min(kPi, 8.0f * bsdf.alpha() + 3.0f * L.max_radius));
+    const float near_cos = std::cos(std::min(kPi, 5.0f * bsdf.alpha() + 2.0f * L.max_radius));
     glm::dvec3 sum(0.0);
     for (int px = 0; px < L.pixel_count; ++px) {
         const float cw = L.cos_weight[size_t(px)];
@@ -76,9 +76,8 @@ Color Gatherer::convolve(const Vec3& wo, const Bsdf& bsdf, bool diffuse_only) co
                                    -1.0f + (float(j) + (b + 0.5f) / kFineSubsamples) * step));
                     if (d.z <= 0.0f) continue;
                     // Cosine x the subsample's solid angle (dA cos_face / r^2, as 1 / |p|^3).
-                    const float c = d.z * std::pow(std::max(std::abs(d.x),
-                                                            std::max(std::abs(d.y), std::abs(d.z))),
-                                                   3.0f);
+                    const float m = std::max(std::abs(d.x), std::max(std::abs(d.y), std::abs(d.z)));
+                    const float c = d.z * m * m * m;
                     fc += f(d) * c;
                     cos_sum += c;
                 }

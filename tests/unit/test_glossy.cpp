@@ -222,3 +222,34 @@ TEST_CASE("the Lambert rule in both renderers: roughness >= 0.9 dielectrics rend
         REQUIRE(one.pixels != glossy.pixels);
     }
 }
+
+TEST_CASE("measure: cost of reflected() against irradiance()", "[.measure]") {
+    // Not run by default: per-gather time of the convolution, for the README.
+    const Scene scene = glossy_panel_scene(1.0f, 0.3f);
+    PreparedScene prepared(scene);
+    RenderSettings s;
+    s.surfel_count = 20000;
+    auto baked = bake_point_cloud(prepared, s, nullptr);
+    const Vec3 p(0.1f, 0.05f, 1e-4f), n(0, 0, 1), wo = glm::normalize(Vec3(0, -0.85f, 0.53f));
+    for (int res : {8, 16, 32}) {
+        s.microbuffer_res = res;
+        Gatherer g(baked->octree, baked->cloud, gather_options(s));
+        for (float roughness : {0.3f, 0.6f}) {
+            const Bsdf b(Color(0.9f), 1.0f, roughness);
+            const int n_calls = 200;
+            Timer t0;
+            Color acc(0.0f);
+            for (int k = 0; k < n_calls; ++k) acc += g.irradiance(p, n);
+            const double ms_e = t0.ms() / n_calls;
+            Timer t1;
+            for (int k = 0; k < n_calls; ++k) acc += g.reflected(p, n, wo, b);
+            const double ms_r = t1.ms() / n_calls;
+            Timer t2;
+            for (int k = 0; k < n_calls; ++k) acc += g.convolve(Vec3(0, -0.85f, 0.53f), b, false);
+            const double ms_c = t2.ms() / n_calls;
+            std::printf("res %2d roughness %.1f: irradiance %.3f ms, reflected %.3f ms "
+                        "(convolution alone %.3f ms) %g\n",
+                        res, roughness, ms_e, ms_r, ms_c, double(acc.x > 0));
+        }
+    }
+}
