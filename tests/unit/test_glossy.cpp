@@ -247,9 +247,10 @@ TEST_CASE("measure: cost of reflected() against irradiance()", "[.measure]") {
             Timer t2;
             for (int k = 0; k < n_calls; ++k) acc += g.convolve(Vec3(0, -0.85f, 0.53f), b, false);
             const double ms_c = t2.ms() / n_calls;
-            std::printf("res %2d roughness %.1f: irradiance %.3f ms, reflected %.3f ms "
-                        "(convolution alone %.3f ms) %g\n",
-                        res, roughness, ms_e, ms_r, ms_c, double(acc.x > 0));
+            std::printf(
+                "res %2d roughness %.1f: irradiance %.3f ms, reflected %.3f ms "
+                "(convolution alone %.3f ms) %g\n",
+                res, roughness, ms_e, ms_r, ms_c, double(acc.x > 0));
         }
     }
 }
