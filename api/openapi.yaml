@@ -557,6 +557,7 @@ components:
         surfel_spacing: {type: number, minimum: 0}
         surfel_count: {type: integer, minimum: 0, maximum: 50000000}
         leaf_size: {type: integer, minimum: 1, maximum: 256}
+        group_small_triangles: {type: boolean}
         cluster_sh: {type: boolean}
         sh_tolerance: {type: number, minimum: 0, maximum: 10}
         max_solid_angle: {type: number, minimum: 0.000001, maximum: 12.566}

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <string>
 
+#include "pointcloud/triangle_groups.h"
 #include "util/error.h"
 #include "util/parallel.h"
 
@@ -59,20 +60,43 @@ PointCloud place_surfels(const Scene& scene, const PlacementOptions& options,
     // Pass 1: surfels per triangle, with the count checked before anything is allocated.
     std::vector<uint64_t> offsets(nt + 1, 0);
     std::vector<uint32_t> splits(nt);
+    auto sides_of = [&](uint32_t t) -> uint64_t {
+        return scene.materials[scene.triangle_material[t]].double_sided ? 2 : 1;
+    };
+    uint64_t per_triangle = 0;  // surfels if every triangle got its own
     for (size_t t = 0; t < nt; ++t) {
         double a = scene.triangle_area(uint32_t(t));
         double k = std::max(1.0, std::round(std::sqrt(a) / spacing));
         k = std::min(k, 65535.0);
         splits[t] = uint32_t(k);
-        uint64_t sides = scene.materials[scene.triangle_material[t]].double_sided ? 2 : 1;
-        offsets[t + 1] = offsets[t] + uint64_t(k) * uint64_t(k) * sides;
-        if (offsets[t + 1] > uint64_t(options.max_count))
-            throw LimitExceeded("surfel_spacing",
-                                "more than " + std::to_string(options.max_count) +
-                                    " surfels; raise surfel_spacing or lower surfel_count");
+        per_triangle += uint64_t(k) * uint64_t(k) * sides_of(uint32_t(t));
     }
+    // Meshes finer than the spacing: when the count derives from target_count and one surfel per
+    // triangle would overshoot it by over kGroupOvershoot, small triangles share surfels.
+    std::vector<TriangleGroup> groups;
+    if (options.group_small && options.spacing <= 0.0 &&
+        double(per_triangle) >
+            kGroupOvershoot * double(std::max<int64_t>(1, options.target_count))) {
+        std::vector<uint32_t> small;
+        for (size_t t = 0; t < nt; ++t)
+            if (std::sqrt(double(scene.triangle_area(uint32_t(t)))) < kSmallTriangle * spacing) {
+                small.push_back(uint32_t(t));
+                splits[t] = 0;
+            }
+        groups = group_small_triangles(scene, small, spacing);
+    }
+    for (size_t t = 0; t < nt; ++t) {
+        const uint64_t k = splits[t];
+        offsets[t + 1] = offsets[t] + k * k * sides_of(uint32_t(t));
+    }
+    uint64_t total = offsets[nt];
+    for (const TriangleGroup& g : groups) total += sides_of(g.representative);
+    if (total > uint64_t(options.max_count))
+        throw LimitExceeded("surfel_spacing",
+                            "more than " + std::to_string(options.max_count) +
+                                " surfels; raise surfel_spacing or lower surfel_count");
     PointCloud cloud;
-    cloud.resize(size_t(offsets[nt]));
+    cloud.resize(size_t(total));
     if (uvs) uvs->resize(cloud.size());
     parallel_for(int64_t(nt), 256, [&](int64_t begin, int64_t end) {
         for (int64_t ti = begin; ti < end; ++ti) {
@@ -84,6 +108,7 @@ PointCloud place_surfels(const Scene& scene, const PlacementOptions& options,
             const Vec3 n = glm::normalize(scene.triangle_cross(t));
             const bool two = scene.materials[scene.triangle_material[t]].double_sided;
             const uint32_t k = splits[t];
+            if (k == 0) continue;  // grouped
             const float area = scene.triangle_area(t) / float(k * k);
             size_t out = size_t(offsets[t]);
             const Vec3 e1 = (p1 - p0) / float(k), e2 = (p2 - p0) / float(k);
@@ -117,6 +142,31 @@ PointCloud place_surfels(const Scene& scene, const PlacementOptions& options,
             }
         }
     });
+    // Grouped small triangles: one surfel per group at its centroid, carrying its whole area;
+    // the footprint is the largest triangle's shape scaled to that area.
+    size_t out = size_t(offsets[nt]);
+    for (const TriangleGroup& g : groups) {
+        const uint32_t t = g.representative;
+        const glm::uvec3& tri = scene.triangles[t];
+        const Vec3 p0 = scene.positions[tri.x], p1 = scene.positions[tri.y],
+                   p2 = scene.positions[tri.z];
+        const Vec2 uv = (scene.uvs[tri.x] + scene.uvs[tri.y] + scene.uvs[tri.z]) / 3.0f;
+        const SurfaceSample m = evaluate_material(scene, t, uv);
+        const float scale = std::sqrt(g.area / scene.triangle_area(t));
+        for (uint64_t side = 0; side < sides_of(t); ++side) {
+            cloud.positions[out] = g.centroid;
+            cloud.normals[out] = side == 0 ? g.normal : -g.normal;
+            cloud.areas[out] = g.area;
+            cloud.albedo[out] = m.albedo;
+            cloud.emission[out] = m.emission;
+            cloud.reflected[out] = Color(0.0f);
+            cloud.triangle[out] = t;
+            if (uvs) (*uvs)[out] = uv;
+            cloud.edge1[out] = scale * (p1 - p0);
+            cloud.edge2[out] = scale * (p2 - p0);
+            ++out;
+        }
+    }
     return cloud;
 }
 

@@ -40,7 +40,12 @@ struct PlacementOptions {
     double spacing = 0.0;  ///< world units between surfel centres; 0 = from target_count
     int64_t target_count = 60000;
     int64_t max_count = 50'000'000;  ///< refused above this (LimitExceeded)
+    bool group_small = false;        ///< let small triangles share surfels (see place_surfels)
 };
+
+/// Per-triangle placement may overshoot target_count by this factor before small triangles are
+/// grouped.
+constexpr double kGroupOvershoot = 2.0;
 
 /// The spacing PlacementOptions resolves to for a scene (sqrt(total area / target_count)).
 double resolve_spacing(const Scene& scene, const PlacementOptions& options);
@@ -50,7 +55,11 @@ double resolve_spacing(const Scene& scene, const PlacementOptions& options);
 /// the placement is deterministic, stratified and the surfels share the area exactly (and their
 /// footprints tile the surface). Double-sided
 /// materials get a second surfel per site facing the other way. Geometry and albedo only.
-/// With `uvs`, also returns each surfel's texture coordinate.
+/// With `uvs`, also returns each surfel's texture coordinate. With group_small, when the spacing
+/// derives from target_count and one surfel per triangle would exceed kGroupOvershoot x
+/// target_count, triangles much smaller than the spacing share surfels
+/// (pointcloud/triangle_groups.h), so a fine mesh bakes about the surfels asked for instead of one
+/// per triangle.
 PointCloud place_surfels(const Scene& scene, const PlacementOptions& options,
                          std::vector<Vec2>* uvs = nullptr);
 

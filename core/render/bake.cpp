@@ -80,6 +80,7 @@ std::shared_ptr<const CloudGeometry> bake_geometry(const PreparedScene& prepared
     Timer t;
     PlacementOptions placement;
     placement.spacing = settings.surfel_spacing;
+    placement.group_small = settings.group_small_triangles;
     placement.target_count =
         settings.surfel_count > 0 ? settings.surfel_count : RenderSettings::kDefaultSurfels;
     std::vector<Vec2> uvs;

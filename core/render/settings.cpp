@@ -83,6 +83,10 @@ const std::map<std::string, Setter>& setters() {
          }},
         {"leaf_size", [](RenderSettings& s, const std::string& k,
                          const std::string& v) { s.leaf_size = int(parse_integer(k, v, 1, 256)); }},
+        {"group_small_triangles",
+         [](RenderSettings& s, const std::string& k, const std::string& v) {
+             s.group_small_triangles = parse_bool(k, v);
+         }},
         {"cluster_sh", [](RenderSettings& s, const std::string& k,
                           const std::string& v) { s.cluster_sh = parse_bool(k, v); }},
         {"sh_tolerance",
@@ -181,7 +185,8 @@ std::vector<std::string> setting_keys() {
 std::string geometry_bake_key(const RenderSettings& s) {
     std::ostringstream o;
     o.precision(17);
-    o << "spacing=" << s.surfel_spacing << ";count=" << s.surfel_count << ";leaf=" << s.leaf_size;
+    o << "spacing=" << s.surfel_spacing << ";count=" << s.surfel_count << ";leaf=" << s.leaf_size
+      << ";group=" << s.group_small_triangles;
     return o.str();
 }
 

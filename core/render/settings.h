@@ -23,8 +23,11 @@ struct RenderSettings {
     double surfel_spacing = 0.0;  ///< world units; 0 = derived from surfel_count
     int64_t surfel_count = 0;     ///< target surfel count; 0 = the default (kDefaultSurfels)
     int leaf_size = 8;            ///< max surfels per octree leaf
-    bool cluster_sh = true;       ///< SH clusters where radiance varies (false: disks everywhere)
-    double sh_tolerance = 0.05;   ///< relative radiance spread below which a node keeps a disk
+    /// Triangles far smaller than the spacing share surfels when one surfel per triangle would
+    /// overshoot surfel_count (pointcloud/triangle_groups.h); off: at least one per triangle.
+    bool group_small_triangles = false;
+    bool cluster_sh = true;      ///< SH clusters where radiance varies (false: disks everywhere)
+    double sh_tolerance = 0.05;  ///< relative radiance spread below which a node keeps a disk
 
     // Step II: the gather.
     double max_solid_angle = 0.03;  ///< cut: clusters below this solid angle (sr) are splatted
