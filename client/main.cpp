@@ -1,5 +1,7 @@
 // pbgi: render a glTF scene locally (`pbgi render`).
 #include <CLI/CLI.hpp>
+#include <sys/resource.h>
+
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -17,6 +19,15 @@
 #include "util/timer.h"
 
 namespace {
+
+/// CPU time of this process (all threads, user + system), in ms. Under load on shared cores it
+/// measures a render's work where wall time also counts the waiting (bench/trade).
+double process_cpu_ms() {
+    rusage u{};
+    getrusage(RUSAGE_SELF, &u);
+    auto ms = [](const timeval& t) { return double(t.tv_sec) * 1e3 + double(t.tv_usec) * 1e-3; };
+    return ms(u.ru_utime) + ms(u.ru_stime);
+}
 
 struct RenderArgs {
     std::string scene, output, settings_file, stats_file;
@@ -67,7 +78,9 @@ int run_render(const RenderArgs& a) {
     pbgi::PreparedScene prepared(std::move(scene));
     const double bvh_ms = t.ms();
 
+    const double cpu_before_render = process_cpu_ms();
     pbgi::RenderResult result = pbgi::render(prepared, job);
+    const double render_cpu_ms = process_cpu_ms() - cpu_before_render;
     t = pbgi::Timer();
     pbgi::EncodeOptions enc;
     enc.format = format;
@@ -89,6 +102,7 @@ int run_render(const RenderArgs& a) {
         s["timings_ms"]["bvh"] = bvh_ms;
         s["timings_ms"]["encode"] = encode_ms;
         s["timings_ms"]["wall"] = total.ms();
+        s["cpu_ms"] = {{"render", render_cpu_ms}, {"process", process_cpu_ms()}};
         s["counts"] = result.stats.counts;
         const pbgi::Scene& sc = prepared.scene();
         s["counts"]["triangles"] = sc.stats.triangles;

@@ -4,7 +4,9 @@ memory, every compare metric), an SVG of relMSE against time (log-log: PBGI poin
 front, the path tracer's spp curve, presets marked) and a Markdown table of the Pareto points with
 the speed ratio at equal error. Python 3 standard library only.
 
-The ratio at equal error: the path tracer's (time, relMSE) points are joined in log-log space and
+Time is the render call's CPU time (user + system, all threads; the median of the repeats): on
+shared, loaded cores it counts a render's work, where wall time also counts waiting for a core.
+Each phase's wall time (median) is in the CSV too. The ratio at equal error: the path tracer's (time, relMSE) points are joined in log-log space and
 read at each PBGI Pareto point's relMSE; outside the ladder's range the nearest segment's line is
 extended (marked "extrapolated"). Reported as t_PT / t_PBGI: above 1 PBGI is faster.
 
@@ -27,11 +29,12 @@ def load(manifest):
             phases = sorted({k for r in runs for k in r["timings_ms"]})
             timings = {k: statistics.median(r["timings_ms"].get(k, 0.0) for r in runs)
                        for k in phases}
+            cpu = [r["cpu_ms"]["render"] for r in runs]
             points.append({
                 "kind": kind, "label": label, "settings": settings, "runs": len(runs),
-                "time_s": timings["total"] / 1000.0, "timings_ms": timings,
-                "time_spread": (max(r["timings_ms"]["total"] for r in runs) -
-                                min(r["timings_ms"]["total"] for r in runs)) / 1000.0,
+                "time_s": statistics.median(cpu) / 1000.0, "timings_ms": timings,
+                "wall_s": timings["total"] / 1000.0,
+                "time_spread": (max(cpu) - min(cpu)) / 1000.0,
                 "peak_mib": max(r["peak_memory_bytes"] for r in runs) / 2**20,
                 "counts": runs[0]["counts"], "threads": runs[0]["threads"],
                 "metrics": metrics,
@@ -80,11 +83,12 @@ def write_csv(points, path):
                   "pt_rays"]
     with open(path, "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(["kind", "label", "settings", "threads", "runs", "time_s", "time_spread_s",
+        w.writerow(["kind", "label", "settings", "threads", "runs", "cpu_s", "cpu_spread_s", "wall_s",
                     "peak_mib"] + ["ms_" + k for k in phase_keys] + metric_keys + count_keys)
         for p in points:
             w.writerow([p["kind"], p["label"], p["settings"], p["threads"], p["runs"],
-                        "%.4f" % p["time_s"], "%.4f" % p["time_spread"], "%.1f" % p["peak_mib"]] +
+                        "%.4f" % p["time_s"], "%.4f" % p["time_spread"],
+                        "%.4f" % p["wall_s"], "%.1f" % p["peak_mib"]] +
                        ["%.2f" % p["timings_ms"][k] if k in p["timings_ms"] else ""
                         for k in phase_keys] +
                        ["%.6g" % p["metrics"][k] for k in metric_keys] +
@@ -133,7 +137,7 @@ def write_svg(pbgi, front, pt, path, title):
                            (left - 5, Y + 4, "%.0e" % 10 ** v if m == 1 else ""))
     out.append('<rect x="%d" y="%d" width="%d" height="%d" fill="none" stroke="black"/>' %
                (left, top, W - left - right, H - top - bottom))
-    out.append('<text x="%d" y="%d" text-anchor="middle">render time (s, log)</text>' %
+    out.append('<text x="%d" y="%d" text-anchor="middle">render CPU time (s, log)</text>' %
                ((left + W - right) / 2, H - 20))
     out.append('<text transform="translate(20,%d) rotate(-90)" text-anchor="middle">'
                'relative MSE vs reference (log)</text>' % ((top + H - bottom) / 2))
@@ -206,13 +210,13 @@ def fmt_num(v):
 
 def write_md(front, pt, ratios, path, title):
     lines = ["Pareto front of PBGI (%s):" % title, "",
-             "| PBGI settings | time | relMSE | path tracer time at that relMSE | t_PT / t_PBGI |",
+             "| PBGI settings | CPU time | relMSE | path tracer time at that relMSE | t_PT / t_PBGI |",
              "| --- | --- | --- | --- | --- |"]
     for p, (t_pt, extra) in zip(front, ratios):
         lines.append("| `%s` | %.2f s | %.2e | %.2f s%s | %.2f |" %
                      (p["label"], p["time_s"], p["rel_mse"], t_pt,
                       " (extrapolated)" if extra else "", t_pt / p["time_s"]))
-    lines += ["", "| path tracer | time | relMSE |", "| --- | --- | --- |"]
+    lines += ["", "| path tracer | CPU time | relMSE |", "| --- | --- | --- |"]
     for p in sorted(pt, key=lambda p: p["time_s"]):
         lines.append("| %s | %.2f s | %.2e |" % (p["label"].replace("pt ", ""), p["time_s"],
                                                   p["rel_mse"]))

@@ -122,7 +122,7 @@ run_point() {
             --threads "$threads" --set bounces=1 "${sets[@]}" --stats "$work/$id.$r.json" \
             2>/dev/null
         stats_list+="${stats_list:+,}$work/$id.$r.json"
-        if [ "$r" = 0 ] && python3 -c 'import json,sys; sys.exit(0 if json.load(open(sys.argv[1]))["timings_ms"]["total"] > 5000 else 1)' "$work/$id.0.json"; then
+        if [ "$r" = 0 ] && python3 -c 'import json,sys; sys.exit(0 if json.load(open(sys.argv[1]))["cpu_ms"]["render"] > 5000 else 1)' "$work/$id.0.json"; then
             n=1
         fi
     done
