@@ -1,7 +1,7 @@
 // pbgi: render a glTF scene locally (`pbgi render`).
-#include <CLI/CLI.hpp>
 #include <sys/resource.h>
 
+#include <CLI/CLI.hpp>
 #include <cstdio>
 #include <fstream>
 #include <iostream>

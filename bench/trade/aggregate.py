@@ -6,9 +6,9 @@ the speed ratio at equal error. Python 3 standard library only.
 
 Time is the render call's CPU time (user + system, all threads; the median of the repeats): on
 shared, loaded cores it counts a render's work, where wall time also counts waiting for a core.
-Each phase's wall time (median) is in the CSV too. The ratio at equal error: the path tracer's (time, relMSE) points are joined in log-log space and
-read at each PBGI Pareto point's relMSE; outside the ladder's range the nearest segment's line is
-extended (marked "extrapolated"). Reported as t_PT / t_PBGI: above 1 PBGI is faster.
+Each phase's wall time (median) is in the CSV too. The ratio at equal error: the path tracer's
+(time, relMSE) points are joined in log-log space and read at each PBGI Pareto point's relMSE;
+outside the ladder's range the nearest segment's line is extended (marked "extrapolated"). Reported as t_PT / t_PBGI: above 1 PBGI is faster.
 
 Usage: aggregate.py MANIFEST --csv OUT.csv --svg OUT.svg --md OUT.md [--title TEXT]
 """
@@ -79,7 +79,7 @@ def write_csv(points, path):
     metric_keys = ["rel_mse", "rmse", "mean_abs_rel_error", "max_abs_error", "mean_image",
                    "mean_reference"]
     count_keys = ["surfels", "octree_nodes", "nodes_with_sh", "octree_bytes", "cloud_bytes",
-                  "camera_gathers", "mean_nodes_visited", "mean_clusters_splatted",
+                  "camera_gathers", "samples_gathered_directly", "mean_nodes_visited", "mean_clusters_splatted",
                   "pt_rays"]
     with open(path, "w", newline="") as f:
         w = csv.writer(f)
