@@ -2,6 +2,7 @@
 # The speed/accuracy trade: renders a scene with a sweep of PBGI settings and the path tracer at an
 # spp ladder, compares each image against a converged path-traced reference (cached), and writes
 # bench/results/trade_<scene>.csv, .svg and .md (Pareto table, speed ratio at equal error).
+# Time is the render call's CPU time from `--stats` (steadier than wall time on shared cores).
 #
 # Usage: bench/trade/run.sh [--scene cornell|interior|large] [--quick] [--size N]
 #                           [--threads N] [--repeats N] [--ref-spp N] [--build DIR]
@@ -27,7 +28,7 @@ while [ $# -gt 0 ]; do
         --repeats) repeats=$2; shift 2 ;;
         --ref-spp) ref_spp=$2; shift 2 ;;
         --build) build=$2; shift 2 ;;
-        -h|--help) sed -n 2,17p "$0"; exit 0 ;;
+        -h|--help) sed -n 2,18p "$0"; exit 0 ;;
         *) echo "unknown argument $1" >&2; exit 2 ;;
     esac
 done
@@ -132,7 +133,8 @@ run_point() {
     python3 - "$work/$id.compare.json" "$work/$id.0.json" "$kind" "$label" <<'PY' >&2
 import json, sys
 m, s = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
-print(f"  {sys.argv[3]:9s} {sys.argv[4]:40s} {s['timings_ms']['total']/1000:7.2f} s  relMSE {m['rel_mse']:.3e}")
+print(f"  {sys.argv[3]:9s} {sys.argv[4]:40s} CPU {s['cpu_ms']['render']/1000:7.2f} s  "
+      f"wall {s['timings_ms']['total']/1000:7.2f} s  relMSE {m['rel_mse']:.3e}")
 PY
 }
 
