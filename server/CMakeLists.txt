@@ -14,10 +14,19 @@ target_link_libraries(pbgi_httplib INTERFACE ${PBGI_HTTPLIB_LIBRARY} OpenSSL::SS
 target_compile_definitions(pbgi_httplib INTERFACE CPPHTTPLIB_OPENSSL_SUPPORT
                            CPPHTTPLIB_ZLIB_SUPPORT CPPHTTPLIB_BROTLI_SUPPORT)
 
+# Everything but main() is a static library, so C++ tests (tests/server_unit, also built under
+# ThreadSanitizer) link the scheduler and the cloud cache without the HTTP listener.
 file(GLOB PBGID_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-add_executable(pbgid ${PBGID_SOURCES})
-target_compile_definitions(pbgid PRIVATE PBGI_VERSION="${PROJECT_VERSION}")
-target_link_libraries(pbgid PRIVATE pbgi::core pbgi_settings_json pbgi_warnings spdlog::spdlog
-                      nlohmann_json::nlohmann_json CLI11::CLI11 pbgi_httplib SQLite::SQLite3
-                      OpenSSL::Crypto Threads::Threads)
+list(REMOVE_ITEM PBGID_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
+add_library(pbgid_server STATIC ${PBGID_SOURCES})
+add_library(pbgi::server ALIAS pbgid_server)
+target_include_directories(pbgid_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(pbgid_server PUBLIC PBGI_VERSION="${PROJECT_VERSION}")
+target_link_libraries(pbgid_server
+    PUBLIC pbgi::core pbgi_settings_json spdlog::spdlog nlohmann_json::nlohmann_json
+           CLI11::CLI11 pbgi_httplib SQLite::SQLite3 OpenSSL::Crypto Threads::Threads
+    PRIVATE pbgi_warnings)
+
+add_executable(pbgid main.cpp)
+target_link_libraries(pbgid PRIVATE pbgi::server pbgi_warnings)
 install(TARGETS pbgid RUNTIME DESTINATION bin)

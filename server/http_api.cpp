@@ -16,6 +16,7 @@
 
 #include "api_error.h"
 #include "cloud_file.h"
+#include "http_pool.h"
 #include "job_request.h"
 #include "util/timer.h"
 
@@ -241,13 +242,19 @@ bool HttpApi::host_allowed(const std::string& host_header) const {
 void HttpApi::routes() {
     httplib::Server& svr = *server_;
     const int pool = std::max(4, config_.http_threads);
-    // Debian's compiled cpp-httplib ignores CPPHTTPLIB_THREAD_POOL_COUNT: size the pool here.
-    svr.new_task_queue = [pool] { return new httplib::ThreadPool(size_t(pool)); };
+    // Debian's compiled cpp-httplib ignores CPPHTTPLIB_THREAD_POOL_COUNT: size the pool here. A
+    // connection holds its thread until it closes (slow headers included), so the pool grows
+    // with the connections instead of queueing /livez behind them (http_pool.h).
+    const size_t max_pool = size_t(std::max(256, 16 * pool));
+    svr.new_task_queue = [pool, max_pool] { return new ElasticTaskQueue(size_t(pool), max_pool); };
     svr.set_payload_max_length(size_t(std::max(config_.max_upload_bytes, config_.max_json_bytes)));
     svr.set_tcp_nodelay(true);  // small JSON answers must not wait for the client's delayed ACK
-    svr.set_read_timeout(10);
+    // Each recv() may wait this long (0.11.4 has no whole-request deadline); an idle keep-alive
+    // connection is closed after 2 s, and a busy one after 100 requests, freeing its thread.
+    svr.set_read_timeout(5);
     svr.set_write_timeout(30);
-    svr.set_keep_alive_timeout(5);
+    svr.set_keep_alive_timeout(2);
+    svr.set_keep_alive_max_count(100);
 
     // Everything here runs before the body is read (and again before the 100 Continue).
     auto precheck = [this](const Request& req, Response& res) -> HandlerResponse {

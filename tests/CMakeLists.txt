@@ -14,6 +14,18 @@ catch_discover_tests(pbgi_tests PROPERTIES TIMEOUT 600)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cli/CMakeLists.txt)
     add_subdirectory(cli)
 endif()
+# Concurrency tests of pbgid's queue and point-cloud cache (tests/server_unit, tag
+# [concurrency]): normal CTest tests here, and the ThreadSanitizer suite in .ci/run (tsan preset).
+if(TARGET pbgid_server AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/server_unit)
+    file(GLOB PBGID_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/server_unit/*.cpp)
+    add_executable(pbgid_unit_tests ${PBGID_UNIT_TESTS} ${CMAKE_CURRENT_SOURCE_DIR}/unit/main.cpp
+                                    ${CMAKE_CURRENT_SOURCE_DIR}/support/scenes.cpp)
+    target_include_directories(pbgid_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+    target_link_libraries(pbgid_unit_tests PRIVATE pbgi::server pbgi_warnings Catch2::Catch2)
+    catch_discover_tests(pbgid_unit_tests TEST_PREFIX "server_unit." PROPERTIES TIMEOUT 300
+                         LABELS server_unit)
+endif()
+
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/server/CMakeLists.txt)
     add_subdirectory(server)
 endif()

@@ -19,6 +19,15 @@ class TestFailure(AssertionError):
     pass
 
 
+class Skip(Exception):
+    """The test cannot run here (not root, no tool); main() exits 77, CTest's SKIP_RETURN_CODE."""
+
+
+# Lines a sanitizer prints when it finds something; any of them in a daemon's log fails the test.
+SANITIZER_REPORTS = ("ERROR: AddressSanitizer", "ERROR: LeakSanitizer", "WARNING: ThreadSanitizer",
+                     "runtime error:", "ERROR: UndefinedBehaviorSanitizer")
+
+
 def check(cond, what):
     if not cond:
         raise TestFailure(what)
@@ -93,6 +102,19 @@ class Daemon:
                 return f.read()[-6000:]
         except OSError:
             return ""
+
+    def sanitizer_reports(self):
+        """Sanitizer report lines from every log this daemon wrote (all its starts)."""
+        found = []
+        for i in range(1, self.starts + 1):
+            try:
+                with open(os.path.join(self.dir, "log.%d" % i), errors="replace") as f:
+                    for line in f:
+                        if any(r in line for r in SANITIZER_REPORTS):
+                            found.append("log.%d: %s" % (i, line.strip()))
+            except OSError:
+                pass
+        return found
 
     def stop(self):
         if self.proc and self.proc.poll() is None:
@@ -252,10 +274,13 @@ def main(tests):
     ap.add_argument("--client", default="", help="the pbgi client, for the submit/jobs/cancel test")
     ap.add_argument("names", nargs="*")
     a = ap.parse_args()
+    # PBGI_TEST_PBGID / PBGI_TEST_CLIENT run the suite against other binaries (a sanitizer build).
+    a.pbgid = os.environ.get("PBGI_TEST_PBGID") or a.pbgid
+    a.client = os.environ.get("PBGI_TEST_CLIENT") or a.client
     global CLIENT
     CLIENT = a.client
     names = a.names or sorted(tests)
-    failed = 0
+    failed = skipped = 0
     for name in names:
         work = tempfile.mkdtemp(prefix="pbgid-test-%s-" % name)
         daemons = []
@@ -268,15 +293,25 @@ def main(tests):
         t0 = time.time()
         try:
             tests[name](make, a.source)
+            for d in daemons:
+                d.stop()  # a clean exit, so LeakSanitizer reports at exit land in the log
+            reports = [r for d in daemons for r in d.sanitizer_reports()]
+            check(not reports, "sanitizer reports:\n  " + "\n  ".join(reports[:20]))
             log("PASS %s (%.1f s)" % (name, time.time() - t0))
+            shutil.rmtree(work, ignore_errors=True)
+        except Skip as e:
+            skipped += 1
+            log("SKIP %s: %s" % (name, e))
             shutil.rmtree(work, ignore_errors=True)
         except Exception as e:  # noqa: BLE001 - report every failure with the daemon's log
             failed += 1
             log("FAIL %s: %s" % (name, e))
             for d in daemons:
                 log("---- %s log ----\n%s" % (d.dir, d.log()))
+                for r in d.sanitizer_reports()[:20]:
+                    log("sanitizer: " + r)
             log("(work folder kept: %s)" % work)
         finally:
             for d in daemons:
                 d.kill9() if d.proc else None
-    sys.exit(1 if failed else 0)
+    sys.exit(1 if failed else 77 if skipped and skipped == len(names) else 0)

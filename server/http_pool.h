@@ -1,0 +1,52 @@
+#pragma once
+/// The HTTP thread pool. cpp-httplib 0.11.4 gives every connection one pool thread for its whole
+/// life and its timeouts apply to each recv(), not to a request: a client that sends its headers
+/// one byte a second holds a thread for as long as it likes. With the library's fixed pool, 20
+/// such clients delayed /livez by 12.5 s. This pool keeps `min_threads` and adds threads while
+/// connections wait (up to `max_threads`), so slow clients cost a thread each, not the service;
+/// threads idle for `idle_exit` above the minimum exit again.
+#include <httplib.h>
+
+#include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <functional>
+#include <list>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+namespace pbgi::server {
+
+class ElasticTaskQueue : public httplib::TaskQueue {
+  public:
+    ElasticTaskQueue(size_t min_threads, size_t max_threads,
+                     std::chrono::milliseconds idle_exit = std::chrono::seconds(30));
+    ~ElasticTaskQueue() override;
+
+    /// Queues `fn`; starts a thread when every thread is busy and fewer than max_threads run.
+    void enqueue(std::function<void()> fn) override;
+    /// Runs what is queued, then joins every thread. Later enqueues are dropped.
+    void shutdown() override;
+
+    size_t threads();  ///< threads alive now
+    size_t peak();     ///< most threads alive at once
+    size_t queued();   ///< tasks waiting for a thread
+
+  private:
+    using Slot = std::list<std::thread>::iterator;
+    void worker(Slot self);
+    void reap(std::unique_lock<std::mutex>& lock);
+
+    const size_t min_threads_, max_threads_;
+    const std::chrono::milliseconds idle_exit_;
+    std::mutex mutex_;
+    std::condition_variable cv_;
+    std::deque<std::function<void()>> tasks_;
+    std::list<std::thread> threads_;     ///< running or waiting
+    std::vector<std::thread> finished_;  ///< exited after idling, not yet joined
+    size_t idle_ = 0, peak_ = 0;
+    bool shutdown_ = false;
+};
+
+}  // namespace pbgi::server
