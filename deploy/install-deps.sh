@@ -8,7 +8,7 @@ packages=(
     libembree-dev libtinygltf-dev libstb-dev libopenimageio-dev openimageio-tools
     libglm-dev libspdlog-dev libfmt-dev catch2 libtbb-dev libcli11-dev
     libcpp-httplib-dev nlohmann-json3-dev libsqlite3-dev
-    curl python3 python3-yaml systemd clang libclang-rt-14-dev
+    curl python3 python3-yaml systemd clang libclang-rt-14-dev wrk
 )
 
 if [ "$(id -u)" -eq 0 ]; then sudo=""; else sudo="sudo"; fi

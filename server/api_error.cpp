@@ -20,6 +20,7 @@ int status_for_code(const std::string& code) {
         return 400;
     if (code == "canceled") return 409;
     if (code == "not_found") return 404;
+    if (code == "insufficient_storage") return 503;  // the data folder is full: retry later
     return 500;
 }
 

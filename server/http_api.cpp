@@ -3,13 +3,16 @@
 #include <fcntl.h>
 #include <httplib.h>
 #include <spdlog/spdlog.h>
+#include <sys/socket.h>
 #include <sys/stat.h>
 #include <sys/statvfs.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
 #include <chrono>
+#include <cstring>
 #include <set>
 #include <sstream>
 #include <thread>
@@ -678,10 +681,22 @@ void HttpApi::routes() {
 }
 
 int HttpApi::bind() {
+    // 0.11.4's default sets SO_REUSEPORT, so a second daemon could bind our port and take half of
+    // the connections; SO_REUSEADDR alone still allows a restart over TIME_WAIT sockets.
+    int listen_fd = -1;
+    server_->set_socket_options([&listen_fd](int sock) {
+        int yes = 1;
+        ::setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
+        listen_fd = sock;
+    });
     if (config_.port == 0)
         port_ = server_->bind_to_any_port(config_.host);
     else
         port_ = server_->bind_to_port(config_.host, config_.port) ? config_.port : -1;
+    // 0.11.4 listens with a backlog of 5: 16 clients connecting at once had handshakes dropped
+    // and retried a second later, and some were reset. Linux lets listen() raise it in place.
+    if (port_ > 0 && listen_fd >= 0 && ::listen(listen_fd, 1024) != 0)
+        spdlog::warn("cannot raise the listen backlog: {}", std::strerror(errno));
     return port_;
 }
 

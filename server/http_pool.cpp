@@ -48,7 +48,8 @@ void ElasticTaskQueue::worker(Slot self) {
     std::unique_lock<std::mutex> lock(mutex_);
     for (;;) {
         ++idle_;
-        const bool woke = cv_.wait_for(lock, idle_exit_, [&] { return shutdown_ || !tasks_.empty(); });
+        const bool woke =
+            cv_.wait_for(lock, idle_exit_, [&] { return shutdown_ || !tasks_.empty(); });
         --idle_;
         if (tasks_.empty()) {
             if (shutdown_) return;  // shutdown() joins us from threads_

@@ -89,38 +89,49 @@ void fsync_dir(const std::string& dir) {
 
 }  // namespace
 
+namespace {
+
+// A full disk is the client's to know about (retry later, 503 insufficient_storage); any other
+// write failure is ours (output_failed, 500). Either way the error names the file, not the path.
+[[noreturn]] void throw_write_error(const std::string& path, const char* what, int e) {
+    namespace fs = std::filesystem;
+    const fs::path p(path);
+    const std::string name = (p.parent_path().filename() / p.filename()).string();
+    if (e == ENOSPC || e == EDQUOT)
+        throw pbgi::Error("insufficient_storage", name,
+                          std::string("the data folder is full (") + what + " failed: " +
+                              std::strerror(e) + "); nothing was written");
+    throw OutputError(name, std::string(what) + " failed: " + std::strerror(e));
+}
+
+}  // namespace
+
 void write_file_atomic(const std::string& path, const void* data, size_t n) {
     namespace fs = std::filesystem;
     const std::string dir = fs::path(path).parent_path().string();
     const std::string tmp = path + ".tmp." + random_hex(6);
     int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0640);
-    if (fd < 0) throw OutputError(path, std::string("cannot create: ") + std::strerror(errno));
+    if (fd < 0) throw_write_error(path, "create", errno);
+    // Every failure below removes the temporary, so a full disk never leaves part of a file.
+    auto fail = [&](const char* what, int e) {
+        if (fd >= 0) ::close(fd);
+        ::unlink(tmp.c_str());
+        throw_write_error(path, what, e);
+    };
     const auto* p = static_cast<const char*>(data);
     size_t left = n;
     while (left > 0) {
         ssize_t w = ::write(fd, p, left);
         if (w < 0 && errno == EINTR) continue;
-        if (w <= 0) {
-            int e = errno;
-            ::close(fd);
-            ::unlink(tmp.c_str());
-            throw OutputError(path, std::string("write failed: ") + std::strerror(e));
-        }
+        if (w <= 0) fail("write", w < 0 ? errno : ENOSPC);
         p += w;
         left -= size_t(w);
     }
-    if (::fsync(fd) != 0) {
-        int e = errno;
-        ::close(fd);
-        ::unlink(tmp.c_str());
-        throw OutputError(path, std::string("fsync failed: ") + std::strerror(e));
-    }
-    ::close(fd);
-    if (::rename(tmp.c_str(), path.c_str()) != 0) {
-        int e = errno;
-        ::unlink(tmp.c_str());
-        throw OutputError(path, std::string("rename failed: ") + std::strerror(e));
-    }
+    if (::fsync(fd) != 0) fail("fsync", errno);
+    const int closed = ::close(fd);
+    fd = -1;
+    if (closed != 0) fail("close", errno);
+    if (::rename(tmp.c_str(), path.c_str()) != 0) fail("rename", errno);
     fsync_dir(dir.empty() ? "." : dir);
 }
 

@@ -26,3 +26,20 @@ foreach(name ${PBGID_HARDENING_TESTS})
                      --client $<TARGET_FILE:pbgi> ${name})
     set_tests_properties(server.hardening_${name} PROPERTIES TIMEOUT 180 LABELS server)
 endforeach()
+
+# The rest of issue 7 (tests/server/test_reliability.py): slow-header clients, wrk against /livez
+# while renders run, a second daemon on the same port, a full disk (a tmpfs data folder, root
+# only) and cache files with huge declared lengths. Exit code 77 (no root, no mount, no wrk) is a
+# skip, with the reason in the output.
+set(PBGID_RELIABILITY_TESTS slow_headers livez_load port_exclusive disk_full cache_lengths)
+foreach(name ${PBGID_RELIABILITY_TESTS})
+    add_test(NAME server.reliability_${name}
+             COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_reliability.py
+                     --pbgid $<TARGET_FILE:pbgid> --source ${PROJECT_SOURCE_DIR}
+                     --client $<TARGET_FILE:pbgi> ${name})
+    set_tests_properties(server.reliability_${name} PROPERTIES TIMEOUT 300 LABELS server
+                         SKIP_RETURN_CODE 77)
+endforeach()
+# disk_full mounts over its own data folder; run it alone so no other test sees the full disk's
+# slowdowns (it is also the only test that needs root).
+set_tests_properties(server.reliability_disk_full PROPERTIES RUN_SERIAL ON)
