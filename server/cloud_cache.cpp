@@ -198,8 +198,10 @@ CloudCache::Result CloudCache::get_or_bake(const std::string& key, const Prepare
                 ++counters_.misses;
                 ++counters_.bakes;
             }
-            finish(cloud, nullptr);
+            // On disk before the in-flight entry goes: under memory pressure the cloud can be
+            // evicted as soon as it is inserted, and a getter in between would bake it again.
             save_to_disk(key, *cloud, settings);
+            finish(cloud, nullptr);
             return r;
         } catch (...) {
             finish(nullptr, std::current_exception());

@@ -22,6 +22,7 @@ if(TARGET pbgid_server AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/server_unit)
                                     ${CMAKE_CURRENT_SOURCE_DIR}/support/scenes.cpp)
     target_include_directories(pbgid_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
     target_link_libraries(pbgid_unit_tests PRIVATE pbgi::server pbgi_warnings Catch2::Catch2)
+    target_compile_definitions(pbgid_unit_tests PRIVATE PBGI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
     catch_discover_tests(pbgid_unit_tests TEST_PREFIX "server_unit." PROPERTIES TIMEOUT 300
                          LABELS server_unit)
 endif()
