@@ -27,6 +27,20 @@ target_link_libraries(pbgid_server
            CLI11::CLI11 pbgi_httplib SQLite::SQLite3 OpenSSL::Crypto Threads::Threads
     PRIVATE pbgi_warnings)
 
+# The same library compiled with ThreadSanitizer, for tests/server_unit's TSan run in .ci/run
+# (built only when asked for; it links the uninstrumented core of this build).
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang" AND NOT PBGI_SANITIZE)
+    add_library(pbgid_server_tsan STATIC EXCLUDE_FROM_ALL ${PBGID_SOURCES})
+    target_include_directories(pbgid_server_tsan PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+    target_compile_definitions(pbgid_server_tsan PUBLIC PBGI_VERSION="${PROJECT_VERSION}")
+    target_link_libraries(pbgid_server_tsan
+        PUBLIC pbgi::core pbgi_settings_json spdlog::spdlog nlohmann_json::nlohmann_json
+               CLI11::CLI11 pbgi_httplib SQLite::SQLite3 OpenSSL::Crypto Threads::Threads
+        PRIVATE pbgi_warnings)
+    target_compile_options(pbgid_server_tsan PUBLIC -fsanitize=thread -fno-omit-frame-pointer)
+    target_link_options(pbgid_server_tsan PUBLIC -fsanitize=thread)
+endif()
+
 add_executable(pbgid main.cpp)
 target_link_libraries(pbgid PRIVATE pbgi::server pbgi_warnings)
 install(TARGETS pbgid RUNTIME DESTINATION bin)

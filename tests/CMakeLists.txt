@@ -25,6 +25,21 @@ if(TARGET pbgid_server AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/server_unit)
     target_compile_definitions(pbgid_unit_tests PRIVATE PBGI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
     catch_discover_tests(pbgid_unit_tests TEST_PREFIX "server_unit." PROPERTIES TIMEOUT 300
                          LABELS server_unit)
+
+    # The same tests with the server code (queue, cache, HTTP pool, SQLite calls) compiled with
+    # ThreadSanitizer and linked against this build's uninstrumented core, which the tests run on
+    # one thread: .ci/run builds it (not part of `all`) and runs it with halt_on_error=1. The
+    # `tsan` preset instruments everything instead (core, TBB callers and all), for local runs.
+    if(TARGET pbgid_server_tsan)
+        add_executable(pbgid_unit_tests_tsan EXCLUDE_FROM_ALL ${PBGID_UNIT_TESTS}
+                       ${CMAKE_CURRENT_SOURCE_DIR}/unit/main.cpp
+                       ${CMAKE_CURRENT_SOURCE_DIR}/support/scenes.cpp)
+        target_include_directories(pbgid_unit_tests_tsan PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+        target_link_libraries(pbgid_unit_tests_tsan PRIVATE pbgid_server_tsan pbgi_warnings
+                              Catch2::Catch2)
+        target_compile_definitions(pbgid_unit_tests_tsan
+                                   PRIVATE PBGI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+    endif()
 endif()
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/server/CMakeLists.txt)

@@ -18,6 +18,7 @@
 #include <utility>
 
 #include "scene/gltf_accessor.h"
+#include "scene/gltf_types.h"
 #include "scene/image_decode.h"
 #include "util/error.h"
 
@@ -893,9 +894,11 @@ Scene load_bytes(const uint8_t* data, size_t size, FileAccess& files, const Load
         if (glb) {
             const uint32_t length = check_glb(data, size);
             check_json_text(data + 20, le32(data + 12));
+            check_gltf_json_types(reinterpret_cast<const char*>(data + 20), le32(data + 12));
             ok = parser.LoadBinaryFromMemory(&model, &err, &warn, data, length, "");
         } else {
             check_json_text(data, size);
+            check_gltf_json_types(reinterpret_cast<const char*>(data), size);
             ok =
                 parser.LoadASCIIFromString(&model, &err, &warn, reinterpret_cast<const char*>(data),
                                            static_cast<unsigned int>(size), "");

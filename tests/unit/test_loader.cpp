@@ -709,3 +709,74 @@ TEST_CASE("loader: external URIs resolve only inside the scene folder", "[loader
     REQUIRE_THROWS_WITH(load_text(m.gltf_text()),
                         Contains("buffers[0]") && Contains("loading from memory"));
 }
+
+TEST_CASE("loader: a property of the wrong JSON type is refused, naming its path",
+          "[loader][hostile]") {
+    // tinygltf 2.7 reads a wrongly typed optional property as absent; each of these rendered as a
+    // different scene before (metallic 1, a non-indexed triangle, no emission...).
+    auto base = [] {
+        GltfWriter w = one_triangle();
+        w.add("materials",
+              {{"pbrMetallicRoughness", {{"metallicFactor", 0.0}}}, {"emissiveFactor", {0, 0, 0}}});
+        w.doc["meshes"][0]["primitives"][0]["material"] = 0;
+        w.add("cameras",
+              {{"type", "perspective"}, {"perspective", {{"yfov", 0.8}, {"znear", 0.1}}}});
+        return w;
+    };
+    const std::vector<std::tuple<std::string, Json, std::string, std::string>> cases = {
+        {"/materials/0/pbrMetallicRoughness/metallicFactor", "x",
+         "materials[0].pbrMetallicRoughness.metallicFactor", "expected a number"},
+        {"/meshes/0/primitives/0/indices", "3", "meshes[0].primitives[0].indices",
+         "expected a non-negative integer"},
+        {"/meshes/0/primitives/0/indices", 2.5, "meshes[0].primitives[0].indices",
+         "expected a non-negative integer"},
+        {"/meshes/0/primitives/0/attributes/POSITION", "0",
+         "meshes[0].primitives[0].attributes.POSITION", "expected a non-negative integer"},
+        {"/materials/0/emissiveFactor", Json::array({"x", 1, 1}), "materials[0].emissiveFactor",
+         "expected an array of numbers"},
+        {"/materials/0/doubleSided", "yes", "materials[0].doubleSided", "expected true or false"},
+        {"/materials/0/pbrMetallicRoughness", 1, "materials[0].pbrMetallicRoughness",
+         "expected an object"},
+        {"/accessors/0/byteOffset", -4, "accessors[0].byteOffset",
+         "expected a non-negative integer"},
+        {"/accessors/0/normalized", 1, "accessors[0].normalized", "expected true or false"},
+        {"/bufferViews/0/byteLength", -1, "bufferViews[0].byteLength",
+         "expected a non-negative integer"},
+        {"/nodes/0/translation", Json::array({0, "1", 0}), "nodes[0].translation",
+         "expected an array of numbers"},
+        {"/nodes/0/mesh", Json(nullptr), "nodes[0].mesh", "expected a non-negative integer"},
+        {"/scenes/0/nodes", Json::array({-1}), "scenes[0].nodes",
+         "expected an array of non-negative integers"},
+        {"/scene", "0", "scene", "expected a non-negative integer"},
+        {"/cameras/0/perspective/yfov", "wide", "cameras[0].perspective.yfov", "expected a number"},
+        {"/materials", Json::object(), "materials", "expected an array"},
+        {"/materials/0", 7, "materials[0]", "expected an object"},
+    };
+    int checked = 0;
+    for (const auto& [pointer, value, where, message] : cases) {
+        GltfWriter w = base();
+        w.doc[Json::json_pointer(pointer)] = value;
+        for (bool glb : {false, true}) {
+            INFO(pointer << " = " << value.dump() << (glb ? " (GLB)" : " (.gltf)"));
+            try {
+                if (glb)
+                    load_bytes(w.glb_bytes());
+                else
+                    load_text(w.gltf_text());
+                FAIL("accepted");
+            } catch (const InvalidScene& e) {
+                CHECK(e.where() == where);
+                CHECK(e.message() == message);
+                ++checked;
+            }
+        }
+    }
+    REQUIRE(checked == int(cases.size()) * 2);
+    // The same properties with their right types load, and unknown or extension properties of
+    // any type are left alone.
+    GltfWriter ok = base();
+    ok.doc["extras"] = {{"metallicFactor", "x"}};
+    ok.doc["materials"][0]["extensions"] = {{"EXT_unknown", {{"indices", "3"}}}};
+    REQUIRE(load_text(ok.gltf_text()).triangles.size() == 1);
+    REQUIRE(load_bytes(ok.glb_bytes()).triangles.size() == 1);
+}
