@@ -169,13 +169,16 @@ def test_livez_load(make, source):
     sid = upload_box(d)
     c = Conn(d.port)
     jobs = []
-    for i in range(4):
+    for i in range(6):
         s, _, b = c.request("POST", "/v1/jobs", json.dumps(
             {"scene": sid, "width": 96, "height": 96, "settings": dict(SMALL, seed=i),
              "outputs": ["png"]}).encode(), {"Content-Type": "application/json"})
         check(s == 202, "submit %d %r" % (s, b[:200]))
         jobs.append(json.loads(b)["id"])
-    d.wait_phase(jobs[0], "baking", timeout=30)
+    deadline = time.time() + 30
+    while d.job(jobs[0])["state"] == "queued" and time.time() < deadline:
+        time.sleep(0.02)
+    check(d.job(jobs[0])["state"] == "running", "the first render did not start")
     base = proc_usage(d.proc.pid)
     r = subprocess.run([wrk, "-t2", "-c64", "-d%ds" % seconds, "--timeout", "5s", "--latency",
                         d.url("/livez")], capture_output=True, text=True, timeout=seconds + 60)
