@@ -156,6 +156,15 @@ TEST_CASE("scheduler: many submitters, cancels and priority changes while worker
           "[concurrency]") {
     Daemon d(3);
     d.scheduler->start();
+    // One job first, alone: core is not instrumented in the CI TSan build, so the guard of its
+    // lazily built tables (settings, samplers) is invisible and their first use would look racy.
+    {
+        bool replayed = false;
+        const std::string first =
+            d.scheduler->submit(d.scene_id, d.tiny_request(50), "", &replayed).id;
+        REQUIRE(d.scheduler->wait_terminal(first, 60000));
+        REQUIRE(d.db->get_job(first)->state == "completed");
+    }
     const int submitters = 6, per = 20 * scale();
     const int total = submitters * per;
     std::mutex ids_mutex;
@@ -259,7 +268,7 @@ TEST_CASE("scheduler: many submitters, cancels and priority changes while worker
         if (canceled.count(id)) REQUIRE(row->state == "canceled");    // an answered cancel holds
     }
     REQUIRE(completed + was_canceled == total);
-    REQUIRE(d.db->list_jobs("", 100000).size() == size_t(total));
+    REQUIRE(d.db->list_jobs("", 100000).size() == size_t(total) + 1);
     REQUIRE(d.scheduler->queue_length() == 0);
     REQUIRE(d.scheduler->running() == 0);
     std::cout << "scheduler: " << total << " jobs from " << submitters
