@@ -107,11 +107,18 @@ def proc_usage(pid):
     return fds, rss
 
 
+# Under AddressSanitizer freed memory sits in its quarantine (256 MB) and every thread keeps its
+# own allocator cache, so RSS says nothing there: .ci/run's ASan run checks file handles only.
+SANITIZED = bool(os.environ.get("ASAN_OPTIONS") or os.environ.get("PBGI_TEST_SANITIZED"))
+
+
 def check_near_baseline(d, base, what, rss_slack_kib=32 * 1024):
     fds, rss = proc_usage(d.proc.pid)
-    log("%s: fds %d -> %d, RSS %d -> %d KiB" % (what, base[0], fds, base[1], rss))
+    log("%s: fds %d -> %d, RSS %d -> %d KiB%s" % (what, base[0], fds, base[1], rss,
+                                                  " (sanitizer build: RSS not checked)"
+                                                  if SANITIZED else ""))
     check(fds <= base[0] + 2, "%s: file handles grew from %d to %d" % (what, base[0], fds))
-    check(rss <= base[1] * 1.10 + rss_slack_kib,
+    check(SANITIZED or rss <= base[1] * 1.10 + rss_slack_kib,
           "%s: RSS grew from %d to %d KiB" % (what, base[1], rss))
 
 
