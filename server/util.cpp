@@ -99,8 +99,8 @@ namespace {
     const std::string name = (p.parent_path().filename() / p.filename()).string();
     if (e == ENOSPC || e == EDQUOT)
         throw pbgi::Error("insufficient_storage", name,
-                          std::string("the data folder is full (") + what + " failed: " +
-                              std::strerror(e) + "); nothing was written");
+                          std::string("the data folder is full (") + what +
+                              " failed: " + std::strerror(e) + "); nothing was written");
     throw OutputError(name, std::string(what) + " failed: " + std::strerror(e));
 }
 
