@@ -3,19 +3,23 @@
 #include <fcntl.h>
 #include <httplib.h>
 #include <spdlog/spdlog.h>
+#include <sys/socket.h>
 #include <sys/stat.h>
 #include <sys/statvfs.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
 #include <chrono>
+#include <cstring>
 #include <set>
 #include <sstream>
 #include <thread>
 
 #include "api_error.h"
 #include "cloud_file.h"
+#include "http_pool.h"
 #include "job_request.h"
 #include "util/timer.h"
 
@@ -241,13 +245,19 @@ bool HttpApi::host_allowed(const std::string& host_header) const {
 void HttpApi::routes() {
     httplib::Server& svr = *server_;
     const int pool = std::max(4, config_.http_threads);
-    // Debian's compiled cpp-httplib ignores CPPHTTPLIB_THREAD_POOL_COUNT: size the pool here.
-    svr.new_task_queue = [pool] { return new httplib::ThreadPool(size_t(pool)); };
+    // Debian's compiled cpp-httplib ignores CPPHTTPLIB_THREAD_POOL_COUNT: size the pool here. A
+    // connection holds its thread until it closes (slow headers included), so the pool grows
+    // with the connections instead of queueing /livez behind them (http_pool.h).
+    const size_t max_pool = size_t(std::max(256, 16 * pool));
+    svr.new_task_queue = [pool, max_pool] { return new ElasticTaskQueue(size_t(pool), max_pool); };
     svr.set_payload_max_length(size_t(std::max(config_.max_upload_bytes, config_.max_json_bytes)));
     svr.set_tcp_nodelay(true);  // small JSON answers must not wait for the client's delayed ACK
-    svr.set_read_timeout(10);
+    // Each recv() may wait this long (0.11.4 has no whole-request deadline); an idle keep-alive
+    // connection is closed after 2 s, and a busy one after 100 requests, freeing its thread.
+    svr.set_read_timeout(5);
     svr.set_write_timeout(30);
-    svr.set_keep_alive_timeout(5);
+    svr.set_keep_alive_timeout(2);
+    svr.set_keep_alive_max_count(100);
 
     // Everything here runs before the body is read (and again before the 100 Continue).
     auto precheck = [this](const Request& req, Response& res) -> HandlerResponse {
@@ -695,10 +705,22 @@ void HttpApi::routes() {
 }
 
 int HttpApi::bind() {
+    // 0.11.4's default sets SO_REUSEPORT, so a second daemon could bind our port and take half of
+    // the connections; SO_REUSEADDR alone still allows a restart over TIME_WAIT sockets.
+    int listen_fd = -1;
+    server_->set_socket_options([&listen_fd](int sock) {
+        int yes = 1;
+        ::setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
+        listen_fd = sock;
+    });
     if (config_.port == 0)
         port_ = server_->bind_to_any_port(config_.host);
     else
         port_ = server_->bind_to_port(config_.host, config_.port) ? config_.port : -1;
+    // 0.11.4 listens with a backlog of 5: 16 clients connecting at once had handshakes dropped
+    // and retried a second later, and some were reset. Linux lets listen() raise it in place.
+    if (port_ > 0 && listen_fd >= 0 && ::listen(listen_fd, 1024) != 0)
+        spdlog::warn("cannot raise the listen backlog: {}", std::strerror(errno));
     return port_;
 }
 
