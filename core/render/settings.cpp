@@ -127,24 +127,25 @@ const std::map<std::string, Setter>& setters() {
 }  // namespace
 
 void apply_preset(RenderSettings& s, const std::string& name) {
-    // Points on the error/time front measured on the Cornell box against a 1024-spp path-traced
-    // reference (README, "Presets"). Camera sampling dominates the error there, so the presets
-    // mostly trade spp and the gather spacing; Step I stays at the default density.
-    if (name == "draft") {
-        s.spp = 1;
-        s.gather_spacing = 3;
-        s.direct_samples = 4;
+    // Points on the error/time front measured on the Cornell box at 128x128 against a 4096-spp
+    // path-traced reference (README, "The trade"; bench/trade/run.sh). Camera sampling dominates
+    // the error there, so the cheap presets buy spp with one shadow ray per emitter and sparse
+    // gathers (the screen-space cache and per-pixel reuse keep gathers per pixel, not per sample).
+    if (name == "draft") {  // measured 0.55 s CPU, relMSE 9.6e-4
+        s.spp = 16;
+        s.gather_spacing = 16;
+        s.direct_samples = 1;
+        s.surfel_count = 5000;
+        s.microbuffer_res = 4;
+        s.max_solid_angle = 0.3;
+    } else if (name == "preview") {  // measured 0.80 s CPU, relMSE 4.8e-4
+        s.spp = 36;
+        s.gather_spacing = 8;
+        s.direct_samples = 1;
         s.surfel_count = 15000;
         s.microbuffer_res = 6;
-        s.max_solid_angle = 0.06;
-    } else if (name == "preview") {
-        s.spp = 4;
-        s.gather_spacing = 3;
-        s.direct_samples = 4;
-        s.surfel_count = 60000;
-        s.microbuffer_res = 8;
-        s.max_solid_angle = 0.03;
-    } else if (name == "final") {
+        s.max_solid_angle = 0.1;
+    } else if (name == "final") {  // measured 1.98 s CPU, relMSE 2.9e-4
         s.spp = 16;
         s.gather_spacing = 4;
         s.direct_samples = 4;
