@@ -1,0 +1,93 @@
+#pragma once
+/// Von Mises-Fisher (vMF) lobes: the Hemispherical Radiance Approximation (HRA) of non-diffuse
+/// surfels in NDPBGI (Daemen 2014, "The Non Diffuse PBGI algorithm"). A lobe is a normalised vMF
+/// density on the sphere scaled by an RGB amplitude, so its integral over the sphere is exactly its
+/// amplitude; merging by moment matching (Banerjee et al. 2005) therefore conserves energy.
+#include <cstdint>
+#include <vector>
+
+#include "math/vecmath.h"
+
+namespace pbgi {
+
+/// One lobe: amplitude x vMF density(mean, sharpness). Units of amplitude: whatever the caller
+/// integrates (radiance x sr for a surfel's HRA, area x radiance x sr for a cluster's).
+struct VmfLobe {
+    Color amplitude{0.0f};
+    Vec3 mean{0.0f, 0.0f, 1.0f};  ///< unit
+    float sharpness = 0.0f;       ///< kappa >= 0; 0 = uniform over the sphere
+};
+
+/// The normalised vMF density at cos(angle to the mean): kappa / (2 pi (1 - e^{-2 kappa}))
+/// e^{kappa (cos - 1)}, the overflow-free form; 1 / (4 pi) as kappa -> 0.
+float vmf_density(float kappa, float cos_to_mean);
+
+/// The lobe's value in unit direction w.
+inline Color vmf_eval(const VmfLobe& lobe, const Vec3& w) {
+    return lobe.amplitude * vmf_density(lobe.sharpness, glm::dot(lobe.mean, w));
+}
+
+/// Mean resultant length A(kappa) = coth(kappa) - 1/kappa of a vMF: |E[w]|, in [0, 1).
+float vmf_mean_resultant(float kappa);
+
+/// Sharpness from a mean resultant length r in [0, 1) (Banerjee et al. 2005:
+/// kappa = r (3 - r^2) / (1 - r^2)), clamped to kMaxSharpness.
+float vmf_sharpness_from_resultant(float r);
+
+/// Sharpest lobe kept (about 1.6 degrees wide); mirror-like surfaces are clamped to it.
+constexpr float kMaxVmfSharpness = 2.0e4f;
+
+/// Weight a lobe has in moment matching: the luminance of its amplitude (never negative).
+inline float vmf_weight(const VmfLobe& lobe) { return std::max(0.0f, luminance(lobe.amplitude)); }
+
+/// Moment-matching merge: amplitudes add (energy conserved exactly), the mean resultant vectors
+/// average with the amplitudes' luminance as weights, and kappa follows from the averaged length.
+VmfLobe vmf_merge(const VmfLobe& a, const VmfLobe& b);
+
+/// What merging a and b loses of their directional concentration, as a fraction of their
+/// combined weighted resultant length: 0 for identical lobes, 1 for opposite equal ones.
+float vmf_merge_cost(const VmfLobe& a, const VmfLobe& b);
+
+/// Reduces `lobes` to at most `max_lobes` by merging, greedily, the pair with the least
+/// vmf_merge_cost. Returns the largest merge cost incurred (0 when nothing was merged). Energy
+/// (the sum of amplitudes) is conserved. Zero-weight lobes are dropped first.
+float vmf_reduce(std::vector<VmfLobe>& lobes, int max_lobes);
+
+/// Order-2 SH coefficients (the basis of octree/spherical_harmonics.h, same ordering) of a lobe,
+/// per channel, added into c[3][9]: amplitude x a_l(kappa) x Y_lm(mean), a_0 = 1, a_1 = A(kappa),
+/// a_2 = 1 - 3 A(kappa) / kappa (ratios of modified Bessel functions).
+void vmf_add_sh(const VmfLobe& lobe, float c[3][9]);
+
+/// The exact GGX specular lobe, glTF metallic-roughness style: D_GGX x height-correlated Smith
+/// visibility x Schlick Fresnel / (4 cos_i cos_o) (glTF 2.0 spec, appendix B).
+struct GgxLobe {
+    float alpha = 0.25f;  ///< roughness^2, clamped to kMinGgxAlpha
+    Color f0{0.04f};      ///< Fresnel at normal incidence
+    /// BRDF value for unit directions in the local frame (z = normal), wi towards the light.
+    Color eval(const Vec3& wi, const Vec3& wo) const;
+};
+
+/// Smallest alpha the fit and the lobe accept (a perfect mirror is not representable).
+constexpr float kMinGgxAlpha = 1.0e-3f;
+
+/// A GGX reflection lobe fitted as one vMF lobe. For light arriving from local direction wi
+/// (z = normal) with irradiance `irradiance` on a surface facing it (W/m^2, before the cosine),
+/// the reflected radiance L(wo) = f(wi, wo) irradiance cos_i is approximated by one lobe whose
+/// amplitude is the exact integral of L over the hemisphere (the lobe's directional albedo without
+/// the outgoing cosine, tabulated by quadrature), and whose mean and sharpness match the exact
+/// lobe's mean resultant vector (also tabulated). Returned in the local frame.
+VmfLobe fit_ggx_lobe(const GgxLobe& lobe, const Vec3& wi, const Color& irradiance);
+
+/// Accuracy of an approximation of a reflected-radiance lobe, by quadrature over the hemisphere.
+struct LobeFitError {
+    double relative_l2 = 0;   ///< sqrt(int (approx - exact)^2) / sqrt(int exact^2), luminance
+    double energy_ratio = 0;  ///< int approx / int exact, luminance
+};
+
+/// Error of `approx` (in the local frame) against the exact GGX reflection of light from wi with
+/// irradiance `irradiance`; `samples` x `samples` stratified directions in half-vector space plus
+/// a uniform hemisphere grid of the same size, so sharp and wide lobes are both resolved.
+LobeFitError ggx_fit_error(const GgxLobe& lobe, const Vec3& wi, const Color& irradiance,
+                           const std::vector<VmfLobe>& approx, int samples = 128);
+
+}  // namespace pbgi
