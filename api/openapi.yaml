@@ -548,6 +548,8 @@ components:
         max_solid_angle: {type: number, minimum: 0.000001, maximum: 12.566}
         microbuffer_res: {type: integer, minimum: 1, maximum: 128}
         area_lights: {type: string, enum: [sampled, surfels]}
+        nondiffuse: {type: string, enum: [vmf, black]}
+        vmf_lobes: {type: integer, minimum: 1, maximum: 8}
         half_float: {type: boolean}
         aovs: {type: boolean}
       example: {preset: preview, bounces: 1}

@@ -76,6 +76,7 @@ void CloudCache::save_to_disk(const std::string& key, const BakedCloud& baked,
     meta.octree.leaf_size = s.leaf_size;
     meta.octree.cluster_sh = s.cluster_sh;
     meta.octree.sh_tolerance = float(s.sh_tolerance);
+    meta.octree.max_lobes = s.vmf_lobes;
     try {
         std::vector<uint8_t> bytes = encode_cloud(baked, meta);
         std::lock_guard<std::mutex> lock(disk_mutex_);

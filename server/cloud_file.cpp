@@ -13,10 +13,10 @@ constexpr size_t kHeaderBytes = 8 + 4 + 4 + 8 + 8;
 static_assert(sizeof(Vec3) == 12 && sizeof(Color) == 12, "Vec3/Color must be 3 packed floats");
 // A new PointCloud array or octree option must be added to the file (and kCloudFormatVersion
 // bumped), or a cloud read back from disk would silently lack it.
-static_assert(sizeof(PointCloud) == 9 * sizeof(std::vector<float>) &&
+static_assert(sizeof(PointCloud) == 12 * sizeof(std::vector<float>) &&
                   PointCloud::kBytesPerSurfel == 4 * 12 + 4 + 3 * 12 + 4,
               "PointCloud changed: update cloud_file.cpp and bump kCloudFormatVersion");
-static_assert(sizeof(OctreeOptions) == 12,
+static_assert(sizeof(OctreeOptions) == 16 && sizeof(VmfLobe) == 28,
               "OctreeOptions changed: update cloud_file.cpp and bump kCloudFormatVersion");
 
 class Writer {
@@ -99,6 +99,7 @@ std::vector<uint8_t> encode_cloud(const BakedCloud& baked, const CloudFileMeta& 
     w.pod(int32_t(meta.octree.leaf_size));
     w.pod(uint8_t(meta.octree.cluster_sh));
     w.pod(float(meta.octree.sh_tolerance));
+    w.pod(int32_t(meta.octree.max_lobes));
     w.pod(uint64_t(c.size()));
     w.array(c.positions);
     w.array(c.normals);
@@ -109,6 +110,14 @@ std::vector<uint8_t> encode_cloud(const BakedCloud& baked, const CloudFileMeta& 
     w.array(c.triangle);
     w.array(c.edge1);
     w.array(c.edge2);
+    // The glossy table (NDPBGI), empty for diffuse scenes.
+    if (c.lobe_offset.size() != (c.glossy.empty() ? 0 : c.glossy.size() + 1))
+        throw std::runtime_error("glossy table and lobe offsets differ in length");
+    w.pod(uint64_t(c.glossy.size()));
+    w.pod(uint64_t(c.lobes.size()));
+    w.array(c.glossy);
+    w.array(c.lobe_offset);
+    w.array(c.lobes);
     w.pod(uint32_t(baked.stats.timings_ms.size()));
     for (const auto& [k, v] : baked.stats.timings_ms) {
         w.str(k);
@@ -150,7 +159,9 @@ std::shared_ptr<const BakedCloud> decode_cloud(const uint8_t* data, size_t size,
     options.leaf_size = r.pod<int32_t>();
     options.cluster_sh = r.pod<uint8_t>() != 0;
     options.sh_tolerance = r.pod<float>();
-    if (options.leaf_size < 1 || options.leaf_size > 256 || !std::isfinite(options.sh_tolerance))
+    options.max_lobes = r.pod<int32_t>();
+    if (options.leaf_size < 1 || options.leaf_size > 256 || !std::isfinite(options.sh_tolerance) ||
+        options.max_lobes < 1 || options.max_lobes > 8)
         throw CorruptCloudFile("bad octree options");
     const uint64_t n = r.pod<uint64_t>();
     // Check the count against what is actually there before allocating anything.
@@ -173,6 +184,22 @@ std::shared_ptr<const BakedCloud> decode_cloud(const uint8_t* data, size_t size,
             !finite3(c.reflected[i]) || !finite3(c.emission[i]) || !finite3(c.edge1[i]) ||
             !finite3(c.edge2[i]))
             throw CorruptCloudFile("non-finite value at surfel " + std::to_string(i));
+    const uint64_t ng = r.pod<uint64_t>(), nl = r.pod<uint64_t>();
+    if (ng > n || nl > r.left() / sizeof(VmfLobe) || (ng == 0 && nl != 0))
+        throw CorruptCloudFile("glossy table sizes past the end of the file");
+    r.array(c.glossy, size_t(ng));
+    r.array(c.lobe_offset, ng == 0 ? 0 : size_t(ng + 1));
+    r.array(c.lobes, size_t(nl));
+    for (size_t g = 0; g < ng; ++g)
+        if (c.glossy[g] >= n || (g > 0 && c.glossy[g] <= c.glossy[g - 1]) ||
+            c.lobe_offset[g + 1] < c.lobe_offset[g] || c.lobe_offset[g + 1] > nl)
+            throw CorruptCloudFile("bad glossy table at entry " + std::to_string(g));
+    if (ng > 0 && (c.lobe_offset[0] != 0 || c.lobe_offset[ng] != nl))
+        throw CorruptCloudFile("lobe offsets do not cover the lobes");
+    for (const VmfLobe& l : c.lobes)
+        if (!finite3(l.amplitude) || !finite3(l.mean) || !std::isfinite(l.sharpness) ||
+            l.sharpness < 0.0f)
+            throw CorruptCloudFile("non-finite lobe");
     for (int section = 0; section < 2; ++section) {
         auto& map = section == 0 ? baked->stats.timings_ms : baked->stats.counts;
         uint32_t count = r.pod<uint32_t>();

@@ -85,6 +85,8 @@ Color Gatherer::irradiance(const Vec3& p, const Vec3& n, GatherStats* stats) {
                                  Color(0.0f));
                 }
             }
+            // NDPBGI: a cluster over glossy surfels adds its lobes towards the receiver.
+            if (!octree_.node_lobes.empty()) radiance += octree_.lobe_radiance(k, w);
             if (projected > 0.0f) {
                 splats_.push_back({d, k, 0, projected / d2, frame.to_local(v / d), radiance});
             }
@@ -95,6 +97,10 @@ Color Gatherer::irradiance(const Vec3& p, const Vec3& n, GatherStats* stats) {
                 stack_.push_back(c);
             continue;
         }
+        // Cursor into the cloud's glossy table (its end when the leaf has no glossy surfels).
+        size_t glossy = cloud_.glossy.size();
+        if (!octree_.node_lobes.empty() && octree_.node_lobes[k] >= 0)
+            glossy = cloud_.first_glossy_at(node.begin);
         for (uint32_t i = node.begin; i < node.end; ++i) {
             const Vec3 q = cloud_.positions[i] - p;
             const float qd2 = glm::dot(q, q);
@@ -103,7 +109,10 @@ Color Gatherer::irradiance(const Vec3& p, const Vec3& n, GatherStats* stats) {
             const float cos_e = -glm::dot(cloud_.normals[i], q) / qd;
             if (cos_e <= 0.0f) continue;  // back-facing or edge-on
             const float area = cloud_.areas[i];
-            const Color radiance = octree_.gathered_radiance(cloud_, i);
+            Color radiance = octree_.gathered_radiance(cloud_, i);
+            while (glossy < cloud_.glossy.size() && cloud_.glossy[glossy] < i) ++glossy;
+            if (glossy < cloud_.glossy.size() && cloud_.glossy[glossy] == i)
+                radiance += cloud_.lobe_radiance(glossy, -q / qd);  // its HRA towards p
             const float r = std::sqrt(area * kInvPi);
             const bool exact = qd < kExactDiskDistance * r || area > kExactDiskSolidAngle * qd2;
             // Depth tolerance: the surfel's own size plus how far its surface recedes across one

@@ -78,12 +78,20 @@ float vmf_reduce(std::vector<VmfLobe>& lobes, int max_lobes) {
     }
     lobes.resize(kept);
     float worst = 0.0f;
+    // Resultant vectors and their lengths cached: the pair scan is O(n^2) per merge.
+    std::vector<Vec3> res(lobes.size());
+    std::vector<float> len(lobes.size());
+    for (size_t i = 0; i < lobes.size(); ++i) {
+        res[i] = resultant(lobes[i]);
+        len[i] = glm::length(res[i]);
+    }
     while (int(lobes.size()) > max_lobes) {
         size_t bi = 0, bj = 1;
         float best = std::numeric_limits<float>::infinity();
         for (size_t i = 0; i < lobes.size(); ++i) {
             for (size_t j = i + 1; j < lobes.size(); ++j) {
-                const float c = vmf_merge_cost(lobes[i], lobes[j]);
+                const float sum = len[i] + len[j];
+                const float c = sum > 0.0f ? 1.0f - glm::length(res[i] + res[j]) / sum : 0.0f;
                 if (c < best) {
                     best = c;
                     bi = i;
@@ -92,8 +100,12 @@ float vmf_reduce(std::vector<VmfLobe>& lobes, int max_lobes) {
             }
         }
         lobes[bi] = vmf_merge(lobes[bi], lobes[bj]);
+        res[bi] = resultant(lobes[bi]);
+        len[bi] = glm::length(res[bi]);
         lobes.erase(lobes.begin() + std::ptrdiff_t(bj));
-        worst = std::max(worst, best);
+        res.erase(res.begin() + std::ptrdiff_t(bj));
+        len.erase(len.begin() + std::ptrdiff_t(bj));
+        worst = std::max(worst, std::max(0.0f, best));
     }
     if (!lobes.empty() && max_component(glm::abs(dropped)) > 0.0f) {
         size_t strongest = 0;
@@ -344,23 +356,51 @@ VmfLobe fit_ggx_lobe(const GgxLobe& lobe, const Vec3& wi, const Color& irradianc
     return out;
 }
 
-LobeFitError ggx_fit_error(const GgxLobe& lobe, const Vec3& wi, const Color& irradiance,
-                           const std::vector<VmfLobe>& approx, int samples) {
+LobeFitError ggx_fit_error(const GgxLobe& lobe, const std::vector<IncidentLight>& lights,
+                           const std::vector<VmfLobe>& approx, int n) {
     double err2 = 0, ref2 = 0, e_approx = 0, e_ref = 0;
     const float alpha = std::max(lobe.alpha, kMinGgxAlpha);
-    hemisphere_quadrature(alpha, wi, samples, [&](const Vec3& wo, float w) {
-        const double exact = luminance(lobe.eval(wi, wo) * irradiance * wi.z);
-        Color a(0.0f);
-        for (const VmfLobe& l : approx) a += vmf_eval(l, wo);
-        const double la = luminance(a);
-        err2 += w * (la - exact) * (la - exact);
-        ref2 += w * exact * exact;
+    const float inv_n2 = 1.0f / float(n * n);
+    // Sum over strategies of their densities at wo (each strategy takes n^2 samples).
+    auto pdf_sum = [&](const Vec3& wo) {
+        float p = 1.0f / (2.0f * kPi);
+        for (const IncidentLight& l : lights) {
+            Vec3 h = l.wi + wo;
+            const float len = glm::length(h);
+            if (!(len > 0.0f) || !(l.wi.z > 0.0f)) continue;
+            h /= len;
+            const float oh = glm::dot(wo, h);
+            if (oh > 0.0f && h.z > 0.0f) p += ggx_d(alpha, h.z) * h.z / (4.0f * oh);
+        }
+        return p;
+    };
+    auto visit = [&](const Vec3& wo) {
+        if (!(wo.z > 0.0f)) return;
+        const double w = inv_n2 / pdf_sum(wo);
+        Color exact(0.0f), a(0.0f);
+        for (const IncidentLight& l : lights) exact += lobe.eval(l.wi, wo) * l.irradiance * l.wi.z;
+        for (const VmfLobe& v : approx) a += vmf_eval(v, wo);
+        const double le = luminance(exact), la = luminance(a);
+        err2 += w * (la - le) * (la - le);
+        ref2 += w * le * le;
         e_approx += w * la;
-        e_ref += w * exact;
-    });
+        e_ref += w * le;
+    };
+    for (int i = 0; i < n; ++i) {
+        for (int j = 0; j < n; ++j) {
+            const float u = (float(i) + 0.5f) / float(n), v = (float(j) + 0.5f) / float(n);
+            visit(uniform_hemisphere(u, v));
+            for (const IncidentLight& l : lights)
+                if (l.wi.z > 0.0f) visit(reflect_about(l.wi, ggx_half_vector(alpha, u, v)));
+        }
+    }
     LobeFitError r;
     r.relative_l2 = ref2 > 0 ? std::sqrt(err2 / ref2) : 0.0;
     r.energy_ratio = e_ref > 0 ? e_approx / e_ref : 0.0;
+    r.error2 = err2;
+    r.exact2 = ref2;
+    r.approx_energy = e_approx;
+    r.exact_energy = e_ref;
     return r;
 }
 

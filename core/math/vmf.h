@@ -82,12 +82,22 @@ VmfLobe fit_ggx_lobe(const GgxLobe& lobe, const Vec3& wi, const Color& irradianc
 struct LobeFitError {
     double relative_l2 = 0;   ///< sqrt(int (approx - exact)^2) / sqrt(int exact^2), luminance
     double energy_ratio = 0;  ///< int approx / int exact, luminance
+    /// The integrals themselves (of squared error, squared exact, approx, exact), to pool them.
+    double error2 = 0, exact2 = 0, approx_energy = 0, exact_energy = 0;
 };
 
-/// Error of `approx` (in the local frame) against the exact GGX reflection of light from wi with
-/// irradiance `irradiance`; `samples` x `samples` stratified directions in half-vector space plus
-/// a uniform hemisphere grid of the same size, so sharp and wide lobes are both resolved.
-LobeFitError ggx_fit_error(const GgxLobe& lobe, const Vec3& wi, const Color& irradiance,
-                           const std::vector<VmfLobe>& approx, int samples = 128);
+/// Light arriving from local direction wi (unit, z = normal) with irradiance `irradiance` on a
+/// surface facing it.
+struct IncidentLight {
+    Vec3 wi;
+    Color irradiance;
+};
+
+/// Error of `approx` (local frame) against the exact GGX reflection of `lights` (the sum of
+/// f(wi, wo) irradiance cos_i over them), over the hemisphere of wo: n x n stratified directions
+/// per light in its half-vector space plus n x n uniform ones, combined by the balance heuristic,
+/// so sharp and wide lobes are both resolved.
+LobeFitError ggx_fit_error(const GgxLobe& lobe, const std::vector<IncidentLight>& lights,
+                           const std::vector<VmfLobe>& approx, int n = 128);
 
 }  // namespace pbgi

@@ -282,8 +282,92 @@ void Octree::update_radiance(const PointCloud& cloud, bool include_emission) {
                 break;
         }
     }
+    update_lobes(cloud);
     stats_.bytes = nodes.size() * (sizeof(OctreeNode) + sizeof(Color)) +
-                   sh_area.size() * sizeof(Sh9) + sh_power.size() * sizeof(std::array<Sh9, 3>);
+                   sh_area.size() * sizeof(Sh9) + sh_power.size() * sizeof(std::array<Sh9, 3>) +
+                   stats_.lobe_bytes;
+}
+
+void Octree::update_lobes(const PointCloud& cloud) {
+    node_lobes.clear();
+    lobe_sets.clear();
+    cluster_lobes.clear();
+    lobe_sh.clear();
+    stats_.lobe_nodes = stats_.lobe_sh_fallbacks = 0;
+    stats_.lobe_bytes = 0;
+    if (!cloud.has_glossy()) return;
+    const size_t nn = nodes.size();
+    node_lobes.assign(nn, -1);
+    // Bottom up (children follow their parents), so a node's children are done before it. Each
+    // set's lobes are appended when it is made; sets are indexed in that order.
+    std::vector<VmfLobe> work;
+    for (size_t k = nn; k-- > 0;) {
+        const OctreeNode& node = nodes[k];
+        work.clear();
+        std::array<Sh9, 3> sh{};
+        bool any = false, child_sh = false;
+        if (node.leaf()) {
+            for (size_t g = cloud.first_glossy_at(node.begin);
+                 g < cloud.glossy.size() && cloud.glossy[g] < node.end; ++g) {
+                any = true;
+                const float area = cloud.areas[cloud.glossy[g]];
+                for (uint32_t j = cloud.lobe_offset[g]; j < cloud.lobe_offset[g + 1]; ++j) {
+                    VmfLobe l = cloud.lobes[j];
+                    l.amplitude *= area;
+                    work.push_back(l);
+                    float c[3][9] = {};
+                    vmf_add_sh(l, c);
+                    for (int ch = 0; ch < 3; ++ch)
+                        for (int i = 0; i < 9; ++i) sh[size_t(ch)][size_t(i)] += c[ch][i];
+                }
+            }
+        } else {
+            for (uint32_t c = node.first_child; c < node.first_child + node.child_count; ++c) {
+                const int32_t set = node_lobes[c];
+                if (set < 0) continue;
+                any = true;
+                const LobeSet& ls = lobe_sets[size_t(set)];
+                child_sh = child_sh || ls.sh;
+                work.insert(work.end(), cluster_lobes.begin() + ls.first,
+                            cluster_lobes.begin() + ls.first + ls.count);
+                for (int ch = 0; ch < 3; ++ch)
+                    for (int i = 0; i < 9; ++i)
+                        sh[size_t(ch)][size_t(i)] += lobe_sh[size_t(set)][size_t(ch)][size_t(i)];
+            }
+        }
+        if (!any) continue;
+        const float cost = vmf_reduce(work, options_.max_lobes);
+        LobeSet ls;
+        ls.first = uint32_t(cluster_lobes.size());
+        ls.count = uint8_t(work.size());
+        ls.sh = child_sh || cost > kLobeMergeTolerance;
+        cluster_lobes.insert(cluster_lobes.end(), work.begin(), work.end());
+        node_lobes[k] = int32_t(lobe_sets.size());
+        lobe_sets.push_back(ls);
+        lobe_sh.push_back(sh);
+        ++(ls.sh ? stats_.lobe_sh_fallbacks : stats_.lobe_nodes);
+    }
+    stats_.lobe_bytes = node_lobes.size() * sizeof(int32_t) + lobe_sets.size() * sizeof(LobeSet) +
+                        cluster_lobes.size() * sizeof(VmfLobe) +
+                        lobe_sh.size() * sizeof(std::array<Sh9, 3>);
+}
+
+Color Octree::lobe_radiance(uint32_t k, const Vec3& w) const {
+    if (node_lobes.empty() || node_lobes[k] < 0) return Color(0.0f);
+    const size_t set = size_t(node_lobes[k]);
+    const LobeSet& ls = lobe_sets[set];
+    Color l(0.0f);
+    if (ls.sh) {
+        const Sh9 basis = sh_basis(w);
+        const auto& c = lobe_sh[set];
+        l = glm::max(Color(sh_eval(c[0].data(), basis), sh_eval(c[1].data(), basis),
+                           sh_eval(c[2].data(), basis)),
+                     Color(0.0f));
+    } else {
+        for (uint32_t j = ls.first; j < ls.first + ls.count; ++j)
+            l += vmf_eval(cluster_lobes[j], w);
+    }
+    return l / nodes[k].area;
 }
 
 }  // namespace pbgi

@@ -42,11 +42,24 @@ struct OctreeOptions {
     int leaf_size = 8;
     bool cluster_sh = true;      ///< false: aggregate disks everywhere (the Aqsis way)
     float sh_tolerance = 0.05f;  ///< relative radiance spread that counts as uniform
+    int max_lobes = 3;           ///< vMF lobes kept per node over glossy surfels (NDPBGI)
+};
+
+/// A node's aggregate HRA (NDPBGI): its glossy surfels' lobes, area-weighted (amplitude in area x
+/// radiance x sr) and merged to at most max_lobes; or, where merging them would lose more than
+/// kLobeMergeTolerance of their concentration (lobes pointing apart), their order-2 SH instead.
+struct LobeSet {
+    uint32_t first = 0;  ///< into Octree::cluster_lobes
+    uint8_t count = 0;
+    bool sh = false;  ///< true: use Octree::lobe_sh[this set] instead of the lobes
 };
 
 /// Node counts by model, for the stats report.
 struct OctreeStats {
     int64_t nodes = 0, leaves = 0, disk_nodes = 0, sh_area_nodes = 0, sh_power_nodes = 0;
+    int64_t lobe_nodes = 0;         ///< nodes with glossy surfels, as merged lobes
+    int64_t lobe_sh_fallbacks = 0;  ///< nodes with glossy surfels whose lobes disagreed: SH
+    size_t lobe_bytes = 0;          ///< of the node lobe tables (included in bytes)
     int depth = 0;
     size_t bytes = 0;
 };
@@ -72,11 +85,24 @@ class Octree {
     std::vector<Sh9> sh_area;       ///< SH of projected area, for ShArea/ShAreaPower nodes
     std::vector<std::array<Sh9, 3>> sh_power;  ///< SH of power per channel, for ShAreaPower
 
+    /// NDPBGI: per node, its index into lobe_sets, or -1 when it has no glossy surfels. Empty
+    /// when the cloud has no glossy surfels, so diffuse scenes carry nothing.
+    std::vector<int32_t> node_lobes;
+    std::vector<LobeSet> lobe_sets;
+    std::vector<VmfLobe> cluster_lobes;
+    std::vector<std::array<Sh9, 3>> lobe_sh;  ///< per lobe set (SH of the lobes, area-weighted)
+    /// Largest merge cost, as a fraction of concentration lost, under which a node keeps lobes.
+    static constexpr float kLobeMergeTolerance = 0.3f;
+
+    /// The glossy part of node k's radiance towards unit w (its lobes / area); 0 without lobes.
+    Color lobe_radiance(uint32_t k, const Vec3& w) const;
+
     const OctreeStats& stats() const { return stats_; }
     const OctreeOptions& options() const { return options_; }
     bool empty() const { return nodes.empty(); }
 
   private:
+    void update_lobes(const PointCloud& cloud);
     OctreeOptions options_;
     OctreeStats stats_;
     bool include_emission_ = false;

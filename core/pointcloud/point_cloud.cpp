@@ -40,9 +40,37 @@ void PointCloud::reorder(const std::vector<uint32_t>& order) {
     permute(triangle, order);
     permute(edge1, order);
     permute(edge2, order);
+    if (glossy.empty()) return;
+    // The glossy table follows its surfels: new index of each old one, then re-sorted.
+    std::vector<uint32_t> new_index(order.size());
+    for (size_t i = 0; i < order.size(); ++i) new_index[order[i]] = uint32_t(i);
+    std::vector<std::pair<uint32_t, uint32_t>> moved(glossy.size());  // (new surfel, old entry)
+    for (size_t g = 0; g < glossy.size(); ++g) moved[g] = {new_index[glossy[g]], uint32_t(g)};
+    std::sort(moved.begin(), moved.end());
+    std::vector<uint32_t> offsets(1, 0);
+    std::vector<VmfLobe> out;
+    out.reserve(lobes.size());
+    for (size_t g = 0; g < moved.size(); ++g) {
+        glossy[g] = moved[g].first;
+        const uint32_t old = moved[g].second;
+        out.insert(out.end(), lobes.begin() + lobe_offset[old],
+                   lobes.begin() + lobe_offset[old + 1]);
+        offsets.push_back(uint32_t(out.size()));
+    }
+    lobe_offset.swap(offsets);
+    lobes.swap(out);
 }
 
-size_t PointCloud::bytes() const { return size() * kBytesPerSurfel; }
+size_t PointCloud::first_glossy_at(uint32_t i) const {
+    return size_t(std::lower_bound(glossy.begin(), glossy.end(), i) - glossy.begin());
+}
+
+size_t PointCloud::glossy_bytes() const {
+    return glossy.size() * sizeof(uint32_t) + lobe_offset.size() * sizeof(uint32_t) +
+           lobes.size() * sizeof(VmfLobe);
+}
+
+size_t PointCloud::bytes() const { return size() * kBytesPerSurfel + glossy_bytes(); }
 
 double resolve_spacing(const Scene& scene, const PlacementOptions& options) {
     if (options.spacing > 0.0) return options.spacing;

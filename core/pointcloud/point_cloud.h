@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "math/vecmath.h"
+#include "math/vmf.h"
 #include "scene/scene.h"
 
 namespace pbgi {
@@ -24,12 +25,31 @@ struct PointCloud {
     /// 2 e1 - e2, 2 e2 - e1) / 3. Near-field gathers rasterise it, since disks do not tile.
     std::vector<Vec3> edge1, edge2;
 
+    /// Non-diffuse surfels (NDPBGI, Daemen 2014), stored sparsely so that a diffuse-only cloud
+    /// carries nothing: the surfel index of each glossy surfel (ascending), and its HRA as
+    /// lobes[lobe_offset[g] .. lobe_offset[g + 1]) in world space (amplitude in radiance x sr).
+    /// Its radiance towards unit w is the reflected (diffuse) part plus the lobes at w.
+    std::vector<uint32_t> glossy;
+    std::vector<uint32_t> lobe_offset;  ///< glossy.size() + 1 entries, or empty when no glossy
+    std::vector<VmfLobe> lobes;
+
     size_t size() const { return positions.size(); }
+    bool has_glossy() const { return !glossy.empty(); }
+    /// Index g into `glossy` of the first glossy surfel at or after surfel i.
+    size_t first_glossy_at(uint32_t i) const;
+    /// The glossy lobes' radiance towards unit w for glossy entry g.
+    Color lobe_radiance(size_t g, const Vec3& w) const {
+        Color l(0.0f);
+        for (uint32_t j = lobe_offset[g]; j < lobe_offset[g + 1]; ++j) l += vmf_eval(lobes[j], w);
+        return l;
+    }
     void resize(size_t n);
     /// Applies a permutation: new[i] = old[order[i]].
     void reorder(const std::vector<uint32_t>& order);
     /// Bytes held by the arrays.
     size_t bytes() const;
+    /// Bytes of the glossy table and lobes alone.
+    size_t glossy_bytes() const;
     /// Bytes per surfel of storage.
     static constexpr size_t kBytesPerSurfel =
         4 * sizeof(Vec3) + sizeof(float) + 3 * sizeof(Color) + sizeof(uint32_t);

@@ -3,6 +3,7 @@
 #include <atomic>
 
 #include "gather/gather.h"
+#include "pointcloud/glossy_radiance.h"
 #include "util/parallel.h"
 #include "util/timer.h"
 
@@ -62,6 +63,9 @@ std::shared_ptr<const BakedCloud> bake_point_cloud(const PreparedScene& prepared
     stats.counts["surfel_spacing"] = resolve_spacing(scene, placement);
     stats.counts["bytes_per_surfel"] = double(PointCloud::kBytesPerSurfel);
     check_canceled(progress);
+    const GlossyOptions glossy_options{settings.nondiffuse == NonDiffuseMode::Black,
+                                       settings.vmf_lobes, 4, settings.seed};
+    GlossyStats glossy = mark_glossy_surfels(scene, glossy_options, cloud);
 
     // Direct light at every surfel, with the same code camera points use.
     t = Timer();
@@ -79,12 +83,16 @@ std::shared_ptr<const BakedCloud> bake_point_cloud(const PreparedScene& prepared
         }
     });
     stats.timings_ms["surfel_direct"] = t.ms();
+    t = Timer();
+    fit_glossy_lobes(scene, prepared.tracer(), glossy_options, !area_as_surfels, cloud, glossy);
+    if (glossy.surfels > 0) stats.timings_ms["glossy_fit"] = t.ms();
 
     t = Timer();
     OctreeOptions tree_options;
     tree_options.leaf_size = settings.leaf_size;
     tree_options.cluster_sh = settings.cluster_sh;
     tree_options.sh_tolerance = float(settings.sh_tolerance);
+    tree_options.max_lobes = settings.vmf_lobes;
     // The octree reorders the cloud: carry the direct term along through the triangle-free
     // reflected array, then read it back.
     cloud.reflected = direct_reflected;
@@ -127,6 +135,12 @@ std::shared_ptr<const BakedCloud> bake_point_cloud(const PreparedScene& prepared
     stats.counts["nodes_with_sh"] = double(os.sh_area_nodes + os.sh_power_nodes);
     stats.counts["cloud_bytes"] = double(cloud.bytes());
     stats.counts["octree_bytes"] = double(os.bytes);
+    add_glossy_counts(glossy, cloud, stats.counts);
+    if (!baked->octree.node_lobes.empty()) {
+        stats.counts["nodes_lobes"] = double(os.lobe_nodes);
+        stats.counts["nodes_lobe_sh_fallback"] = double(os.lobe_sh_fallbacks);
+        stats.counts["octree_lobe_bytes"] = double(os.lobe_bytes);
+    }
     if (gstats.gathers > 0) stats.counts["surfel_gathers"] = double(gstats.gathers);
     return baked;
 }

@@ -106,6 +106,17 @@ const std::map<std::string, Setter>& setters() {
              else
                  throw InvalidSettings(k, "'" + v + "' is not sampled or surfels");
          }},
+        {"nondiffuse",
+         [](RenderSettings& s, const std::string& k, const std::string& v) {
+             if (v == "vmf")
+                 s.nondiffuse = NonDiffuseMode::Vmf;
+             else if (v == "black")
+                 s.nondiffuse = NonDiffuseMode::Black;
+             else
+                 throw InvalidSettings(k, "'" + v + "' is not vmf or black (off is automatic)");
+         }},
+        {"vmf_lobes", [](RenderSettings& s, const std::string& k,
+                         const std::string& v) { s.vmf_lobes = int(parse_integer(k, v, 1, 8)); }},
         {"gather_spacing",
          [](RenderSettings& s, const std::string& k, const std::string& v) {
              s.gather_spacing = int(parse_integer(k, v, 1, 16));
@@ -184,7 +195,7 @@ std::string bake_key(const RenderSettings& s) {
     o << "spacing=" << s.surfel_spacing << ";count=" << s.surfel_count
       << ";direct_samples=" << s.direct_samples << ";leaf=" << s.leaf_size << ";sh=" << s.cluster_sh
       << ";sh_tol=" << s.sh_tolerance << ";area=" << int(s.area_lights) << ";bounces=" << s.bounces
-      << ";seed=" << s.seed;
+      << ";seed=" << s.seed << ";nondiffuse=" << int(s.nondiffuse) << ";lobes=" << s.vmf_lobes;
     // The multi-bounce cloud depends on the gather settings used for its bounces.
     if (s.bounces > 1) o << ";msa=" << s.max_solid_angle << ";res=" << s.microbuffer_res;
     return o.str();

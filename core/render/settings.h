@@ -10,6 +10,13 @@ namespace pbgi {
 
 enum class RenderMethod { Pbgi, PathTrace };
 enum class AreaLightMode { Sampled, Surfels };
+/// How Step I represents surfels of non-diffuse (glossy) materials (Daemen 2014, NDPBGI). In a
+/// scene with no non-diffuse material neither applies and the bake reports `off` (stats count
+/// `nondiffuse` = 0).
+enum class NonDiffuseMode {
+    Vmf,   ///< diffuse radiance plus up to vmf_lobes vMF lobes of reflected light (default)
+    Black  ///< classic PBGI: glossy surfels send no light, they only occlude
+};
 
 /// Render settings. Step I (bake) depends only on the fields bake_key() lists.
 struct RenderSettings {
@@ -25,6 +32,8 @@ struct RenderSettings {
     int leaf_size = 8;            ///< max surfels per octree leaf
     bool cluster_sh = true;       ///< SH clusters where radiance varies (false: disks everywhere)
     double sh_tolerance = 0.05;   ///< relative radiance spread below which a node keeps a disk
+    NonDiffuseMode nondiffuse = NonDiffuseMode::Vmf;
+    int vmf_lobes = 3;  ///< most vMF lobes per glossy surfel and per octree node (1..8)
 
     // Step II: the gather.
     double max_solid_angle = 0.03;  ///< cut: clusters below this solid angle (sr) are splatted

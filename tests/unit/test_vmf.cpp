@@ -132,7 +132,7 @@ TEST_CASE("vmf: fit of a known GGX lobe", "[vmf]") {
             g.f0 = Color(0.9f, 0.6f, 0.3f);
             const Color e(2.0f);
             const VmfLobe fit = fit_ggx_lobe(g, wi, e);
-            const LobeFitError err = ggx_fit_error(g, wi, e, {fit});
+            const LobeFitError err = ggx_fit_error(g, {{wi, e}}, {fit});
             CAPTURE(rough, theta_deg, err.relative_l2, err.energy_ratio, fit.sharpness);
             REQUIRE(err.energy_ratio == Approx(1.0).margin(0.02));
             REQUIRE(err.relative_l2 < (theta_deg < 45.0f ? 0.32 : 0.5));
