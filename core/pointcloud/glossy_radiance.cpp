@@ -4,42 +4,29 @@
 #include <cmath>
 
 #include "lighting/direct.h"
+#include "material/bsdf.h"
 #include "util/parallel.h"
 
 namespace pbgi {
 namespace {
 
-// The surfel's BRDF split as the HRA needs it. LOCAL STAND-IN for material/bsdf.h (brdf branch):
-// the same rule and parameters as its Bsdf (Lambert when metallic = 0 and roughness >= 0.9; else
-// c_diff = base (1 - metallic), f0 = mix(0.04, base, metallic), alpha = roughness^2).
-constexpr float kDiffuseRoughness = 0.9f;
-constexpr float kMinAlpha = 2e-3f;
-
-bool material_nondiffuse(const Material& m) {
-    return m.metallic > 0.0f || m.roughness < kDiffuseRoughness ||
-           m.metallic_roughness_texture >= 0;
-}
-
+// The surfel's BRDF (material/bsdf.h) split as the HRA needs it: the GGX lobe, fitted by lobes,
+// and a diffuse albedo for the reflected term.
 struct SurfelBrdf {
     bool lambert = true;
-    Color diffuse{0.0f};  ///< albedo of the diffuse part, as the surfel's reflected term uses it
+    Color diffuse{0.0f};
     GgxLobe specular;
 };
 
 SurfelBrdf surfel_brdf(const SurfaceSample& s) {
+    const Bsdf bsdf(s);
     SurfelBrdf b;
-    const float metallic = std::clamp(s.metallic, 0.0f, 1.0f);
-    const float roughness = std::clamp(s.roughness, 0.0f, 1.0f);
-    b.lambert = !(metallic > 0.0f || roughness < kDiffuseRoughness);
-    if (b.lambert) {
-        b.diffuse = s.albedo;
-        return b;
-    }
-    b.specular.f0 = glm::mix(Color(0.04f), s.albedo, metallic);
-    b.specular.alpha = std::max(kMinAlpha, roughness * roughness);
+    b.lambert = bsdf.lambert_only();
+    b.specular.f0 = bsdf.f0();
+    b.specular.alpha = bsdf.alpha();
     // The diffuse lobe's Fresnel weight (1 - F(n.v)) (1 - F(n.l)) / (1 - f0) taken at normal
-    // incidence, 1 - f0: the diffuse part must be one radiance for every direction.
-    b.diffuse = s.albedo * (1.0f - metallic) * (Color(1.0f) - b.specular.f0);
+    // incidence, 1 - f0: the surfel's diffuse part must be one radiance for every direction.
+    b.diffuse = b.lambert ? bsdf.diffuse_color() : bsdf.diffuse_color() * (Color(1.0f) - bsdf.f0());
     return b;
 }
 
@@ -157,7 +144,7 @@ bool scene_has_nondiffuse(const Scene& scene) {
     std::vector<bool> used(scene.materials.size(), false);
     for (uint32_t m : scene.triangle_material) used[m] = true;
     for (size_t m = 0; m < scene.materials.size(); ++m)
-        if (used[m] && material_nondiffuse(scene.materials[m])) return true;
+        if (used[m] && is_nondiffuse(scene.materials[m])) return true;
     return false;
 }
 
@@ -173,7 +160,7 @@ GlossyStats mark_glossy_surfels(const Scene& scene, const GlossyOptions& options
     parallel_for(int64_t(cloud.size()), 1024, [&](int64_t b, int64_t e) {
         for (int64_t ii = b; ii < e; ++ii) {
             const uint32_t i = uint32_t(ii);
-            if (!material_nondiffuse(scene.materials[scene.triangle_material[cloud.triangle[i]]]))
+            if (!is_nondiffuse(scene.materials[scene.triangle_material[cloud.triangle[i]]]))
                 continue;
             const SurfelBrdf brdf = surfel_brdf(surfel_material(scene, cloud, i));
             if (brdf.lambert) continue;

@@ -1,0 +1,213 @@
+// NDPBGI through the pipeline: glossy surfels' lobes reach receivers through the gather, against
+// an independent numerical integral over the glossy surface with the BRDF itself; black surfels
+// send nothing; the sparse glossy table survives reordering; diffuse scenes pay nothing.
+#include <catch2/catch.hpp>
+#include <cmath>
+
+#include "gather/gather.h"
+#include "material/bsdf.h"
+#include "pointcloud/glossy_radiance.h"
+#include "render/bake.h"
+#include "support/scenes.h"
+
+using namespace pbgi;
+using namespace pbgi::test;
+
+namespace {
+
+// A square metal panel (side 1, z = 0, facing +z, base 0.9, roughness `rough`) lit by a point
+// light of intensity 4 W/sr at (-1, 0, 1).
+constexpr float kLightX = -1.0f, kLightZ = 1.0f, kIntensity = 4.0f;
+Scene metal_panel(float rough) {
+    Scene s;
+    Material m;
+    m.base_color = Color(0.9f, 0.8f, 0.6f);
+    m.metallic = 1.0f;
+    m.roughness = rough;
+    const uint32_t mat = s.add_material(m);
+    s.add_quad({-0.5f, -0.5f, 0}, {0.5f, -0.5f, 0}, {0.5f, 0.5f, 0}, {-0.5f, 0.5f, 0}, mat);
+    PunctualLight l;
+    l.type = LightType::Point;
+    l.position = Vec3(kLightX, 0.0f, kLightZ);
+    l.intensity = Color(kIntensity);
+    s.lights.push_back(l);
+    s.finalize();
+    return s;
+}
+
+// Irradiance at p (normal n) of the light the panel reflects, by a g x g midpoint rule over the
+// panel with the BRDF (material/bsdf.h) evaluated exactly: E = int L_o cos_p cos_x / r^2 dA.
+Color reference_irradiance(float rough, const Vec3& p, const Vec3& n, int g = 600) {
+    const Bsdf bsdf(Color(0.9f, 0.8f, 0.6f), 1.0f, rough);
+    glm::dvec3 sum(0.0);
+    const double da = 1.0 / (double(g) * g);
+    for (int i = 0; i < g; ++i) {
+        for (int j = 0; j < g; ++j) {
+            const Vec3 x(-0.5f + (float(i) + 0.5f) / float(g), -0.5f + (float(j) + 0.5f) / float(g),
+                         0.0f);
+            const Vec3 dl = Vec3(kLightX, 0.0f, kLightZ) - x;
+            const float dl2 = glm::dot(dl, dl);
+            const Vec3 wi = dl / std::sqrt(dl2);
+            const Vec3 dp = p - x;
+            const float r2 = glm::dot(dp, dp);
+            const Vec3 wo = dp / std::sqrt(r2);
+            const float cos_x = wo.z, cos_p = -glm::dot(n, wo);
+            if (cos_x <= 0.0f || cos_p <= 0.0f) continue;
+            // Local frame of the panel is the world frame (normal +z).
+            const Color lo = bsdf.eval(wo, wi) * (kIntensity / dl2) * wi.z;
+            sum += glm::dvec3(lo) * double(cos_p * cos_x / r2) * da;
+        }
+    }
+    return Color(sum);
+}
+
+Color gathered(const BakedCloud& baked, const RenderSettings& s, const Vec3& p, const Vec3& n) {
+    Gatherer g(baked.octree, baked.cloud, gather_options(s));
+    return g.irradiance(p, n);
+}
+
+}  // namespace
+
+TEST_CASE("nondiffuse: glossy-to-diffuse light through the gather matches the BRDF integral",
+          "[vmf][nondiffuse]") {
+    // Receivers around the panel's mirror direction of the light, at distance ~1.4 to 2: the
+    // gathered irradiance of the panel's reflected light against the numerical integral above.
+    // Metric: relative error of the irradiance (luminance); thresholds from measured values
+    // (worst given in the CAPTURE) with margin; black surfels must give exactly 0.
+    double sum_rel = 0.0;
+    int count = 0;
+    for (float rough : {0.3f, 0.5f, 0.8f}) {
+        const PreparedScene prepared(metal_panel(rough));
+        RenderSettings s;
+        s.surfel_count = 20000;
+        s.microbuffer_res = 16;
+        auto vmf = bake_point_cloud(prepared, s);
+        RenderSettings sb = s;
+        sb.nondiffuse = NonDiffuseMode::Black;
+        auto black = bake_point_cloud(prepared, sb);
+        REQUIRE(vmf->stats.counts.at("nondiffuse") == 2.0);
+        REQUIRE(black->stats.counts.at("nondiffuse") == 1.0);
+        REQUIRE(vmf->stats.counts.at("glossy_surfels") == double(vmf->cloud.size()));
+        REQUIRE(vmf->cloud.glossy.size() == vmf->cloud.size());
+        REQUIRE(black->cloud.glossy.empty());
+        for (const Vec3& p : {Vec3(1.0f, 0.0f, 1.0f), Vec3(1.2f, 0.4f, 1.3f),
+                              Vec3(0.6f, -0.3f, 1.5f), Vec3(1.5f, 0.0f, 0.6f)}) {
+            const Vec3 n = glm::normalize(-p);
+            const Color ref = reference_irradiance(rough, p, n);
+            const Color got = gathered(*vmf, s, p, n);
+            const Color none = gathered(*black, sb, p, n);
+            glm::dvec3 hra(0.0);
+            const PointCloud& c = vmf->cloud;
+            for (size_t g = 0; g < c.glossy.size(); ++g) {
+                const uint32_t i = c.glossy[g];
+                const Vec3 d = p - c.positions[i];
+                const float r2 = glm::dot(d, d);
+                const Vec3 wo = d / std::sqrt(r2);
+                hra += glm::dvec3(c.lobe_radiance(g, wo)) *
+                       double(c.areas[i] * wo.z * -glm::dot(n, wo) / r2);
+            }
+
+            const double rel = std::abs(luminance(got) / luminance(ref) - 1.0);
+            const double rel_hra = std::abs(luminance(Color(hra)) / luminance(ref) - 1.0);
+            CAPTURE(rough, p.x, p.y, p.z, luminance(ref), luminance(got), rel, rel_hra);
+            REQUIRE(all_finite(got));
+            // The HRA alone (exact surfel sum of the lobes, no gather): within 35% (measured
+            // worst 33%, rough 0.5 seen at 22 degrees elevation: one vMF lobe per light lacks
+            // GGX's Smith fall-off at grazing angles). Through the gather: within 50% per
+            // receiver (worst 47%), 20% on average (13%); black gives 100% error.
+            REQUIRE(rel_hra < 0.35);
+            REQUIRE(rel < 0.5);
+            sum_rel += rel;
+            ++count;
+            REQUIRE(luminance(ref) > 0.0f);
+            REQUIRE(none == Color(0.0f));
+            // Colour follows the metal's Fresnel tint.
+            REQUIRE(got.x > got.z);
+        }
+    }
+    REQUIRE(sum_rel / count < 0.2);
+}
+
+TEST_CASE("nondiffuse: the glossy table follows its surfels through reordering", "[vmf]") {
+    PointCloud c;
+    c.resize(6);
+    for (uint32_t i = 0; i < 6; ++i) c.positions[i] = Vec3(float(i));
+    c.glossy = {1, 4};
+    c.lobe_offset = {0, 2, 3};
+    c.lobes = {VmfLobe{Color(1.0f), Vec3(0, 0, 1), 1.0f}, VmfLobe{Color(2.0f), Vec3(0, 0, 1), 2.0f},
+               VmfLobe{Color(4.0f), Vec3(0, 1, 0), 4.0f}};
+    c.reorder({5, 4, 3, 2, 1, 0});
+    // Old surfel 4 is now 1, old 1 is now 4; each keeps its own lobes.
+    REQUIRE(c.glossy == std::vector<uint32_t>{1, 4});
+    REQUIRE(c.positions[1] == Vec3(4.0f));
+    REQUIRE(c.lobe_offset == std::vector<uint32_t>{0, 1, 3});
+    REQUIRE(c.lobes[0].sharpness == 4.0f);
+    REQUIRE(c.lobes[1].sharpness == 1.0f);
+    REQUIRE(c.lobes[2].sharpness == 2.0f);
+    REQUIRE(c.first_glossy_at(2) == 1);
+    REQUIRE(c.first_glossy_at(5) == 2);
+}
+
+TEST_CASE("nondiffuse: octree lobe sets conserve the glossy power", "[vmf]") {
+    // Metric: at every node with lobes, the sum of its lobes' amplitudes equals the area-weighted
+    // sum of its surfels' lobe amplitudes, 1e-4 relative (merging conserves energy exactly; the
+    // tolerance is float summation order).
+    const PreparedScene prepared(metal_panel(0.4f));
+    RenderSettings s;
+    s.surfel_count = 4000;
+    auto baked = bake_point_cloud(prepared, s);
+    const Octree& t = baked->octree;
+    const PointCloud& c = baked->cloud;
+    REQUIRE(t.node_lobes.size() == t.nodes.size());
+    int64_t checked = 0;
+    for (size_t k = 0; k < t.nodes.size(); ++k) {
+        const int32_t set = t.node_lobes[k];
+        REQUIRE(set >= 0);  // every surfel of the panel is glossy
+        const LobeSet& ls = t.lobe_sets[size_t(set)];
+        REQUIRE(int(ls.count) <= s.vmf_lobes);
+        glm::dvec3 want(0.0), have(0.0);
+        for (size_t g = c.first_glossy_at(t.nodes[k].begin);
+             g < c.glossy.size() && c.glossy[g] < t.nodes[k].end; ++g)
+            for (uint32_t j = c.lobe_offset[g]; j < c.lobe_offset[g + 1]; ++j)
+                want += glm::dvec3(c.lobes[j].amplitude) * double(c.areas[c.glossy[g]]);
+        for (uint32_t j = ls.first; j < ls.first + ls.count; ++j)
+            have += glm::dvec3(t.cluster_lobes[j].amplitude);
+        for (int ch = 0; ch < 3; ++ch) REQUIRE(have[ch] == Approx(want[ch]).epsilon(1e-4));
+        // SH band 0 carries the same power.
+        REQUIRE(t.lobe_sh[size_t(set)][1][0] * std::sqrt(4.0 * M_PI) ==
+                Approx(want.y).epsilon(1e-3));
+        ++checked;
+    }
+    REQUIRE(checked > 100);
+    REQUIRE(t.stats().lobe_nodes + t.stats().lobe_sh_fallbacks == checked);
+}
+
+TEST_CASE("nondiffuse: a diffuse scene pays nothing and ignores the setting", "[vmf]") {
+    // Every material diffuse: nondiffuse is off, no glossy table or node lobes exist, and
+    // nondiffuse=black and =vmf give bit-identical images and clouds of the same size.
+    const Scene scene = furnace_box(0.7f, 1.0f);
+    Image first;
+    size_t bytes = 0;
+    for (NonDiffuseMode mode : {NonDiffuseMode::Vmf, NonDiffuseMode::Black}) {
+        RenderSettings s;
+        s.surfel_count = 3000;
+        s.bounces = 2;
+        s.nondiffuse = mode;
+        const PreparedScene prepared(scene);
+        auto baked = bake_point_cloud(prepared, s);
+        REQUIRE(baked->stats.counts.at("nondiffuse") == 0.0);
+        REQUIRE(baked->stats.counts.at("glossy_surfels") == 0.0);
+        REQUIRE(baked->cloud.glossy.empty());
+        REQUIRE(baked->cloud.lobe_offset.empty());
+        REQUIRE(baked->octree.node_lobes.empty());
+        REQUIRE(baked->cloud.bytes() == baked->cloud.size() * PointCloud::kBytesPerSurfel);
+        RenderResult r = render_scene(scene, inside_box_camera(), 16, 16, s);
+        if (mode == NonDiffuseMode::Vmf) {
+            first = r.image;
+            bytes = baked->bytes();
+        } else {
+            REQUIRE(r.image.pixels == first.pixels);
+            REQUIRE(baked->bytes() == bytes);
+        }
+    }
+}
