@@ -6,6 +6,8 @@
 #include <limits>
 #include <vector>
 
+#include "util/parallel.h"
+
 namespace pbgi {
 
 float vmf_density(float kappa, float cos_to_mean) {
@@ -13,7 +15,9 @@ float vmf_density(float kappa, float cos_to_mean) {
     // float precision; expm1 keeps the denominator accurate in between.
     if (kappa < 1e-4f)
         return (0.5f + 0.5f * kappa) * std::exp(kappa * (cos_to_mean - 1.0f)) / (2.0f * kPi);
-    const float norm = kappa / (2.0f * kPi * -std::expm1(-2.0f * kappa));
+    // Past kappa = 9, 1 - e^{-2 kappa} is 1 to float precision: skip the expm1 in the hot path.
+    const float norm =
+        kappa > 9.0f ? kappa * (0.5f * kInvPi) : kappa / (2.0f * kPi * -std::expm1(-2.0f * kappa));
     return norm * std::exp(kappa * (std::min(cos_to_mean, 1.0f) - 1.0f));
 }
 
@@ -218,85 +222,90 @@ struct FitTable {
             Vec3 wo;
             float w, f, f5;
         };
-        std::vector<Sample> samples;
-        for (int i = 0; i < kCos; ++i) {
-            const float ci = cos_node(i), si = std::sqrt(std::max(0.0f, 1.0f - ci * ci));
-            const Vec3 wi(si, 0.0f, ci);
-            for (int j = 0; j < kRough; ++j) {
-                const float r = rough_node(j), alpha = r * r;
-                samples.clear();
-                double t0 = 0, t5 = 0;
-                hemisphere_quadrature(alpha, wi, 24, [&](const Vec3& wo, float w) {
-                    const Vec3 h = glm::normalize(wi + wo);
-                    const float f = ggx_d(alpha, h.z) * ggx_v(alpha, ci, wo.z) * ci;
-                    const float s = 1.0f - std::clamp(glm::dot(wo, h), 0.0f, 1.0f);
-                    const float f5 = f * (s * s * s * s * s);
-                    t0 += double(w) * f;
-                    t5 += double(w) * f5;
-                    samples.push_back({wo, w, f, f5});
-                });
-                // Least squares over the hemisphere for the lobe's shape (mean elevation and
-                // kappa), its scale fixed so that its integral over the hemisphere is exact: the
-                // GGX tail makes moment matching far too wide (measured relative L2 0.8 at
-                // roughness 0.2), and energy must be conserved for the bounce.
-                auto fraction = [&](float kappa, float elev) {
-                    const Vec3 mu(-std::sin(elev), 0.0f, std::cos(elev));
-                    double s = 0;
-                    for (const Sample& q : samples)
-                        s += double(q.w) * vmf_density(kappa, glm::dot(mu, q.wo));
-                    return s;
-                };
-                // With scale s = t0 / sum(w v): error = s^2 sum(w v^2) - 2 s sum(w v f) + const.
-                auto error = [&](float log_kappa, float elev) {
-                    const float kappa = std::exp(log_kappa);
-                    const Vec3 mu(-std::sin(elev), 0.0f, std::cos(elev));
-                    double sv = 0, svv = 0, svf = 0;
-                    for (const Sample& q : samples) {
-                        const double v = vmf_density(kappa, glm::dot(mu, q.wo));
-                        sv += double(q.w) * v;
-                        svv += double(q.w) * v * v;
-                        svf += double(q.w) * v * double(q.f);
-                    }
-                    const double scale = sv > 0 ? t0 / sv : 0.0;
-                    return scale * scale * svv - 2.0 * scale * svf;
-                };
-                auto golden = [](float lo, float hi, int iters, auto&& fn) {
-                    const float g = 0.618034f;
-                    float a = hi - g * (hi - lo), b = lo + g * (hi - lo);
-                    double fa = fn(a), fb = fn(b);
-                    for (int it = 0; it < iters; ++it) {
-                        if (fa < fb) {
-                            hi = b;
-                            b = a;
-                            fb = fa;
-                            a = hi - g * (hi - lo);
-                            fa = fn(a);
-                        } else {
-                            lo = a;
-                            a = b;
-                            fa = fb;
-                            b = lo + g * (hi - lo);
-                            fb = fn(b);
+        // Built once per process (~1 s on one core); entries are independent, written by index.
+        parallel_for(kCos * kRough, 8, [&](int64_t begin, int64_t end) {
+            std::vector<Sample> samples;
+            for (int64_t ij = begin; ij < end; ++ij) {
+                const int i = int(ij / kRough), j = int(ij % kRough);
+                const float ci = cos_node(i), si = std::sqrt(std::max(0.0f, 1.0f - ci * ci));
+                const Vec3 wi(si, 0.0f, ci);
+                {
+                    const float r = rough_node(j), alpha = r * r;
+                    samples.clear();
+                    double t0 = 0, t5 = 0;
+                    hemisphere_quadrature(alpha, wi, 24, [&](const Vec3& wo, float w) {
+                        const Vec3 h = glm::normalize(wi + wo);
+                        const float f = ggx_d(alpha, h.z) * ggx_v(alpha, ci, wo.z) * ci;
+                        const float s = 1.0f - std::clamp(glm::dot(wo, h), 0.0f, 1.0f);
+                        const float f5 = f * (s * s * s * s * s);
+                        t0 += double(w) * f;
+                        t5 += double(w) * f5;
+                        samples.push_back({wo, w, f, f5});
+                    });
+                    // Least squares over the hemisphere for the lobe's shape (mean elevation and
+                    // kappa), its scale fixed so that its integral over the hemisphere is exact:
+                    // the GGX tail makes moment matching far too wide (measured relative L2 0.8 at
+                    // roughness 0.2), and energy must be conserved for the bounce.
+                    auto fraction = [&](float kappa, float elev) {
+                        const Vec3 mu(-std::sin(elev), 0.0f, std::cos(elev));
+                        double s = 0;
+                        for (const Sample& q : samples)
+                            s += double(q.w) * vmf_density(kappa, glm::dot(mu, q.wo));
+                        return s;
+                    };
+                    // With scale s = t0 / sum(w v): error = s^2 sum(w v^2) - 2 s sum(w v f) +
+                    // const.
+                    auto error = [&](float log_kappa, float elev) {
+                        const float kappa = std::exp(log_kappa);
+                        const Vec3 mu(-std::sin(elev), 0.0f, std::cos(elev));
+                        double sv = 0, svv = 0, svf = 0;
+                        for (const Sample& q : samples) {
+                            const double v = vmf_density(kappa, glm::dot(mu, q.wo));
+                            sv += double(q.w) * v;
+                            svv += double(q.w) * v * v;
+                            svf += double(q.w) * v * double(q.f);
                         }
+                        const double scale = sv > 0 ? t0 / sv : 0.0;
+                        return scale * scale * svv - 2.0 * scale * svf;
+                    };
+                    auto golden = [](float lo, float hi, int iters, auto&& fn) {
+                        const float g = 0.618034f;
+                        float a = hi - g * (hi - lo), b = lo + g * (hi - lo);
+                        double fa = fn(a), fb = fn(b);
+                        for (int it = 0; it < iters; ++it) {
+                            if (fa < fb) {
+                                hi = b;
+                                b = a;
+                                fb = fa;
+                                a = hi - g * (hi - lo);
+                                fa = fn(a);
+                            } else {
+                                lo = a;
+                                a = b;
+                                fa = fb;
+                                b = lo + g * (hi - lo);
+                                fb = fn(b);
+                            }
+                        }
+                        return 0.5f * (lo + hi);
+                    };
+                    float elev = std::acos(ci);
+                    float lk = std::log(std::max(0.1f, 0.5f / (alpha * alpha)));
+                    for (int pass = 0; pass < 2; ++pass) {
+                        lk = golden(std::log(0.05f), std::log(kMaxVmfSharpness), 12,
+                                    [&](float x) { return error(x, elev); });
+                        elev = golden(std::max(0.0f, elev - 0.4f), std::min(1.5607f, elev + 0.4f),
+                                      8, [&](float x) { return error(lk, x); });
                     }
-                    return 0.5f * (lo + hi);
-                };
-                float elev = std::acos(ci);
-                float lk = std::log(std::max(0.1f, 0.5f / (alpha * alpha)));
-                for (int pass = 0; pass < 2; ++pass) {
-                    lk = golden(std::log(0.05f), std::log(kMaxVmfSharpness), 12,
-                                [&](float x) { return error(x, elev); });
-                    elev = golden(std::max(0.0f, elev - 0.4f), std::min(1.5607f, elev + 0.4f), 8,
-                                  [&](float x) { return error(lk, x); });
+                    const double frac = std::max(1e-6, fraction(std::exp(lk), elev));
+                    Entry& en = e[size_t(i * kRough + j)];
+                    en.t0 = float(t0 / frac);
+                    en.t5 = float(t5 / frac);
+                    en.elevation = elev;
+                    en.log_kappa = lk;
                 }
-                const double frac = std::max(1e-6, fraction(std::exp(lk), elev));
-                Entry& en = e[size_t(i * kRough + j)];
-                en.t0 = float(t0 / frac);
-                en.t5 = float(t5 / frac);
-                en.elevation = elev;
-                en.log_kappa = lk;
             }
-        }
+        });
     }
 
     Entry lookup(float ci, float rough) const {
