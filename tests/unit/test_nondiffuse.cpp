@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "gather/gather.h"
+#include "image/metrics.h"
 #include "material/bsdf.h"
 #include "pointcloud/glossy_radiance.h"
 #include "render/bake.h"
@@ -209,5 +210,72 @@ TEST_CASE("nondiffuse: a diffuse scene pays nothing and ignores the setting", "[
             REQUIRE(r.image.pixels == first.pixels);
             REQUIRE(baked->bytes() == bytes);
         }
+    }
+}
+
+namespace {
+
+// relMSE (compare_images) of PBGI with `mode` against `reference`, on a view of diffuse surfaces
+// only (the camera-side glossy shading is not what this measures).
+double pbgi_error(const Scene& scene, const Camera& cam, int res, NonDiffuseMode mode,
+                  const Image& reference, RenderStats* stats = nullptr) {
+    RenderSettings s;
+    s.nondiffuse = mode;
+    s.spp = 4;
+    s.surfel_count = 30000;
+    s.microbuffer_res = 12;
+    RenderResult r = render_scene(scene, cam, res, res, s);
+    REQUIRE(image_finite(r.image));
+    if (stats) *stats = r.stats;
+    return compare_images(r.image, reference).rel_mse;
+}
+
+Image path_traced(const Scene& scene, const Camera& cam, int res, int spp) {
+    RenderSettings s;
+    s.method = RenderMethod::PathTrace;
+    s.spp = spp;
+    return render_scene(scene, cam, res, res, s).image;
+}
+
+}  // namespace
+
+TEST_CASE("nondiffuse: vmf lowers the error against the path tracer on the glossy scenes",
+          "[vmf][nondiffuse][pathtracer]") {
+    // Views of the diffuse walls only, lit (besides directly) by the glossy surface's reflection:
+    // the panel's spot reflection on the back wall; the rough metal floor's reflection of the
+    // area light on the back wall. Metric: relMSE against a 4096-spp path-traced reference
+    // (24 x 24; at 8192 spp the vmf errors move by < 1e-4 on the box). Measured: panel black
+    // 5.2e-2, vmf 2.6e-3 (ratio 0.05); box black 7.3e-3, vmf 1.8e-4 (ratio 0.02). Thresholds: vmf
+    // at least 5x below black, and below an absolute bound per scene.
+    const int res = 24;
+    struct Case {
+        const char* name;
+        Scene scene;
+        Camera cam;
+        double max_vmf;
+    };
+    Camera wall;
+    wall.position = Vec3(0.0f, -1.5f, 1.3f);  // the view ends just below the wall's top
+    wall.forward = Vec3(0.0f, 1.0f, 0.0f);
+    wall.up = Vec3(0.0f, 0.0f, 1.0f);
+    wall.yfov = 0.5f;
+    // Inside the box, low, tilted up at the back wall: neither the floor nor the lamp in view.
+    Camera box = glossy_floor_camera();
+    box.position = Vec3(0.0f, -0.9f, 0.5f);
+    box.forward = glm::normalize(Vec3(0.0f, std::cos(0.32f), std::sin(0.32f)));
+    box.yfov = 0.6f;
+    box.up = glm::normalize(glm::cross(glm::cross(box.forward, Vec3(0, 0, 1)), box.forward));
+    std::vector<Case> cases;
+    cases.push_back({"glossy panel", glossy_panel_scene(1.0f, 0.3f), wall, 6e-3});
+    cases.push_back({"glossy floor box", glossy_floor_box(1.0f, 0.3f), box, 5e-4});
+    for (const Case& c : cases) {
+        const Image ref = path_traced(c.scene, c.cam, res, 4096);
+        const double e_black = pbgi_error(c.scene, c.cam, res, NonDiffuseMode::Black, ref);
+        RenderStats st;
+        const double e_vmf = pbgi_error(c.scene, c.cam, res, NonDiffuseMode::Vmf, ref, &st);
+        CAPTURE(c.name, e_black, e_vmf, e_vmf / e_black);
+        REQUIRE(st.counts.at("nondiffuse") == 2.0);
+        REQUIRE(e_vmf < 0.2 * e_black);
+        REQUIRE(e_vmf < c.max_vmf);
     }
 }
