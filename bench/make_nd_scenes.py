@@ -7,7 +7,10 @@
   cornell_glossy.gltf the Cornell box of examples/make_cornell.py with its floor a rough metal
                       (base = the white, metallic 1, roughness 0.4).
 
-Usage: python3 bench/make_glossy.py OUT_DIR
+Camera 0 shows the whole scene; camera 1 only diffuse surfaces lit by the glossy one (so the
+PBGI-vs-path-tracer error there measures the surfel side of NDPBGI alone).
+
+Usage: python3 bench/make_nd_scenes.py OUT_DIR
 """
 import base64
 import json
@@ -83,12 +86,21 @@ class Doc:
                                 "indices": len(self.accessors) - 1,
                                 "material": len(self.materials) - 1, "mode": 4})
 
-    def write(self, path, camera_node, yfov, lights=None):
+    def write(self, path, camera_node, yfov, lights=None, wall_camera=None):
         while len(self.blob) % 4:
             self.blob.append(0)
         nodes = [{"name": "geometry", "mesh": 0}, camera_node]
+        cameras = [{"name": "camera", "type": "perspective",
+                    "perspective": {"yfov": yfov, "aspectRatio": 1.0, "znear": 0.01,
+                                    "zfar": 100.0}}]
+        if wall_camera:
+            node, fov = wall_camera
+            nodes.append(dict(node, camera=1))
+            cameras.append({"name": "diffuse view", "type": "perspective",
+                            "perspective": {"yfov": fov, "aspectRatio": 1.0, "znear": 0.01,
+                                            "zfar": 100.0}})
         doc = {
-            "asset": {"version": "2.0", "generator": "pbgi bench/make_glossy.py"},
+            "asset": {"version": "2.0", "generator": "pbgi bench/make_nd_scenes.py"},
             "extensionsUsed": ["KHR_materials_emissive_strength", "KHR_lights_punctual"],
             "scene": 0,
             "meshes": [{"name": "geometry", "primitives": self.primitives}],
@@ -98,9 +110,7 @@ class Doc:
             "buffers": [{"byteLength": len(self.blob),
                          "uri": "data:application/octet-stream;base64," +
                                 base64.b64encode(self.blob).decode()}],
-            "cameras": [{"name": "camera", "type": "perspective",
-                         "perspective": {"yfov": yfov, "aspectRatio": 1.0, "znear": 0.01,
-                                         "zfar": 100.0}}],
+            "cameras": cameras,
         }
         if lights:
             doc["extensions"] = {"KHR_lights_punctual": {"lights": [l for l, _ in lights]}}
@@ -153,7 +163,11 @@ def glossy_panel(path):
     eye = (0.0, 1.3, 3.9)
     cam = {"name": "camera", "camera": 0, "translation": list(eye),
            "rotation": look_rotation(sub((0.0, 0.9, -s), eye))}
-    d.write(path, cam, 0.9, [(spot, spot_node)])
+    # The back wall only: neither the panel, the floor nor the open top in view.
+    wall_eye = (0.0, 1.3, 1.5)
+    wall = ({"name": "diffuse view", "translation": list(wall_eye),
+             "rotation": look_rotation((0.0, 0.0, -1.0))}, 0.6)
+    d.write(path, cam, 0.9, [(spot, spot_node)], wall)
 
 
 def cornell_glossy(path):
@@ -176,7 +190,10 @@ def cornell_glossy(path):
         d.primitive(m, quads)
     cam = {"name": "camera", "camera": 0, "translation": [0.278, 0.273, -0.8],
            "rotation": [0.0, 1.0, 0.0, 0.0]}
-    d.write(path, cam, 2.0 * math.atan(0.0125 / 0.035))
+    # Low inside the box, tilted up at the back wall: the floor and the lamp out of view.
+    wall = ({"name": "diffuse view", "translation": [0.278, 0.2, 0.02],
+             "rotation": look_rotation((0.0, math.sin(0.2), math.cos(0.2)))}, 0.5)
+    d.write(path, cam, 2.0 * math.atan(0.0125 / 0.035), None, wall)
 
 
 def main():
