@@ -201,7 +201,7 @@ void hemisphere_quadrature(float alpha, const Vec3& wi, int n, Fn&& fn) {
 
 // Tabulated fit of the GGX reflection lobe, per (cos_i, roughness = sqrt(alpha)) node.
 struct FitTable {
-    static constexpr int kCos = 24, kRough = 24;
+    static constexpr int kCos = kGgxFitCos, kRough = kGgxFitRough;
     static constexpr float kMinRough = 0.0316f;  // sqrt(kMinGgxAlpha)
     struct Entry {
         // int_H D V cos_i dwo, and with the Schlick weight (1 - wo.h)^5, each divided by the
@@ -217,12 +217,19 @@ struct FitTable {
         return kMinRough + (1.0f - kMinRough) * float(j) / float(kRough - 1);
     }
 
+    // The shipped table (math/vmf_fit_table.inc), flattened as t0, t5, elevation, log kappa.
+    explicit FitTable(const float* data) {
+        for (size_t k = 0; k < e.size(); ++k)
+            e[k] = {data[4 * k], data[4 * k + 1], data[4 * k + 2], data[4 * k + 3]};
+    }
+
     FitTable() {
         struct Sample {
             Vec3 wo;
             float w, f, f5;
         };
-        // Built once per process (~1 s on one core); entries are independent, written by index.
+        // ~1 s on one core, so the table ships precomputed; entries are independent, written by
+        // index.
         parallel_for(kCos * kRough, 8, [&](int64_t begin, int64_t end) {
             std::vector<Sample> samples;
             for (int64_t ij = begin; ij < end; ++ij) {
@@ -333,12 +340,26 @@ struct FitTable {
     }
 };
 
+constexpr float kShippedFitTable[] = {
+#include "math/vmf_fit_table.inc"
+};
+static_assert(sizeof(kShippedFitTable) == sizeof(float) * 4 * kGgxFitCos * kGgxFitRough,
+              "regenerate math/vmf_fit_table.inc with pbgi_vmf_bench --table");
+
 const FitTable& fit_table() {
-    static const FitTable table;
+    static const FitTable table(kShippedFitTable);
     return table;
 }
 
 }  // namespace
+
+std::vector<float> compute_ggx_fit_table() {
+    const FitTable t;
+    std::vector<float> out;
+    for (const FitTable::Entry& e : t.e)
+        out.insert(out.end(), {e.t0, e.t5, e.elevation, e.log_kappa});
+    return out;
+}
 
 Color GgxLobe::eval(const Vec3& wi, const Vec3& wo) const {
     if (!(wi.z > 0.0f) || !(wo.z > 0.0f)) return Color(0.0f);

@@ -78,6 +78,14 @@ constexpr float kMinGgxAlpha = 1.0e-3f;
 /// lobe's mean resultant vector (also tabulated). Returned in the local frame.
 VmfLobe fit_ggx_lobe(const GgxLobe& lobe, const Vec3& wi, const Color& irradiance);
 
+/// Size of the GGX fit table: entries over cos_i (rows) x roughness (columns).
+constexpr int kGgxFitCos = 24, kGgxFitRough = 24;
+
+/// Recomputes the table fit_ggx_lobe interpolates (per entry: the lobe's energy integrals with
+/// and without the Schlick term, the fitted mean's elevation and log kappa; ~1 s). The shipped
+/// table, math/vmf_fit_table.inc, is its output (`pbgi_vmf_bench --table` prints it).
+std::vector<float> compute_ggx_fit_table();
+
 /// Accuracy of an approximation of a reflected-radiance lobe, by quadrature over the hemisphere.
 struct LobeFitError {
     double relative_l2 = 0;   ///< sqrt(int (approx - exact)^2) / sqrt(int exact^2), luminance

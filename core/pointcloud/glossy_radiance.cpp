@@ -176,6 +176,28 @@ GlossyStats mark_glossy_surfels(const Scene& scene, const GlossyOptions& options
     return stats;
 }
 
+GgxLobe glossy_specular(const Scene& scene, const PointCloud& cloud, uint32_t i) {
+    return surfel_brdf(surfel_material(scene, cloud, i)).specular;
+}
+
+void fit_incident_lobes(const GgxLobe& specular, const std::vector<IncidentLight>& lights, int keep,
+                        std::vector<VmfLobe>& out) {
+    const size_t first = out.size();
+    for (const IncidentLight& l : lights) {
+        const VmfLobe v = fit_ggx_lobe(specular, l.wi, l.irradiance);
+        if (vmf_weight(v) > 0.0f) out.push_back(v);
+    }
+    if (out.size() - first <= size_t(std::max(0, keep))) return;
+    // Strongest `keep` first; the tail folds into one lobe by moment matching, O(n).
+    std::sort(out.begin() + std::ptrdiff_t(first), out.end(),
+              [](const VmfLobe& a, const VmfLobe& b) { return vmf_weight(a) > vmf_weight(b); });
+    const size_t tail = first + size_t(std::max(0, keep));
+    VmfLobe rest = out[tail];
+    for (size_t j = tail + 1; j < out.size(); ++j) rest = vmf_merge(rest, out[j]);
+    out.resize(tail);
+    out.push_back(rest);
+}
+
 void add_glossy_counts(const GlossyStats& stats, const PointCloud& cloud,
                        std::map<std::string, double>& counts) {
     counts["nondiffuse"] = double(stats.mode);

@@ -51,6 +51,14 @@ GlossyStats mark_glossy_surfels(const Scene& scene, const GlossyOptions& options
 void fit_glossy_lobes(const Scene& scene, const RayTracer& tracer, const GlossyOptions& options,
                       bool sample_area_lights, PointCloud& cloud, GlossyStats& stats);
 
+/// The GGX lobe of glossy surfel i's BRDF (at its shading point).
+GgxLobe glossy_specular(const Scene& scene, const PointCloud& cloud, uint32_t i);
+
+/// Lobes fitted to light arriving from `lights` (local frame, z = normal), appended to `out`:
+/// the `keep` strongest one lobe each, the rest merged into one lobe (energy kept).
+void fit_incident_lobes(const GgxLobe& specular, const std::vector<IncidentLight>& lights, int keep,
+                        std::vector<VmfLobe>& out);
+
 /// Adds the stats report's counts: nondiffuse (0 off, 1 black, 2 vmf), glossy_surfels and, with
 /// lobes, glossy_lobes, glossy_incident_samples, hra_fit_error, hra_fit_energy,
 /// bytes_per_glossy_surfel.

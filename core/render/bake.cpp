@@ -4,6 +4,7 @@
 
 #include "gather/gather.h"
 #include "pointcloud/glossy_radiance.h"
+#include "render/glossy_bounce.h"
 #include "util/parallel.h"
 #include "util/timer.h"
 
@@ -114,9 +115,12 @@ std::shared_ptr<const BakedCloud> bake_point_cloud(const PreparedScene& prepared
         stats.timings_ms["surfel_area_lights"] = t.ms();
     }
     baked->octree.update_radiance(cloud, false);
+    const DirectLobes direct_lobes{cloud.lobe_offset, cloud.lobes};
     for (int b = 1; b < settings.bounces; ++b) {
         t = Timer();
         gather_onto_surfels(*baked, gopt, gathered, gstats, progress);
+        refit_glossy_lobes(scene, baked->octree, gopt, direct_lobes, settings.vmf_lobes, cloud,
+                           progress);
         for (size_t i = 0; i < cloud.size(); ++i)
             cloud.reflected[i] = direct_reflected[i] + gathered[i];
         baked->octree.update_radiance(cloud, false);

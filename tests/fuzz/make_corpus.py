@@ -95,8 +95,9 @@ def fnv1a64(data):
     return h
 
 
-def cloud_file(key, n, include_emission=True, leaf_size=2, position=None):
-    """A valid cache file: n surfels on the unit square (or at position(i)), normals +z."""
+def cloud_file(key, n, include_emission=True, leaf_size=2, position=None, glossy=()):
+    """A valid cache file (format 2): n surfels on the unit square (or at position(i)), normals
+    +z; the surfels listed in `glossy` carry one vMF lobe each."""
     def s(text):
         b = text.encode()
         return struct.pack("<I", len(b)) + b
@@ -104,7 +105,7 @@ def cloud_file(key, n, include_emission=True, leaf_size=2, position=None):
     def vec3s(fn):
         return b"".join(struct.pack("<3f", *fn(i)) for i in range(n))
 
-    p = s(key) + struct.pack("<BiBfQ", int(include_emission), leaf_size, 1, 0.05, n)
+    p = s(key) + struct.pack("<BiBfiQ", int(include_emission), leaf_size, 1, 0.05, 3, n)
     p += vec3s(position or (lambda i: ((i % 4) / 4.0, (i // 4) / 4.0, 0.0)))  # positions
     p += vec3s(lambda i: (0.0, 0.0, 1.0))  # normals
     p += struct.pack("<%df" % n, *([0.05] * n))  # areas
@@ -114,10 +115,17 @@ def cloud_file(key, n, include_emission=True, leaf_size=2, position=None):
     p += struct.pack("<%dI" % n, *range(n))  # triangle
     p += vec3s(lambda i: (0.1, 0.0, 0.0))  # edge1
     p += vec3s(lambda i: (0.0, 0.1, 0.0))  # edge2
+    g = sorted(glossy)
+    p += struct.pack("<QQ", len(g), len(g))  # glossy surfels, lobes
+    p += struct.pack("<%dI" % len(g), *g)
+    if g:
+        p += struct.pack("<%dI" % (len(g) + 1), *range(len(g) + 1))  # lobe offsets
+    for _ in g:
+        p += struct.pack("<3f3ff", 0.2, 0.2, 0.2, 0.0, 0.6, 0.8, 30.0)  # amplitude, mean, kappa
     p += struct.pack("<I", 1) + s("bake") + struct.pack("<d", 1.5)
     p += struct.pack("<I", 2) + s("surfels") + struct.pack("<d", n) + s("triangles") + \
         struct.pack("<d", 2)
-    return b"PBGICLD\0" + struct.pack("<IIQQ", 1, 0, len(p), fnv1a64(p)) + p
+    return b"PBGICLD\0" + struct.pack("<IIQQ", 2, 0, len(p), fnv1a64(p)) + p
 
 
 def main():
@@ -140,6 +148,7 @@ def main():
     write("cloud_file", "empty.pbgicld", cloud_file("k", 0))
     write("cloud_file", "one.pbgicld", cloud_file("scene/abc|bake", 1))
     write("cloud_file", "sixteen.pbgicld", cloud_file("v1|0123456789abcdef", 16, leaf_size=3))
+    write("cloud_file", "glossy.pbgicld", cloud_file("glossy", 16, leaf_size=3, glossy=(1, 5, 6)))
     # Regression: finite positions whose extent overflows to +inf (NaN Morton input, octree.cpp).
     write("cloud_file", "inf_extent.pbgicld",
           cloud_file("wide", 3, position=lambda i: ((i - 1) * 3e38, 0.0, 0.0)))

@@ -279,3 +279,30 @@ TEST_CASE("nondiffuse: vmf lowers the error against the path tracer on the gloss
         REQUIRE(e_vmf < c.max_vmf);
     }
 }
+
+TEST_CASE("nondiffuse: bounces refit glossy lobes to the gathered light", "[vmf][nondiffuse]") {
+    // With bounces = 2 each glossy surfel's lobes also reflect what its own gather sees (the
+    // lit walls around the panel), so the panel's total lobe energy grows; it stays finite, at
+    // most vmf_lobes lobes per surfel, and the cloud's direct lobes are kept (energy only added).
+    const PreparedScene prepared(glossy_panel_scene(1.0f, 0.3f));
+    double energy[2] = {0, 0};
+    for (int bounces : {1, 2}) {
+        RenderSettings s;
+        s.surfel_count = 8000;
+        s.bounces = bounces;
+        auto baked = bake_point_cloud(prepared, s);
+        const PointCloud& c = baked->cloud;
+        REQUIRE(!c.glossy.empty());
+        for (size_t g = 0; g < c.glossy.size(); ++g) {
+            REQUIRE(c.lobe_offset[g + 1] - c.lobe_offset[g] <= uint32_t(s.vmf_lobes));
+            for (uint32_t j = c.lobe_offset[g]; j < c.lobe_offset[g + 1]; ++j) {
+                REQUIRE(all_finite(c.lobes[j].amplitude));
+                REQUIRE(std::isfinite(c.lobes[j].sharpness));
+                energy[bounces - 1] +=
+                    double(c.areas[c.glossy[g]]) * luminance(c.lobes[j].amplitude);
+            }
+        }
+    }
+    CAPTURE(energy[0], energy[1]);
+    REQUIRE(energy[1] > 1.02 * energy[0]);
+}

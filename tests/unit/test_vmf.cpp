@@ -180,3 +180,17 @@ TEST_CASE("vmf: the fit sharpens with smoothness and scales with Fresnel", "[vmf
         REQUIRE(twice.amplitude.x == Approx(2.0f * l.amplitude.x).epsilon(1e-6));
     }
 }
+
+TEST_CASE("vmf: the shipped GGX fit table matches its recomputation", "[vmf]") {
+    // math/vmf_fit_table.inc is compute_ggx_fit_table()'s output printed with 9 significant
+    // digits: every value within 1e-6 relative (or 1e-6 absolute near 0).
+    const std::vector<float> fresh = compute_ggx_fit_table();
+    static const float shipped[] = {
+#include "math/vmf_fit_table.inc"
+    };
+    REQUIRE(fresh.size() == sizeof(shipped) / sizeof(float));
+    for (size_t i = 0; i < fresh.size(); ++i) {
+        CAPTURE(i);
+        REQUIRE(shipped[i] == Approx(fresh[i]).epsilon(1e-6).margin(1e-6));
+    }
+}
