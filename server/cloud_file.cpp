@@ -99,7 +99,6 @@ std::vector<uint8_t> encode_cloud(const BakedCloud& baked, const CloudFileMeta& 
     w.pod(int32_t(meta.octree.leaf_size));
     w.pod(uint8_t(meta.octree.cluster_sh));
     w.pod(float(meta.octree.sh_tolerance));
-    w.pod(int32_t(meta.octree.max_lobes));
     w.pod(uint64_t(c.size()));
     w.array(c.positions);
     w.array(c.normals);
@@ -113,6 +112,7 @@ std::vector<uint8_t> encode_cloud(const BakedCloud& baked, const CloudFileMeta& 
     // The glossy table (NDPBGI), empty for diffuse scenes.
     if (c.lobe_offset.size() != (c.glossy.empty() ? 0 : c.glossy.size() + 1))
         throw std::runtime_error("glossy table and lobe offsets differ in length");
+    w.pod(int32_t(meta.octree.max_lobes));
     w.pod(uint64_t(c.glossy.size()));
     w.pod(uint64_t(c.lobes.size()));
     w.array(c.glossy);
@@ -159,9 +159,7 @@ std::shared_ptr<const BakedCloud> decode_cloud(const uint8_t* data, size_t size,
     options.leaf_size = r.pod<int32_t>();
     options.cluster_sh = r.pod<uint8_t>() != 0;
     options.sh_tolerance = r.pod<float>();
-    options.max_lobes = r.pod<int32_t>();
-    if (options.leaf_size < 1 || options.leaf_size > 256 || !std::isfinite(options.sh_tolerance) ||
-        options.max_lobes < 1 || options.max_lobes > 8)
+    if (options.leaf_size < 1 || options.leaf_size > 256 || !std::isfinite(options.sh_tolerance))
         throw CorruptCloudFile("bad octree options");
     const uint64_t n = r.pod<uint64_t>();
     // Check the count against what is actually there before allocating anything.
@@ -184,6 +182,8 @@ std::shared_ptr<const BakedCloud> decode_cloud(const uint8_t* data, size_t size,
             !finite3(c.reflected[i]) || !finite3(c.emission[i]) || !finite3(c.edge1[i]) ||
             !finite3(c.edge2[i]))
             throw CorruptCloudFile("non-finite value at surfel " + std::to_string(i));
+    options.max_lobes = r.pod<int32_t>();
+    if (options.max_lobes < 1 || options.max_lobes > 8) throw CorruptCloudFile("bad max_lobes");
     const uint64_t ng = r.pod<uint64_t>(), nl = r.pod<uint64_t>();
     if (ng > n || nl > r.left() / sizeof(VmfLobe) || (ng == 0 && nl != 0))
         throw CorruptCloudFile("glossy table sizes past the end of the file");

@@ -7,11 +7,10 @@
 /// Layout (little-endian):
 ///   magic "PBGICLD\0" | u32 version | u32 reserved | u64 payload bytes | u64 FNV-1a 64 of payload
 ///   payload: str key | u8 include_emission | i32 leaf_size | u8 cluster_sh | f32 sh_tolerance |
-///            i32 max_lobes |
 ///            u64 n | positions | normals | areas | albedo | emission | reflected | triangle |
-///            edge1 | edge2 | u64 glossy count g | u64 lobe count l | glossy (g x u32) |
-///            lobe_offset ((g + 1) x u32, none when g = 0) | lobes (l x VmfLobe) |
-///            u32 timing count, (str, f64)... | u32 count count, (str, f64)...
+///            edge1 | edge2 | i32 max_lobes | u64 glossy count g | u64 lobe count l | glossy (g x
+///            u32) | lobe_offset ((g + 1) x u32, none when g = 0) | lobes (l x VmfLobe) | u32
+///            timing count, (str, f64)... | u32 count count, (str, f64)...
 /// where str = u32 length + bytes.
 #include <cstdint>
 #include <memory>

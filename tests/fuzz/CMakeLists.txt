@@ -38,7 +38,9 @@ target_link_libraries(fuzz_gltf PRIVATE fuzz_scene)
 
 add_executable(fuzz_settings fuzz_settings.cpp ${PBGI_ROOT}/core/render/settings.cpp)
 
-file(GLOB PBGI_FUZZ_CLOUD ${PBGI_ROOT}/core/octree/*.cpp ${PBGI_ROOT}/core/pointcloud/*.cpp)
+# point_cloud.cpp alone of pointcloud/: glossy_radiance.cpp needs the ray tracer and the BRDF.
+file(GLOB PBGI_FUZZ_CLOUD ${PBGI_ROOT}/core/octree/*.cpp ${PBGI_ROOT}/core/pointcloud/point_cloud.cpp
+     ${PBGI_ROOT}/core/math/vmf.cpp)
 add_executable(fuzz_cloud_file fuzz_cloud_file.cpp ${PBGI_ROOT}/server/cloud_file.cpp
                ${PBGI_ROOT}/server/util.cpp ${PBGI_FUZZ_CLOUD})
 target_include_directories(fuzz_cloud_file PRIVATE ${PBGI_ROOT}/server)

@@ -105,7 +105,7 @@ def cloud_file(key, n, include_emission=True, leaf_size=2, position=None, glossy
     def vec3s(fn):
         return b"".join(struct.pack("<3f", *fn(i)) for i in range(n))
 
-    p = s(key) + struct.pack("<BiBfiQ", int(include_emission), leaf_size, 1, 0.05, 3, n)
+    p = s(key) + struct.pack("<BiBfQ", int(include_emission), leaf_size, 1, 0.05, n)
     p += vec3s(position or (lambda i: ((i % 4) / 4.0, (i // 4) / 4.0, 0.0)))  # positions
     p += vec3s(lambda i: (0.0, 0.0, 1.0))  # normals
     p += struct.pack("<%df" % n, *([0.05] * n))  # areas
@@ -116,7 +116,7 @@ def cloud_file(key, n, include_emission=True, leaf_size=2, position=None, glossy
     p += vec3s(lambda i: (0.1, 0.0, 0.0))  # edge1
     p += vec3s(lambda i: (0.0, 0.1, 0.0))  # edge2
     g = sorted(glossy)
-    p += struct.pack("<QQ", len(g), len(g))  # glossy surfels, lobes
+    p += struct.pack("<iQQ", 3, len(g), len(g))  # max_lobes, glossy surfels, lobes
     p += struct.pack("<%dI" % len(g), *g)
     if g:
         p += struct.pack("<%dI" % (len(g) + 1), *range(len(g) + 1))  # lobe offsets
