@@ -73,9 +73,10 @@ constexpr float kMinGgxAlpha = 1.0e-3f;
 /// A GGX reflection lobe fitted as one vMF lobe. For light arriving from local direction wi
 /// (z = normal) with irradiance `irradiance` on a surface facing it (W/m^2, before the cosine),
 /// the reflected radiance L(wo) = f(wi, wo) irradiance cos_i is approximated by one lobe whose
-/// amplitude is the exact integral of L over the hemisphere (the lobe's directional albedo without
-/// the outgoing cosine, tabulated by quadrature), and whose mean and sharpness match the exact
-/// lobe's mean resultant vector (also tabulated). Returned in the local frame.
+/// mean (in the plane of incidence) and sharpness minimise the L2 error over the hemisphere, and
+/// whose amplitude makes its integral over the hemisphere equal the exact integral of L (F0 via
+/// the split Schlick integral). Moment matching would fit GGX's long tail and come out far too
+/// wide. Tabulated over (cos_i, roughness), bilinear. Returned in the local frame.
 VmfLobe fit_ggx_lobe(const GgxLobe& lobe, const Vec3& wi, const Color& irradiance);
 
 /// Size of the GGX fit table: entries over cos_i (rows) x roughness (columns).
