@@ -82,6 +82,20 @@ float vmf_reduce(std::vector<VmfLobe>& lobes, int max_lobes) {
     }
     lobes.resize(kept);
     float worst = 0.0f;
+    // The greedy scan is O(n^3): long lists (a 256-surfel leaf) are first reduced in chunks of
+    // kChunk, in order, until the whole list fits one chunk.
+    constexpr size_t kChunk = 24;
+    while (lobes.size() > std::max(kChunk, size_t(max_lobes))) {
+        std::vector<VmfLobe> next, chunk;
+        for (size_t b = 0; b < lobes.size(); b += kChunk) {
+            chunk.assign(lobes.begin() + std::ptrdiff_t(b),
+                         lobes.begin() + std::ptrdiff_t(std::min(lobes.size(), b + kChunk)));
+            worst = std::max(worst, vmf_reduce(chunk, max_lobes));
+            next.insert(next.end(), chunk.begin(), chunk.end());
+        }
+        if (next.size() >= lobes.size()) break;  // max_lobes >= kChunk: nothing to gain
+        lobes.swap(next);
+    }
     // Resultant vectors and their lengths cached: the pair scan is O(n^2) per merge.
     std::vector<Vec3> res(lobes.size());
     std::vector<float> len(lobes.size());

@@ -117,6 +117,29 @@ TEST_CASE("vmf: merged lobes conserve energy", "[vmf]") {
     }
 }
 
+TEST_CASE("vmf: reducing a long list (a 256-surfel leaf) conserves energy", "[vmf]") {
+    // 768 lobes (256 surfels x 3) to 3, through the chunked pre-reduction: the amplitude sum
+    // within 1e-4 relative, lobes finite with unit means.
+    std::vector<VmfLobe> many;
+    glm::dvec3 sum(0.0);
+    for (uint32_t i = 0; i < 768; ++i) {
+        const float t = 0.01f * float(i);
+        VmfLobe l{Color(0.1f + 0.001f * float(i % 7), 0.2f, 0.05f),
+                  glm::normalize(Vec3(std::cos(t), std::sin(t), 2.0f)), 3.0f + float(i % 50)};
+        many.push_back(l);
+        sum += glm::dvec3(l.amplitude);
+    }
+    vmf_reduce(many, 3);
+    REQUIRE(many.size() == 3);
+    glm::dvec3 got(0.0);
+    for (const VmfLobe& l : many) {
+        got += glm::dvec3(l.amplitude);
+        REQUIRE(std::isfinite(l.sharpness));
+        REQUIRE(glm::length(l.mean) == Approx(1.0f).epsilon(1e-5));
+    }
+    for (int c = 0; c < 3; ++c) REQUIRE(got[c] == Approx(sum[c]).epsilon(1e-4));
+}
+
 TEST_CASE("vmf: fit of a known GGX lobe", "[vmf]") {
     // Metric: over the hemisphere, relative L2 error of the one-lobe fit against the exact GGX
     // reflection (D x height-correlated Smith x Schlick) and the ratio of their integrals.
