@@ -3,6 +3,8 @@
 #include <atomic>
 
 #include "gather/gather.h"
+#include "pointcloud/glossy_radiance.h"
+#include "render/glossy_bounce.h"
 #include "util/parallel.h"
 #include "util/timer.h"
 
@@ -16,6 +18,10 @@ GatherOptions gather_options(const RenderSettings& s) {
 }
 
 namespace {
+
+GlossyOptions glossy_options(const RenderSettings& s) {
+    return GlossyOptions{s.nondiffuse == NonDiffuseMode::Black, s.vmf_lobes, 4, s.seed};
+}
 
 // Where each stage ends, as a fraction of the whole bake (the host's "baking" phase). The
 // geometry stage is cheap next to lighting; the gathers share what the direct light leaves.
@@ -94,11 +100,14 @@ std::shared_ptr<const CloudGeometry> bake_geometry(const PreparedScene& prepared
     std::fill(cloud.emission.begin(), cloud.emission.end(), Color(0.0f));
     if (progress) progress->fraction(kPlacedFraction);
     check_canceled(progress);
+    // Which surfels are glossy depends on materials only (NDPBGI); their lobes are lighting.
+    geometry->glossy = mark_glossy_surfels(scene, glossy_options(settings), cloud);
 
     t = Timer();
     OctreeOptions tree_options;
     tree_options.leaf_size = settings.leaf_size;
     tree_options.cluster_sh = false;  // the shape only; the lighting stage sets the SH options
+    tree_options.max_lobes = settings.vmf_lobes;
     // The octree reorders the cloud; carry each surfel's placement index through the triangle
     // array (which the build does not read) to reorder uvs and keep the per-surfel seeds.
     std::vector<uint32_t> triangles = cloud.triangle;
@@ -162,6 +171,11 @@ std::shared_ptr<const BakedCloud> light_point_cloud(const PreparedScene& prepare
     });
     stats.timings_ms["surfel_direct"] = t.ms();
     cloud.reflected = direct_reflected;
+    GlossyStats glossy = geometry.glossy;
+    t = Timer();
+    fit_glossy_lobes(scene, prepared.tracer(), glossy_options(settings), !area_as_surfels, cloud,
+                     glossy);
+    if (glossy.surfels > 0) stats.timings_ms["glossy_fit"] = t.ms();
 
     const GatherOptions gopt = gather_options(settings);
     GatherStats gstats;
@@ -179,11 +193,14 @@ std::shared_ptr<const BakedCloud> light_point_cloud(const PreparedScene& prepare
         stats.timings_ms["surfel_area_lights"] = t.ms();
     }
     baked->octree.update_radiance(cloud, false);
+    const DirectLobes direct_lobes{cloud.lobe_offset, cloud.lobes};
     for (int b = 1; b < settings.bounces; ++b) {
         t = Timer();
         StageProgress stage(progress, at, at + per_gather, gather_chunks);
         at += per_gather;
         gather_onto_surfels(*baked, gopt, gathered, gstats, progress, stage);
+        refit_glossy_lobes(scene, baked->octree, gopt, direct_lobes, settings.vmf_lobes, cloud,
+                           progress);
         for (size_t i = 0; i < cloud.size(); ++i)
             cloud.reflected[i] = direct_reflected[i] + gathered[i];
         baked->octree.update_radiance(cloud, false);
@@ -202,6 +219,12 @@ std::shared_ptr<const BakedCloud> light_point_cloud(const PreparedScene& prepare
     stats.counts["nodes_with_sh"] = double(os.sh_area_nodes + os.sh_power_nodes);
     stats.counts["cloud_bytes"] = double(cloud.bytes());
     stats.counts["octree_bytes"] = double(os.bytes);
+    add_glossy_counts(glossy, cloud, stats.counts);
+    if (!baked->octree.node_lobes.empty()) {
+        stats.counts["nodes_lobes"] = double(os.lobe_nodes);
+        stats.counts["nodes_lobe_sh_fallback"] = double(os.lobe_sh_fallbacks);
+        stats.counts["octree_lobe_bytes"] = double(os.lobe_bytes);
+    }
     if (gstats.gathers > 0) stats.counts["surfel_gathers"] = double(gstats.gathers);
     if (progress) progress->fraction(1.0);
     return baked;

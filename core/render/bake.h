@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "octree/octree.h"
+#include "pointcloud/glossy_radiance.h"
 #include "pointcloud/point_cloud.h"
 #include "render/prepared_scene.h"
 #include "render/settings.h"
@@ -35,7 +36,8 @@ struct CloudGeometry {
     std::vector<Vec2> uvs;  ///< per surfel: texture coordinate, where emission is evaluated
     /// Per surfel: its index before the Morton sort, which seeds its direct-light samples.
     std::vector<uint32_t> placement_index;
-    RenderStats stats;  ///< placement and octree timings and counts
+    RenderStats stats;   ///< placement and octree timings and counts
+    GlossyStats glossy;  ///< which surfels are glossy (NDPBGI), before their lobes are fitted
     /// Bytes held.
     size_t bytes() const {
         return cloud.bytes() + octree.stats().bytes +

@@ -110,6 +110,17 @@ const std::map<std::string, Setter>& setters() {
              else
                  throw InvalidSettings(k, "'" + v + "' is not sampled or surfels");
          }},
+        {"nondiffuse",
+         [](RenderSettings& s, const std::string& k, const std::string& v) {
+             if (v == "vmf")
+                 s.nondiffuse = NonDiffuseMode::Vmf;
+             else if (v == "black")
+                 s.nondiffuse = NonDiffuseMode::Black;
+             else
+                 throw InvalidSettings(k, "'" + v + "' is not vmf or black (off is automatic)");
+         }},
+        {"vmf_lobes", [](RenderSettings& s, const std::string& k,
+                         const std::string& v) { s.vmf_lobes = int(parse_integer(k, v, 1, 8)); }},
         {"gather_spacing",
          [](RenderSettings& s, const std::string& k, const std::string& v) {
              s.gather_spacing = int(parse_integer(k, v, 1, 16));
@@ -187,7 +198,8 @@ std::string geometry_bake_key(const RenderSettings& s) {
     std::ostringstream o;
     o.precision(17);
     o << "spacing=" << s.surfel_spacing << ";count=" << s.surfel_count << ";leaf=" << s.leaf_size
-      << ";group=" << s.group_small_triangles;
+      << ";group=" << s.group_small_triangles << ";nondiffuse=" << int(s.nondiffuse)
+      << ";lobes=" << s.vmf_lobes;  // which surfels are glossy, and the octree's lobe budget
     return o.str();
 }
 

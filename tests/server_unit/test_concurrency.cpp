@@ -321,7 +321,7 @@ TEST_CASE("cloud cache: many concurrent getters bake each cloud exactly once", "
     Failures failures;
     for (int k = 0; k < keys; ++k) {
         const RenderSettings s = bake_settings(400 + 100 * k);
-        const std::string key = CloudCache::key(std::string(64, 'a'), s);
+        const CloudKeys key = CloudCache::keys(std::string(64, 'a'), std::string(64, 'a'), s);
         std::vector<CloudCache::Result> results(getters);
         StartLine start(getters);
         std::vector<std::thread> threads;
@@ -330,7 +330,7 @@ TEST_CASE("cloud cache: many concurrent getters bake each cloud exactly once", "
                 ThreadLimit one(1);
                 start.arrive_and_wait();
                 try {
-                    results[size_t(t)] = cache.get_or_bake(key, scene, s, nullptr);
+                    results[size_t(t)] = cache.get_or_bake(key, "scene", scene, s, nullptr);
                 } catch (const std::exception& e) {
                     failures.add(e.what());
                 }
@@ -360,7 +360,7 @@ TEST_CASE("cloud cache: a canceled baker hands the bake to a waiting getter", "[
     CloudCache cache(dir.path.string(), 1ull << 30, 1ull << 30);
     PreparedScene scene(test::furnace_box(0.5f, 1.0f));
     const RenderSettings s = bake_settings(3000, 2);
-    const std::string key = CloudCache::key(std::string(64, 'b'), s);
+    const CloudKeys key = CloudCache::keys(std::string(64, 'b'), std::string(64, 'b'), s);
     Progress canceled_first;
     std::atomic<bool> first_threw{false}, waiter_got{false};
     StartLine start(2);
@@ -368,7 +368,7 @@ TEST_CASE("cloud cache: a canceled baker hands the bake to a waiting getter", "[
         ThreadLimit one(1);
         start.arrive_and_wait();
         try {
-            cache.get_or_bake(key, scene, s, &canceled_first);
+            cache.get_or_bake(key, "scene", scene, s, &canceled_first);
         } catch (const Canceled&) {
             first_threw = true;
         }
@@ -378,7 +378,7 @@ TEST_CASE("cloud cache: a canceled baker hands the bake to a waiting getter", "[
         start.arrive_and_wait();
         std::this_thread::sleep_for(std::chrono::milliseconds(20));
         canceled_first.cancel();
-        auto r = cache.get_or_bake(key, scene, s, nullptr);
+        auto r = cache.get_or_bake(key, "scene", scene, s, nullptr);
         waiter_got = bool(r.cloud);
     });
     baker.join();
@@ -401,16 +401,20 @@ TEST_CASE("cloud cache: eviction under memory pressure with concurrent getters",
         TempDir probe;
         CloudCache c(probe.path.string(), 1ull << 30, 0);
         ThreadLimit t1(1);
-        one = c.get_or_bake("probe", scene, bake_settings(400), nullptr).cloud->bytes();
+        one = c.get_or_bake(
+                   CloudCache::keys(std::string(64, 'p'), std::string(64, 'p'), bake_settings(400)),
+                   "probe", scene, bake_settings(400), nullptr)
+                  .cloud->bytes();
     }
     const uint64_t budget = uint64_t(one) * 5 / 2;
     CloudCache cache(dir.path.string(), budget, 1ull << 30);
     const int keys = 6, threads_n = 8, ops = 12 * scale();
     std::vector<RenderSettings> settings;
-    std::vector<std::string> names;
+    std::vector<CloudKeys> names;
     for (int k = 0; k < keys; ++k) {
         settings.push_back(bake_settings(400 + k));  // nearly the same size, distinct keys
-        names.push_back(CloudCache::key(std::string(64, 'c'), settings.back()));
+        names.push_back(
+            CloudCache::keys(std::string(64, 'c'), std::string(64, 'c'), settings.back()));
     }
     std::vector<std::vector<size_t>> surfels(keys);
     std::mutex surfels_mutex;
@@ -426,7 +430,8 @@ TEST_CASE("cloud cache: eviction under memory pressure with concurrent getters",
             start.arrive_and_wait();
             for (int i = 0; i < ops; ++i) {
                 const int k = int(rng() % keys);
-                auto r = cache.get_or_bake(names[size_t(k)], scene, settings[size_t(k)], nullptr);
+                auto r = cache.get_or_bake(names[size_t(k)], "scene", scene, settings[size_t(k)],
+                                           nullptr);
                 if (!r.cloud) failures.add("no cloud");
                 if (!r.cloud) continue;
                 std::lock_guard<std::mutex> lock(surfels_mutex);
