@@ -40,6 +40,7 @@ add_executable(fuzz_settings fuzz_settings.cpp ${PBGI_ROOT}/core/render/settings
 
 # point_cloud.cpp alone of pointcloud/: glossy_radiance.cpp needs the ray tracer and the BRDF.
 file(GLOB PBGI_FUZZ_CLOUD ${PBGI_ROOT}/core/octree/*.cpp ${PBGI_ROOT}/core/pointcloud/point_cloud.cpp
+     ${PBGI_ROOT}/core/pointcloud/triangle_groups.cpp
      ${PBGI_ROOT}/core/math/vmf.cpp)
 add_executable(fuzz_cloud_file fuzz_cloud_file.cpp ${PBGI_ROOT}/server/cloud_file.cpp
                ${PBGI_ROOT}/server/util.cpp ${PBGI_FUZZ_CLOUD})
