@@ -21,23 +21,6 @@ namespace {
 constexpr float kFineAlphaRes = 1.5f;
 constexpr int kFineSubsamples = 6;
 
-// Local direction (unnormalised) of face coordinates (u, v) on face f, as microbuffer.cpp
-// numbers faces: 0 = +z, 1 = +x, 2 = -x, 3 = +y, 4 = -y; side faces use v as z.
-Vec3 face_point(int face, float u, float v) {
-    switch (face) {
-        case 0:
-            return Vec3(u, v, 1.0f);
-        case 1:
-            return Vec3(1.0f, u, v);
-        case 2:
-            return Vec3(-1.0f, u, v);
-        case 3:
-            return Vec3(u, 1.0f, v);
-        default:
-            return Vec3(u, -1.0f, v);
-    }
-}
-
 }  // namespace
 
 Color Gatherer::reflected(const Vec3& p, const Vec3& n, const Vec3& wo, const Bsdf& bsdf,
@@ -71,9 +54,9 @@ Color Gatherer::convolve(const Vec3& wo, const Bsdf& bsdf, bool diffuse_only) co
             const float step = 2.0f / float(L.res);
             for (int b = 0; b < kFineSubsamples; ++b) {
                 for (int a = 0; a < kFineSubsamples; ++a) {
-                    const Vec3 d = glm::normalize(
-                        face_point(face, -1.0f + (float(i) + (a + 0.5f) / kFineSubsamples) * step,
-                                   -1.0f + (float(j) + (b + 0.5f) / kFineSubsamples) * step));
+                    const Vec3 d = glm::normalize(microbuffer_face_point(
+                        face, -1.0f + (float(i) + (a + 0.5f) / kFineSubsamples) * step,
+                        -1.0f + (float(j) + (b + 0.5f) / kFineSubsamples) * step));
                     if (d.z <= 0.0f) continue;
                     // Cosine x the subsample's solid angle (dA cos_face / r^2, as 1 / |p|^3).
                     const float m = std::max(std::abs(d.x), std::max(std::abs(d.y), std::abs(d.z)));

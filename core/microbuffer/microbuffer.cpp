@@ -11,23 +11,6 @@
 namespace pbgi {
 namespace {
 
-// Face f, face coordinates (u, v) in [-1, 1]: the local direction (not normalised).
-// Faces: 0 = +z, 1 = +x, 2 = -x, 3 = +y, 4 = -y. Side faces use v as z.
-Vec3 face_point(int face, float u, float v) {
-    switch (face) {
-        case 0:
-            return Vec3(u, v, 1.0f);
-        case 1:
-            return Vec3(1.0f, u, v);
-        case 2:
-            return Vec3(-1.0f, u, v);
-        case 3:
-            return Vec3(u, 1.0f, v);
-        default:
-            return Vec3(u, -1.0f, v);
-    }
-}
-
 std::unique_ptr<MicrobufferLayout> make_layout(int res) {
     auto L = std::make_unique<MicrobufferLayout>();
     L->res = res;
@@ -46,20 +29,21 @@ std::unique_ptr<MicrobufferLayout> make_layout(int res) {
                 const int px = (f * res + j) * res + i;
                 double u0 = -1.0 + i * step, u1 = u0 + step;
                 double v0 = -1.0 + j * step, v1 = v0 + step;
-                L->direction[px] =
-                    glm::normalize(face_point(f, float(0.5 * (u0 + u1)), float(0.5 * (v0 + v1))));
+                L->direction[px] = glm::normalize(
+                    microbuffer_face_point(f, float(0.5 * (u0 + u1)), float(0.5 * (v0 + v1))));
                 // Every face is congruent to the z = 1 plane, so the +z formula serves all.
                 L->solid_angle[px] = float(rectangle_solid_angle(u0, v0, u1, v1));
-                Vec3 corners[4] = {
-                    face_point(f, float(u0), float(v0)), face_point(f, float(u1), float(v0)),
-                    face_point(f, float(u1), float(v1)), face_point(f, float(u0), float(v1))};
+                Vec3 corners[4] = {microbuffer_face_point(f, float(u0), float(v0)),
+                                   microbuffer_face_point(f, float(u1), float(v0)),
+                                   microbuffer_face_point(f, float(u1), float(v1)),
+                                   microbuffer_face_point(f, float(u0), float(v1))};
                 L->cos_weight[px] = polygon_irradiance(Vec3(0.0f), Vec3(0, 0, 1), corners, 4);
                 L->radius[px] = std::sqrt(L->solid_angle[px] / kPi);
                 for (int b = 0; b < s; ++b)
                     for (int a = 0; a < s; ++a)
-                        L->subsamples[size_t(px) * s * s + size_t(b * s + a)] =
-                            glm::normalize(face_point(f, float(u0 + (a + 0.5) * step / s),
-                                                      float(v0 + (b + 0.5) * step / s)));
+                        L->subsamples[size_t(px) * s * s + size_t(b * s + a)] = glm::normalize(
+                            microbuffer_face_point(f, float(u0 + (a + 0.5) * step / s),
+                                                   float(v0 + (b + 0.5) * step / s)));
             }
         }
     }
@@ -102,8 +86,8 @@ int MicrobufferLayout::neighbor(int face, int i, int j) const {
     if (i >= 0 && i < res && j >= 0 && j < res) return (face * res + j) * res + i;
     // Past the face's edge: the pixel on the adjacent face that the extended direction reaches.
     const float step = 2.0f / float(res);
-    const Vec3 d =
-        face_point(face, -1.0f + (float(i) + 0.5f) * step, -1.0f + (float(j) + 0.5f) * step);
+    const Vec3 d = microbuffer_face_point(face, -1.0f + (float(i) + 0.5f) * step,
+                                          -1.0f + (float(j) + 0.5f) * step);
     const int px = pixel_of(glm::normalize(d));
     if (px >= 0) return px;
     return (face * res + std::clamp(j, 0, res - 1)) * res + std::clamp(i, 0, res - 1);

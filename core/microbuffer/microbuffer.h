@@ -11,6 +11,23 @@
 
 namespace pbgi {
 
+/// Local direction (not normalised) of face coordinates (u, v) in [-1, 1] on face `face`. Faces:
+/// 0 = +z, 1 = +x, 2 = -x, 3 = +y, 4 = -y; side faces use v as z.
+inline Vec3 microbuffer_face_point(int face, float u, float v) {
+    switch (face) {
+        case 0:
+            return Vec3(u, v, 1.0f);
+        case 1:
+            return Vec3(1.0f, u, v);
+        case 2:
+            return Vec3(-1.0f, u, v);
+        case 3:
+            return Vec3(u, 1.0f, v);
+        default:
+            return Vec3(u, -1.0f, v);
+    }
+}
+
 /// Per-resolution pixel tables, computed once and shared by every microbuffer of that size.
 struct MicrobufferLayout {
     int res = 0;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "math/morton.h"
 #include "util/parallel.h"
 
 namespace pbgi {
@@ -11,26 +12,6 @@ namespace {
 // A node whose normals all lie within ~18 degrees of their mean is planar enough that the
 // aggregate disk's projected area is within about 5% of the true one.
 constexpr float kPlanarConeCos = 0.95f;
-constexpr int kMortonBits = 21;
-
-uint64_t spread_bits(uint64_t x) {
-    x &= 0x1FFFFF;
-    x = (x | x << 32) & 0x1F00000000FFFFull;
-    x = (x | x << 16) & 0x1F0000FF0000FFull;
-    x = (x | x << 8) & 0x100F00F00F00F00Full;
-    x = (x | x << 4) & 0x10C30C30C30C30C3ull;
-    x = (x | x << 2) & 0x1249249249249249ull;
-    return x;
-}
-
-uint64_t morton_code(const Vec3& p, const Bounds3& b, const Vec3& inv_extent) {
-    const Vec3 u = (p - b.lo) * inv_extent;
-    const float scale = float((1u << kMortonBits) - 1);
-    // Clamp to [0, 1] with NaN -> 0: a cloud wider than FLT_MAX has an infinite extent, so
-    // inv_extent is 0 and inf * 0 is NaN, and converting NaN to an integer is undefined.
-    auto cell = [scale](float t) { return t > 0.0f ? uint64_t(std::min(t, 1.0f) * scale) : 0; };
-    return spread_bits(cell(u.x)) << 2 | spread_bits(cell(u.y)) << 1 | spread_bits(cell(u.z));
-}
 
 float angle_between(const Vec3& a, const Vec3& b) {
     return std::atan2(glm::length(glm::cross(a, b)), glm::dot(a, b));

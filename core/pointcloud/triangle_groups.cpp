@@ -3,26 +3,10 @@
 #include <algorithm>
 #include <cmath>
 
+#include "math/morton.h"
+
 namespace pbgi {
 namespace {
-
-// Interleaves the low 21 bits of x, y, z.
-uint64_t spread_bits(uint64_t v) {
-    v &= 0x1FFFFF;
-    v = (v | v << 32) & 0x1F00000000FFFFull;
-    v = (v | v << 16) & 0x1F0000FF0000FFull;
-    v = (v | v << 8) & 0x100F00F00F00F00Full;
-    v = (v | v << 4) & 0x10C30C30C30C30C3ull;
-    v = (v | v << 2) & 0x1249249249249249ull;
-    return v;
-}
-
-uint64_t morton(const Vec3& p, const Bounds3& b) {
-    const Vec3 e = glm::max(b.extent(), Vec3(1e-30f));
-    const Vec3 u = glm::clamp((p - b.lo) / e, Vec3(0.0f), Vec3(1.0f)) * float((1u << 21) - 1);
-    return spread_bits(uint64_t(u.x)) | spread_bits(uint64_t(u.y)) << 1 |
-           spread_bits(uint64_t(u.z)) << 2;
-}
 
 Vec3 centroid_of(const Scene& scene, uint32_t t) {
     const glm::uvec3& tri = scene.triangles[t];
@@ -45,10 +29,15 @@ std::vector<TriangleGroup> group_small_triangles(const Scene& scene,
             return triangle < o.triangle;
         }
     };
+    const Vec3 extent = scene.bounds.extent();
+    const Vec3 inv(extent.x > 0.0f ? 1.0f / extent.x : 0.0f,
+                   extent.y > 0.0f ? 1.0f / extent.y : 0.0f,
+                   extent.z > 0.0f ? 1.0f / extent.z : 0.0f);
     std::vector<Key> keys(small.size());
     for (size_t i = 0; i < small.size(); ++i) {
         const uint32_t t = small[i];
-        keys[i] = {scene.triangle_material[t], morton(centroid_of(scene, t), scene.bounds), t};
+        keys[i] = {scene.triangle_material[t],
+                   morton_code(centroid_of(scene, t), scene.bounds, inv), t};
     }
     std::sort(keys.begin(), keys.end());
 
