@@ -17,20 +17,6 @@
 
 namespace pbgi::server {
 
-std::string sha256_hex(const void* data, size_t n) {
-    unsigned char digest[EVP_MAX_MD_SIZE];
-    unsigned int len = 0;
-    if (EVP_Digest(data, n, digest, &len, EVP_sha256(), nullptr) != 1)
-        throw std::runtime_error("SHA-256 failed");
-    static const char* hex = "0123456789abcdef";
-    std::string out(size_t(len) * 2, '0');
-    for (unsigned i = 0; i < len; ++i) {
-        out[2 * i] = hex[digest[i] >> 4];
-        out[2 * i + 1] = hex[digest[i] & 15];
-    }
-    return out;
-}
-
 Sha256::Sha256() : ctx_(EVP_MD_CTX_new()) {
     if (!ctx_ || EVP_DigestInit_ex(static_cast<EVP_MD_CTX*>(ctx_), EVP_sha256(), nullptr) != 1) {
         EVP_MD_CTX_free(static_cast<EVP_MD_CTX*>(ctx_));
@@ -57,6 +43,12 @@ std::string Sha256::hex() {
         out[2 * i + 1] = hex[digest[i] & 15];
     }
     return out;
+}
+
+std::string sha256_hex(const void* data, size_t n) {
+    Sha256 sha;
+    sha.update(data, n);
+    return sha.hex();
 }
 
 uint64_t fnv1a64(const void* data, size_t n, uint64_t h) {
