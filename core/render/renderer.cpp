@@ -6,6 +6,7 @@
 #include "gather/gather.h"
 #include "material/bsdf.h"
 #include "render/camera.h"
+#include "render/glossy_shading.h"
 #include "render/path_tracer.h"
 #include "render/pixel_output.h"
 #include "render/sampling.h"
@@ -18,75 +19,6 @@ namespace pbgi {
 namespace {
 
 constexpr int kTile = 32;
-
-/// A GGX lobe narrower than a microbuffer pixel (about (pi / 2) / res radians across) cannot be
-/// resolved by the microbuffer: its reflected lobe is about 2.6 alpha wide at half maximum, so
-/// receivers with alpha below kSmoothAlphaPerRes / res trace their specular part instead.
-constexpr float kSmoothAlphaPerRes = 0.6f;
-
-/// Shading of glossy (non-Lambertian) camera points; Lambertian ones keep the irradiance path.
-struct GlossyShading {
-    const Scene& scene;
-    const RayTracer& tracer;
-    const DirectLighting& lights;
-    DirectOptions direct;
-    Gatherer* gatherer;  ///< null when bounces = 0
-    float smooth_alpha;
-    int bounces;
-
-    bool smooth(const Bsdf& bsdf) const { return gatherer && bsdf.alpha() < smooth_alpha; }
-
-    /// Direct and indirect radiance towards wo (unit, world) at `hit`. Rough lobes convolve the
-    /// microbuffer; smooth ones take the diffuse part from it and trace one GGX-sampled ray for
-    /// the specular part, shaded there with direct light plus (bounces >= 2) a PBGI gather, no
-    /// further tracing; emitters met by that ray count as direct light. At bounces >= 2 the
-    /// gather there sees the cloud's B - 1 bounces, one more than the receiver's own gather
-    /// would (the cloud holds no B - 2 level), a slight excess that vanishes as B grows.
-    void shade(const SurfaceHit& hit, const Vec3& wo, const Bsdf& bsdf, uint32_t stream,
-               GatherStats* stats, Color& l_direct, Color& l_indirect) const {
-        const Vec3 p = hit.position, n = hit.shading_normal;
-        const bool traced = smooth(bsdf);
-        DirectOptions d = direct;
-        d.area_specular = !traced;
-        l_direct = lights.reflected(p, n, wo, bsdf, d, stream);
-        l_indirect = Color(0.0f);
-        if (!gatherer) return;
-        if (!traced) {
-            l_indirect = gatherer->reflected(p, n, wo, bsdf, stats);
-            return;
-        }
-        if (max_component(bsdf.diffuse_color()) > 0.0f)
-            l_indirect = gatherer->reflected(p, n, wo, bsdf, stats, /*diffuse_only=*/true);
-        const Frame frame = Frame::from_normal(n);
-        const uint32_t h = hash_u32(stream ^ 0x5BD1E995u);
-        const Vec2 u(u32_to_unit(h), u32_to_unit(hash_u32(h + 0x27D4EB2Fu)));
-        const BsdfSample s = bsdf.sample_specular(frame.to_local(wo), u);
-        if (!(s.pdf > 0.0f)) return;
-        const Vec3 wi = glm::normalize(frame.to_world(s.wi));
-        if (!(glm::dot(hit.geometric_normal, wi) > 0.0f)) return;
-        Ray ray;
-        ray.origin = tracer.spawn_point(p, hit.geometric_normal, wi);
-        ray.direction = wi;
-        SurfaceHit next;
-        if (!tracer.intersect(ray, next)) return;
-        const SurfaceSample m = evaluate_material(scene, next.triangle, next.uv);
-        if (next.front_face || m.double_sided) l_direct += s.weight * m.emission;
-        const Bsdf b(m);
-        const Vec3 back = -wi, nn = next.shading_normal;
-        Color seen = lights.reflected(next.position, nn, back, b, direct, hash_u32(stream + 1u));
-        // The ray stands in for one microbuffer direction, so what it meets carries one bounce
-        // less than the receiver: direct light only at bounces 1; a gather there adds the rest.
-        if (bounces < 2) {
-            l_indirect += s.weight * seen;
-            return;
-        }
-        if (b.lambert_only())
-            seen += m.albedo * kInvPi * gatherer->irradiance(next.position, nn, stats);
-        else
-            seen += gatherer->reflected(next.position, nn, back, b, stats);
-        l_indirect += s.weight * seen;
-    }
-};
 
 }  // namespace
 
