@@ -24,12 +24,10 @@ endif()
 find_package(embree 3 REQUIRED)
 find_package(TBB REQUIRED)
 find_package(glm REQUIRED)
-find_package(OpenImageIO REQUIRED)
-# Debian 12's OpenImageIO config names /usr/include/opencv4, which exists only with OpenCV's
-# headers installed; drop it rather than install OpenCV.
-get_target_property(_oiio_inc OpenImageIO::OpenImageIO INTERFACE_INCLUDE_DIRECTORIES)
-list(FILTER _oiio_inc EXCLUDE REGEX "opencv")
-set_target_properties(OpenImageIO::OpenImageIO PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${_oiio_inc}")
+# EXR through OpenEXR itself, not OpenImageIO: Debian's OIIO links ~260 shared libraries
+# (OpenCV, ffmpeg, GDAL, ...), 0.3 s of CPU at every process start.
+find_package(OpenEXR 3 REQUIRED CONFIG)
+find_package(ZLIB REQUIRED)
 find_package(TinyGLTF REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)

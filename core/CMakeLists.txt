@@ -6,4 +6,4 @@ target_include_directories(pbgi_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(pbgi_core PUBLIC GLM_FORCE_XYZW_ONLY)
 target_link_libraries(pbgi_core
     PUBLIC glm::glm
-    PRIVATE pbgi_warnings embree TBB::tbb OpenImageIO::OpenImageIO TinyGLTF::TinyGLTF stb)
+    PRIVATE pbgi_warnings embree TBB::tbb OpenEXR::OpenEXR ZLIB::ZLIB TinyGLTF::TinyGLTF stb)

@@ -5,7 +5,7 @@ set -euo pipefail
 
 packages=(
     build-essential cmake ninja-build pkg-config git
-    libembree-dev libtinygltf-dev libstb-dev libopenimageio-dev openimageio-tools
+    libembree-dev libtinygltf-dev libstb-dev libopenexr-dev
     libglm-dev libspdlog-dev libfmt-dev catch2 libtbb-dev libcli11-dev
     libcpp-httplib-dev nlohmann-json3-dev libsqlite3-dev
     curl python3 python3-yaml systemd clang libclang-rt-14-dev wrk

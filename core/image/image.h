@@ -54,7 +54,8 @@ void write_image(const Image& image, const std::string& path, const EncodeOption
 /// Picks the format from the file extension (.exr, .png); throws OutputError otherwise.
 ImageFormat format_from_path(const std::string& path);
 
-/// Reads an EXR written by pbgi (our own outputs only; uploads are never opened with OIIO).
+/// Reads the R, G, B channels of an EXR: pbgi's outputs or another renderer's (Cycles writes
+/// RGBA ZIP float). Uploads are never opened with it.
 Image read_exr(const std::string& path);
 
 }  // namespace pbgi

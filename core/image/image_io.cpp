@@ -1,7 +1,5 @@
-// Image encoding with OpenImageIO: fixed formats, checked dimensions, every return value and
-// geterror() checked, NaN removed before writing (OIIO 2.4 writers are not hardened).
-#include <OpenImageIO/filesystem.h>
-#include <OpenImageIO/imageio.h>
+// Image encoding: fixed formats, checked dimensions, NaN/Inf removed and half range saturated
+// before any codec sees a value; EXR through OpenEXR, PNG through stb (exr_codec, png_codec).
 #include <unistd.h>
 
 #include <algorithm>
@@ -9,7 +7,9 @@
 #include <cstdio>
 #include <fstream>
 
+#include "image/exr_codec.h"
 #include "image/image.h"
+#include "image/png_codec.h"
 #include "scene/texture.h"
 #include "util/error.h"
 
@@ -19,8 +19,12 @@ namespace {
 constexpr float kHalfMax = 65504.0f;
 
 // Interleaves beauty + AOVs into one float buffer with finite values only.
-std::vector<float> interleave(const Image& image, const EncodeOptions& options,
-                              std::vector<std::string>& names, EncodeReport& report) {
+InterleavedPixels interleave(const Image& image, const EncodeOptions& options,
+                             EncodeReport& report) {
+    InterleavedPixels px;
+    px.width = image.width;
+    px.height = image.height;
+    std::vector<std::string>& names = px.names;
     names = {"R", "G", "B"};
     std::vector<const Aov*> layers;
     if (options.format == ImageFormat::Exr && options.write_aovs) {
@@ -31,7 +35,8 @@ std::vector<float> interleave(const Image& image, const EncodeOptions& options,
     }
     const size_t n = size_t(image.width) * size_t(image.height);
     const size_t nc = names.size();
-    std::vector<float> buf(n * nc);
+    std::vector<float>& buf = px.values;
+    buf.resize(n * nc);
     auto clean = [&](float v) {
         if (!std::isfinite(v)) {
             ++report.nonfinite_replaced;
@@ -52,33 +57,7 @@ std::vector<float> interleave(const Image& image, const EncodeOptions& options,
             for (size_t c = 0; c < ac; ++c) out[k++] = clean(a->data[i * ac + c]);
         }
     }
-    return buf;
-}
-
-void write_with(OIIO::ImageOutput& out, const std::string& target, const Image& image,
-                const EncodeOptions& options, EncodeReport& report) {
-    std::vector<std::string> names;
-    std::vector<float> buf = interleave(image, options, names, report);
-    const int nc = int(names.size());
-    if (options.format == ImageFormat::Png) {
-        OIIO::ImageSpec spec(image.width, image.height, 3, OIIO::TypeDesc::UINT8);
-        spec.attribute("oiio:ColorSpace", "sRGB");
-        std::vector<unsigned char> bytes(buf.size());
-        for (size_t i = 0; i < buf.size(); ++i)
-            bytes[i] = (unsigned char)std::lround(linear_to_srgb(buf[i]) * 255.0f);
-        if (!out.open(target, spec) || !out.write_image(OIIO::TypeDesc::UINT8, bytes.data()) ||
-            !out.close())
-            throw OutputError(target, "PNG write failed: " + out.geterror());
-        return;
-    }
-    OIIO::ImageSpec spec(image.width, image.height, nc,
-                         options.half ? OIIO::TypeDesc::HALF : OIIO::TypeDesc::FLOAT);
-    spec.channelnames = names;
-    spec.attribute("compression", "zip");
-    spec.attribute("oiio:ColorSpace", "Linear");
-    if (!out.open(target, spec) || !out.write_image(OIIO::TypeDesc::FLOAT, buf.data()) ||
-        !out.close())
-        throw OutputError(target, "EXR write failed: " + out.geterror());
+    return px;
 }
 
 void check_dimensions(const Image& image) {
@@ -108,14 +87,17 @@ std::vector<unsigned char> encode_image(const Image& image, const EncodeOptions&
                                         EncodeReport* report) {
     check_dimensions(image);
     EncodeReport local;
+    const std::string name = std::string("memory.") + extension(options.format);
+    const InterleavedPixels px = interleave(image, options, local);
     std::vector<unsigned char> bytes;
-    OIIO::Filesystem::IOVecOutput proxy(bytes);
-    std::string name = std::string("memory.") + extension(options.format);
-    auto out = OIIO::ImageOutput::create(name);
-    if (!out) throw OutputError(name, "no OpenImageIO writer: " + OIIO::geterror());
-    if (!out->supports("ioproxy") || !out->set_ioproxy(&proxy))
-        throw OutputError(name, "the writer cannot encode to memory");
-    write_with(*out, name, image, options, local);
+    if (options.format == ImageFormat::Png) {
+        std::vector<unsigned char> rgb(px.values.size());
+        for (size_t i = 0; i < px.values.size(); ++i)
+            rgb[i] = (unsigned char)std::lround(linear_to_srgb(px.values[i]) * 255.0f);
+        bytes = encode_png(image.width, image.height, rgb, name);
+    } else {
+        bytes = encode_exr(px, options.half, name);
+    }
     if (report) *report = local;
     return bytes;
 }
@@ -141,22 +123,6 @@ void write_image(const Image& image, const std::string& path, const EncodeOption
     }
 }
 
-Image read_exr(const std::string& path) {
-    auto in = OIIO::ImageInput::open(path);
-    if (!in) throw OutputError(path, "cannot read: " + OIIO::geterror());
-    const OIIO::ImageSpec& spec = in->spec();
-    if (spec.width <= 0 || spec.height <= 0 || spec.width > 65536 || spec.height > 65536 ||
-        spec.nchannels < 3)
-        throw OutputError(path, "not an RGB image of sane size");
-    std::vector<float> buf(size_t(spec.width) * size_t(spec.height) * size_t(spec.nchannels));
-    if (!in->read_image(OIIO::TypeDesc::FLOAT, buf.data()))
-        throw OutputError(path, "read failed: " + in->geterror());
-    Image img(spec.width, spec.height);
-    for (size_t i = 0; i < img.pixels.size(); ++i)
-        img.pixels[i] = Color(buf[i * spec.nchannels], buf[i * spec.nchannels + 1],
-                              buf[i * spec.nchannels + 2]);
-    in->close();
-    return img;
-}
+Image read_exr(const std::string& path) { return decode_exr_file(path); }
 
 }  // namespace pbgi
