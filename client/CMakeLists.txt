@@ -10,3 +10,4 @@ list(REMOVE_ITEM PBGI_CLIENT_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/settings_json.c
 add_executable(pbgi ${PBGI_CLIENT_SOURCES})
 target_link_libraries(pbgi PRIVATE pbgi::core pbgi_settings_json pbgi_warnings CLI11::CLI11
                       nlohmann_json::nlohmann_json)
+target_compile_definitions(pbgi PRIVATE PBGI_VERSION="${PROJECT_VERSION}")

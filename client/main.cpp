@@ -125,6 +125,7 @@ int run_render(const RenderArgs& a) {
 
 int main(int argc, char** argv) {
     CLI::App app{"pbgi: point-based global illumination renderer"};
+    app.set_version_flag("--version", PBGI_VERSION);
     app.require_subcommand(1);
     RenderArgs ra;
     CLI::App* render = app.add_subcommand("render", "render a glTF scene to EXR or PNG");
@@ -149,7 +150,9 @@ int main(int argc, char** argv) {
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
-        return app.exit(e);
+        // --help and --version exit 0; every usage error is bad input, 2 as documented (CLI11's
+        // own codes, 105 to 109, would say which parse step failed, which no caller checks).
+        return app.exit(e) == 0 ? 0 : 2;
     }
     try {
         if (*render) return run_render(ra);
