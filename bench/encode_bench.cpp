@@ -2,7 +2,8 @@
 // depth: 16 channels): process CPU time (all threads, so a threaded encoder is not flattered) of
 // encode_image for float EXR, half EXR and PNG, medians, printed as JSON.
 // Usage: pbgi_encode_bench [size (1024)] [repeats (5)] [folder: also write the three files there,
-// with a few NaN/Inf/huge/tiny values, to compare two builds' pixels]
+// with a few NaN/Inf/huge/tiny values, to compare two builds' pixels; "-" for none]
+// [threads (0: all cores, as the CLI's --threads)]
 #include <time.h>
 
 #include <algorithm>
@@ -15,6 +16,7 @@
 
 #include "image/image.h"
 #include "math/vecmath.h"
+#include "util/parallel.h"
 
 using namespace pbgi;
 
@@ -75,7 +77,9 @@ double median(std::vector<double> v) {
 int main(int argc, char** argv) {
     const int size = argc > 1 ? std::atoi(argv[1]) : 1024;
     const int repeats = argc > 2 ? std::max(1, std::atoi(argv[2])) : 5;
-    const std::string folder = argc > 3 ? argv[3] : "";
+    const std::string folder = argc > 3 && std::string(argv[3]) != "-" ? argv[3] : "";
+    const int threads = argc > 4 ? std::atoi(argv[4]) : 0;
+    ThreadLimit limit(threads);
     const Image img = render_like(size, false);
     struct Case {
         const char* name;
@@ -84,7 +88,8 @@ int main(int argc, char** argv) {
     } cases[] = {{"exr_float", ImageFormat::Exr, false},
                  {"exr_half", ImageFormat::Exr, true},
                  {"png", ImageFormat::Png, false}};
-    std::printf("{\"size\": %d, \"channels\": 16, \"repeats\": %d", size, repeats);
+    std::printf("{\"size\": %d, \"channels\": 16, \"repeats\": %d, \"threads\": %d", size, repeats,
+                max_threads());
     for (const Case& c : cases) {
         EncodeOptions opt;
         opt.format = c.format;

@@ -10,13 +10,18 @@
 #include <OpenEXR/ImfIO.h>
 #include <OpenEXR/ImfInputFile.h>
 #include <OpenEXR/ImfOutputFile.h>
+#include <OpenEXR/ImfThreading.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <cstring>
 #include <exception>
 #include <memory>
+#include <mutex>
+#include <thread>
 
 #include "util/error.h"
+#include "util/parallel.h"
 
 namespace pbgi {
 namespace {
@@ -39,6 +44,20 @@ class VectorOStream final : public Imf::OStream {
     std::vector<unsigned char>& bytes_;
     size_t pos_ = 0;
 };
+
+// OpenEXR compresses blocks of 16 lines on its global pool (as it did under OIIO). The pool is
+// sized once to the machine; each file uses at most the caller's parallel_for limit, so
+// `--threads 1` compresses on the calling thread and starts no pool at all. The blocks are
+// written in order: the bytes are the same for any thread count.
+int exr_threads() {
+    const int threads = max_threads();
+    if (threads <= 1) return 0;
+    static std::once_flag sized;
+    std::call_once(sized, [] {
+        Imf::setGlobalThreadCount(int(std::max(1u, std::thread::hardware_concurrency())));
+    });
+    return std::min(threads, Imf::globalThreadCount());
+}
 
 }  // namespace
 
@@ -65,9 +84,7 @@ std::vector<unsigned char> encode_exr(const InterleavedPixels& pixels, bool half
                          Imf::Slice(type, base + k * (x_stride / nc), x_stride, y_stride));
         }
         VectorOStream stream(bytes);
-        // One thread: no pool to start, and the CLI's --threads and the daemon's workers already
-        // own the cores.
-        Imf::OutputFile file(stream, header, 0);
+        Imf::OutputFile file(stream, header, exr_threads());
         file.setFrameBuffer(frame);
         file.writePixels(pixels.height);
     } catch (const std::exception& e) {
