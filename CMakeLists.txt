@@ -35,6 +35,7 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 
 add_subdirectory(core)
+add_subdirectory(json)
 add_subdirectory(client)
 if(PBGI_BUILD_SERVER)
     add_subdirectory(server)

@@ -12,6 +12,7 @@
 #include "render/camera.h"
 #include "render/renderer.h"
 #include "scene/gltf_loader.h"
+#include "settings_command.h"
 #include "settings_json.h"
 #include "submit.h"
 #include "util/error.h"
@@ -35,8 +36,9 @@ struct RenderArgs {
     std::vector<std::string> sets;
 };
 
-std::vector<std::pair<std::string, std::string>> collect_settings(const RenderArgs& a) {
-    std::vector<std::pair<std::string, std::string>> pairs;
+// The typed settings of a render: the --settings file, then each --set, then --spp.
+pbgi::SettingList collect_settings(const RenderArgs& a) {
+    pbgi::SettingList values;
     if (!a.settings_file.empty()) {
         std::ifstream f(a.settings_file);
         if (!f) throw pbgi::InvalidSettings(a.settings_file, "cannot open settings file");
@@ -47,23 +49,24 @@ std::vector<std::pair<std::string, std::string>> collect_settings(const RenderAr
             throw pbgi::InvalidSettings(a.settings_file,
                                         std::string("not valid JSON: ") + e.what());
         }
-        pairs = pbgi::settings_pairs(j);
+        values = pbgi::settings_from_json(j);
     }
     for (const std::string& kv : a.sets) {
         auto eq = kv.find('=');
         if (eq == std::string::npos || eq == 0)
             throw pbgi::InvalidSettings(kv, "--set takes key=value");
-        pairs.emplace_back(kv.substr(0, eq), kv.substr(eq + 1));
+        const std::string key = kv.substr(0, eq);
+        values.emplace_back(key, pbgi::parse_setting(key, kv.substr(eq + 1)));
     }
-    if (a.spp > 0) pairs.emplace_back("spp", std::to_string(a.spp));
-    return pairs;
+    if (a.spp > 0) values.emplace_back("spp", int64_t(a.spp));
+    return values;
 }
 
 int run_render(const RenderArgs& a) {
     pbgi::ThreadLimit limit(a.threads);
     pbgi::Timer total;
     pbgi::RenderJob job;
-    job.settings = pbgi::parse_settings(collect_settings(a));
+    job.settings = pbgi::apply_settings(collect_settings(a));
     job.width = a.width;
     job.height = a.height;
     const pbgi::ImageFormat format = pbgi::format_from_path(a.output);
@@ -144,6 +147,8 @@ int main(int argc, char** argv) {
         ->check(CLI::Range(0, 1024));
     pbgi::CompareArgs ca;
     CLI::App* compare = pbgi::add_compare_command(app, ca);
+    pbgi::SettingsArgs sta;
+    CLI::App* settings = pbgi::add_settings_command(app, sta);
     pbgi::ServerArgs sa;
     pbgi::add_server_commands(app, sa);
     try {
@@ -154,6 +159,7 @@ int main(int argc, char** argv) {
     try {
         if (*render) return run_render(ra);
         if (*compare) return pbgi::run_compare(ca);
+        if (*settings) return pbgi::run_settings_command(sta);
         if (sa.selected()) return pbgi::run_server_command(sa);
     } catch (const pbgi::Error& e) {
         std::fprintf(stderr, "pbgi: %s\n", e.what());

@@ -23,7 +23,7 @@ add_library(pbgi::server ALIAS pbgid_server)
 target_include_directories(pbgid_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(pbgid_server PUBLIC PBGI_VERSION="${PROJECT_VERSION}")
 target_link_libraries(pbgid_server
-    PUBLIC pbgi::core pbgi_settings_json spdlog::spdlog nlohmann_json::nlohmann_json
+    PUBLIC pbgi::core pbgi::json spdlog::spdlog nlohmann_json::nlohmann_json
            CLI11::CLI11 pbgi_httplib SQLite::SQLite3 OpenSSL::Crypto Threads::Threads
     PRIVATE pbgi_warnings)
 
@@ -34,7 +34,7 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang" AND NOT PBGI_SANITIZE)
     target_include_directories(pbgid_server_tsan PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
     target_compile_definitions(pbgid_server_tsan PUBLIC PBGI_VERSION="${PROJECT_VERSION}")
     target_link_libraries(pbgid_server_tsan
-        PUBLIC pbgi::core pbgi_settings_json spdlog::spdlog nlohmann_json::nlohmann_json
+        PUBLIC pbgi::core pbgi::json spdlog::spdlog nlohmann_json::nlohmann_json
                CLI11::CLI11 pbgi_httplib SQLite::SQLite3 OpenSSL::Crypto Threads::Threads
         PRIVATE pbgi_warnings)
     target_compile_options(pbgid_server_tsan PUBLIC -fsanitize=thread -fno-omit-frame-pointer)

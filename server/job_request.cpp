@@ -96,14 +96,15 @@ Json normalize_job_request(const Json& body, int scene_cameras, const RequestLim
 
     Json settings = body.contains("settings") ? body["settings"] : Json::object();
     if (!settings.is_object()) throw bad("settings", "must be an object");
-    // Validate now, so a bad setting is a 400 at submission and never a failed job.
+    // Parse and validate now, so a bad setting is a 400 at submission and never a failed job.
+    // The job keeps the canonical typed form (every setting), the same by every route.
     RenderJob job;
-    job.settings = parse_settings(settings_pairs(settings));
+    job.settings = apply_settings(settings_from_json(settings));
     job.width = out["width"].get<int>();
     job.height = out["height"].get<int>();
     job.max_pixels = limits.max_samples;
     check_job_limits(job);
-    out["settings"] = settings;
+    out["settings"] = canonical_json(job.settings);
 
     Json outputs = body.contains("outputs") ? body["outputs"] : Json::array({"exr", "png"});
     if (!outputs.is_array() || outputs.empty()) throw bad("outputs", "must be a non-empty array");
@@ -136,22 +137,19 @@ Json job_body_from_query(const std::vector<std::pair<std::string, std::string>>&
             if (v != "png" && v != "exr") throw bad("format", "must be png or exr");
             body["outputs"] = Json::array({v});
         } else {
-            settings[k] = v;
+            settings[k] = setting_json(parse_setting(k, v));  // typed, as a JSON body has it
         }
     }
     body["settings"] = settings;
     return body;
 }
 
-std::vector<std::pair<std::string, std::string>> request_settings(const Json& request) {
-    return settings_pairs(request.value("settings", Json::object()));
-}
-
 RenderJob make_render_job(const Json& request, const Scene& scene, const RequestLimits& limits) {
     RenderJob job;
     job.width = request.at("width").get<int>();
     job.height = request.at("height").get<int>();
-    job.settings = parse_settings(request_settings(request));
+    // Typed values, read as they are (rows stored before the canonical form: text too).
+    job.settings = apply_settings(settings_from_json(request.value("settings", Json::object())));
     job.max_pixels = limits.max_samples;
     const Json& c = request.at("camera");
     if (c.is_null()) {

@@ -22,14 +22,11 @@ struct RequestLimits {
 Json normalize_job_request(const Json& body, int scene_cameras, const RequestLimits& limits);
 
 /// The query string of POST /v1/render as a job body; every key other than width, height,
-/// camera, format and priority is a setting.
+/// camera, format and priority is a setting, parsed here to its typed value.
 Json job_body_from_query(const std::vector<std::pair<std::string, std::string>>& params,
                          const std::string& scene_id);
 
 /// The RenderJob for a stored request and its loaded scene.
 RenderJob make_render_job(const Json& request, const Scene& scene, const RequestLimits& limits);
-
-/// Settings text pairs of a stored request.
-std::vector<std::pair<std::string, std::string>> request_settings(const Json& request);
 
 }  // namespace pbgi::server

@@ -223,7 +223,7 @@ void Scheduler::run(const std::shared_ptr<Active>& a) {
         double load_ms = t.ms();
         std::shared_ptr<const BakedCloud> baked;
         Json cache = {{"point_cloud", "not_needed"}};
-        if (job.settings.method == RenderMethod::Pbgi && job.settings.bounces >= 1) {
+        if (needs_point_cloud(job.settings)) {
             const CloudKeys keys =
                 CloudCache::keys(entry->geometry_digest, entry->lighting_digest, job.settings);
             CloudCache::Result r =

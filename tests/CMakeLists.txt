@@ -6,7 +6,7 @@ file(GLOB PBGI_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.c
      ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
 add_executable(pbgi_tests ${PBGI_UNIT_TESTS})
 target_include_directories(pbgi_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(pbgi_tests PRIVATE pbgi::core pbgi_warnings Catch2::Catch2
+target_link_libraries(pbgi_tests PRIVATE pbgi::core pbgi::json pbgi_warnings Catch2::Catch2
                       nlohmann_json::nlohmann_json)
 target_compile_definitions(pbgi_tests PRIVATE PBGI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 catch_discover_tests(pbgi_tests PROPERTIES TIMEOUT 600)

@@ -45,7 +45,7 @@ RenderResult render(const PreparedScene& prepared, const RenderJob& job,
         return result;
     }
 
-    const bool gather = settings.bounces >= 1;
+    const bool gather = needs_point_cloud(settings);
     if (gather && !baked) {
         if (progress) progress->phase("baking");
         Timer t;

@@ -1,138 +1,52 @@
 #include "render/settings.h"
 
-#include <charconv>
 #include <cmath>
-#include <functional>
-#include <map>
+#include <cstdio>
+#include <cstdlib>
 #include <sstream>
 
+#include "render/settings_table.h"
 #include "util/error.h"
 
 namespace pbgi {
 namespace {
 
-double parse_number(const std::string& key, const std::string& value, double lo, double hi) {
-    double v = 0.0;
-    const char* first = value.data();
-    const char* last = value.data() + value.size();
-    auto [ptr, ec] = std::from_chars(first, last, v);
-    if (ec != std::errc() || ptr != last || !std::isfinite(v))
-        throw InvalidSettings(key, "'" + value + "' is not a number");
-    if (v < lo || v > hi) {
-        std::ostringstream m;
-        m << value << " is out of range [" << lo << ", " << hi << "]";
-        throw InvalidSettings(key, m.str());
+const SettingSpec& spec_of(const std::string& key) {
+    if (const SettingSpec* r = find_setting(key)) return *r;
+    std::string keys;
+    for (const auto& k : setting_keys()) keys += (keys.empty() ? "" : ", ") + k;
+    throw InvalidSettings(key, "unknown setting (known: " + keys + ")");
+}
+
+std::string check_preset(const std::string& name) {
+    for (const std::string& p : preset_names())
+        if (p == name) return name;
+    throw InvalidSettings("preset", "'" + name + "' is not draft, preview or final");
+}
+
+// A value as a bake key has always spelled it: booleans 1/0, an enum by its index, doubles to
+// 17 digits (so two keys are equal only when the values are).
+void bake_text(std::ostream& o, const SettingSpec& r, const SettingValue& v) {
+    if (r.type == SettingType::Enum) {
+        for (size_t i = 0; i < r.choices.size(); ++i)
+            if (r.choices[i] == std::get<std::string>(v)) o << i;
+        return;
     }
-    return v;
+    std::visit([&](const auto& x) { o << x; }, v);
 }
 
-int64_t parse_integer(const std::string& key, const std::string& value, int64_t lo, int64_t hi) {
-    int64_t v = 0;
-    const char* last = value.data() + value.size();
-    auto [ptr, ec] = std::from_chars(value.data(), last, v);
-    if (ec != std::errc() || ptr != last) {
-        // Accept integral JSON numbers written as 4.0.
-        double d = parse_number(key, value, double(lo), double(hi));
-        if (d != std::floor(d)) throw InvalidSettings(key, "'" + value + "' is not an integer");
-        v = int64_t(d);
+// The rows of one stage as `name=value;...`, in table order.
+std::string stage_key(const RenderSettings& s, SettingStage stage) {
+    std::ostringstream o;
+    o.precision(17);
+    bool first = true;
+    for (const SettingSpec& r : settings_table()) {
+        if (r.stage != stage) continue;
+        o << (first ? "" : ";") << r.bake_name << "=";
+        bake_text(o, r, r.get(s));
+        first = false;
     }
-    if (v < lo || v > hi)
-        throw InvalidSettings(key, value + " is out of range [" + std::to_string(lo) + ", " +
-                                       std::to_string(hi) + "]");
-    return v;
-}
-
-bool parse_bool(const std::string& key, const std::string& value) {
-    if (value == "true" || value == "1" || value == "on") return true;
-    if (value == "false" || value == "0" || value == "off") return false;
-    throw InvalidSettings(key, "'" + value + "' is not true or false");
-}
-
-using Setter = std::function<void(RenderSettings&, const std::string&, const std::string&)>;
-
-const std::map<std::string, Setter>& setters() {
-    static const std::map<std::string, Setter> table = {
-        {"method",
-         [](RenderSettings& s, const std::string& k, const std::string& v) {
-             if (v == "pbgi")
-                 s.method = RenderMethod::Pbgi;
-             else if (v == "pathtrace")
-                 s.method = RenderMethod::PathTrace;
-             else
-                 throw InvalidSettings(k, "'" + v + "' is not pbgi or pathtrace");
-         }},
-        {"spp", [](RenderSettings& s, const std::string& k,
-                   const std::string& v) { s.spp = int(parse_integer(k, v, 1, 65536)); }},
-        {"direct_samples",
-         [](RenderSettings& s, const std::string& k, const std::string& v) {
-             s.direct_samples = int(parse_integer(k, v, 1, 4096));
-         }},
-        {"bounces", [](RenderSettings& s, const std::string& k,
-                       const std::string& v) { s.bounces = int(parse_integer(k, v, 0, 100)); }},
-        {"seed",
-         [](RenderSettings& s, const std::string& k, const std::string& v) {
-             s.seed = uint32_t(parse_integer(k, v, 0, 4294967295));
-         }},
-        {"surfel_spacing",
-         [](RenderSettings& s, const std::string& k, const std::string& v) {
-             s.surfel_spacing = parse_number(k, v, 0.0, 1e30);
-         }},
-        {"surfel_count",
-         [](RenderSettings& s, const std::string& k, const std::string& v) {
-             s.surfel_count = parse_integer(k, v, 0, 50'000'000);
-         }},
-        {"leaf_size", [](RenderSettings& s, const std::string& k,
-                         const std::string& v) { s.leaf_size = int(parse_integer(k, v, 1, 256)); }},
-        {"group_small_triangles",
-         [](RenderSettings& s, const std::string& k, const std::string& v) {
-             s.group_small_triangles = parse_bool(k, v);
-         }},
-        {"cluster_sh", [](RenderSettings& s, const std::string& k,
-                          const std::string& v) { s.cluster_sh = parse_bool(k, v); }},
-        {"sh_tolerance",
-         [](RenderSettings& s, const std::string& k, const std::string& v) {
-             s.sh_tolerance = parse_number(k, v, 0.0, 10.0);
-         }},
-        {"max_solid_angle",
-         [](RenderSettings& s, const std::string& k, const std::string& v) {
-             s.max_solid_angle = parse_number(k, v, 1e-6, 4.0 * M_PI);
-         }},
-        {"microbuffer_res",
-         [](RenderSettings& s, const std::string& k, const std::string& v) {
-             s.microbuffer_res = int(parse_integer(k, v, 1, 128));
-         }},
-        {"area_lights",
-         [](RenderSettings& s, const std::string& k, const std::string& v) {
-             if (v == "sampled")
-                 s.area_lights = AreaLightMode::Sampled;
-             else if (v == "surfels")
-                 s.area_lights = AreaLightMode::Surfels;
-             else
-                 throw InvalidSettings(k, "'" + v + "' is not sampled or surfels");
-         }},
-        {"nondiffuse",
-         [](RenderSettings& s, const std::string& k, const std::string& v) {
-             if (v == "vmf")
-                 s.nondiffuse = NonDiffuseMode::Vmf;
-             else if (v == "black")
-                 s.nondiffuse = NonDiffuseMode::Black;
-             else
-                 throw InvalidSettings(k, "'" + v + "' is not vmf or black (off is automatic)");
-         }},
-        {"vmf_lobes", [](RenderSettings& s, const std::string& k,
-                         const std::string& v) { s.vmf_lobes = int(parse_integer(k, v, 1, 8)); }},
-        {"gather_spacing",
-         [](RenderSettings& s, const std::string& k, const std::string& v) {
-             s.gather_spacing = int(parse_integer(k, v, 1, 16));
-         }},
-        {"half_float", [](RenderSettings& s, const std::string& k,
-                          const std::string& v) { s.half_float = parse_bool(k, v); }},
-        {"aovs", [](RenderSettings& s, const std::string& k,
-                    const std::string& v) { s.aovs = parse_bool(k, v); }},
-        {"preset",
-         [](RenderSettings& s, const std::string&, const std::string& v) { apply_preset(s, v); }},
-    };
-    return table;
+    return o.str();
 }
 
 }  // namespace
@@ -169,14 +83,35 @@ void apply_preset(RenderSettings& s, const std::string& name) {
     s.preset = name;
 }
 
-void apply_setting(RenderSettings& s, const std::string& key, const std::string& value) {
-    auto it = setters().find(key);
-    if (it == setters().end()) {
-        std::string keys;
-        for (const auto& k : setting_keys()) keys += (keys.empty() ? "" : ", ") + k;
-        throw InvalidSettings(key, "unknown setting (known: " + keys + ")");
+const std::vector<std::string>& preset_names() {
+    static const std::vector<std::string> names = {"draft", "preview", "final"};
+    return names;
+}
+
+SettingValue parse_setting(const std::string& key, const std::string& text) {
+    if (key == "preset") return check_preset(text);
+    return spec_of(key).parse(text);
+}
+
+SettingValue check_setting(const std::string& key, const SettingValue& value) {
+    if (key == "preset") {
+        if (!std::holds_alternative<std::string>(value))
+            throw InvalidSettings("preset", "'" + setting_text(value) + "' is not a preset name");
+        return check_preset(std::get<std::string>(value));
     }
-    it->second(s, key, value);
+    return spec_of(key).check(value);
+}
+
+void apply_setting(RenderSettings& s, const std::string& key, const std::string& value) {
+    if (key == "preset") return apply_preset(s, value);
+    const SettingSpec& r = spec_of(key);
+    r.set(s, r.parse(value));
+}
+
+void apply_setting(RenderSettings& s, const std::string& key, const SettingValue& value) {
+    if (key == "preset") return apply_preset(s, std::get<std::string>(check_setting(key, value)));
+    const SettingSpec& r = spec_of(key);
+    r.set(s, r.check(value));
 }
 
 RenderSettings parse_settings(const std::vector<std::pair<std::string, std::string>>& pairs,
@@ -188,30 +123,57 @@ RenderSettings parse_settings(const std::vector<std::pair<std::string, std::stri
     return base;
 }
 
+RenderSettings apply_settings(const SettingList& values, RenderSettings base) {
+    for (const auto& [k, v] : values)
+        if (k == "preset") apply_setting(base, k, v);
+    for (const auto& [k, v] : values)
+        if (k != "preset") apply_setting(base, k, v);
+    return base;
+}
+
 std::vector<std::string> setting_keys() {
-    std::vector<std::string> keys;
-    for (const auto& [k, _] : setters()) keys.push_back(k);
+    std::vector<std::string> keys = {"preset"};
+    for (const SettingSpec& r : settings_table()) keys.push_back(r.key);
     return keys;
 }
 
+SettingList canonical_settings(const RenderSettings& s) {
+    SettingList out;
+    if (!s.preset.empty()) out.emplace_back("preset", s.preset);
+    for (const SettingSpec& r : settings_table()) out.emplace_back(r.key, r.get(s));
+    return out;
+}
+
+std::string setting_text(const SettingValue& value) {
+    if (const bool* b = std::get_if<bool>(&value)) return *b ? "true" : "false";
+    if (const int64_t* i = std::get_if<int64_t>(&value)) return std::to_string(*i);
+    if (const double* d = std::get_if<double>(&value)) {
+        // The shortest decimal that reads back as the same double.
+        char buf[32];
+        for (int precision = 1; precision <= 17; ++precision) {
+            std::snprintf(buf, sizeof buf, "%.*g", precision, *d);
+            if (std::strtod(buf, nullptr) == *d) break;
+        }
+        return buf;
+    }
+    return std::get<std::string>(value);
+}
+
+bool needs_point_cloud(const RenderSettings& s) {
+    return s.method == RenderMethod::Pbgi && s.bounces >= 1;
+}
+
+bool bake_gathers(const RenderSettings& s) { return s.bounces > 1; }
+
 std::string geometry_bake_key(const RenderSettings& s) {
-    std::ostringstream o;
-    o.precision(17);
-    o << "spacing=" << s.surfel_spacing << ";count=" << s.surfel_count << ";leaf=" << s.leaf_size
-      << ";group=" << s.group_small_triangles << ";nondiffuse=" << int(s.nondiffuse)
-      << ";lobes=" << s.vmf_lobes;  // which surfels are glossy, and the octree's lobe budget
-    return o.str();
+    return stage_key(s, SettingStage::Geometry);
 }
 
 std::string lighting_bake_key(const RenderSettings& s) {
-    std::ostringstream o;
-    o.precision(17);
-    o << "direct_samples=" << s.direct_samples << ";sh=" << s.cluster_sh
-      << ";sh_tol=" << s.sh_tolerance << ";area=" << int(s.area_lights) << ";bounces=" << s.bounces
-      << ";seed=" << s.seed;
+    std::string key = stage_key(s, SettingStage::Lighting);
     // The multi-bounce cloud depends on the gather settings used for its bounces.
-    if (s.bounces > 1) o << ";msa=" << s.max_solid_angle << ";res=" << s.microbuffer_res;
-    return o.str();
+    if (bake_gathers(s)) key += ";" + stage_key(s, SettingStage::Gather);
+    return key;
 }
 
 std::string bake_key(const RenderSettings& s) {
@@ -219,11 +181,10 @@ std::string bake_key(const RenderSettings& s) {
 }
 
 std::string describe(const RenderSettings& s) {
-    std::ostringstream o;
-    o << "method=" << (s.method == RenderMethod::Pbgi ? "pbgi" : "pathtrace") << " spp=" << s.spp
-      << " bounces=" << s.bounces << " " << bake_key(s) << " max_solid_angle=" << s.max_solid_angle
-      << " microbuffer_res=" << s.microbuffer_res << " gather_spacing=" << s.gather_spacing;
-    return o.str();
+    std::string out;
+    for (const auto& [k, v] : canonical_settings(s))
+        out += (out.empty() ? "" : " ") + k + "=" + setting_text(v);
+    return out;
 }
 
 }  // namespace pbgi

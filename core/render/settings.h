@@ -1,9 +1,12 @@
 #pragma once
-/// Every user-facing render knob, in one plain struct with defaults. The CLI and the daemon both
-/// parse into it through parse_settings, which rejects unknown keys and out-of-range values.
+/// Every user-facing render knob, in one plain struct with defaults. Each member has one row in
+/// the settings table (render/settings_table.h), from which parsing, validation, the bake keys,
+/// describe() and the documentation derive. The CLI and the daemon both go through it, and it
+/// rejects unknown keys and out-of-range values with a message naming the key.
 #include <cstdint>
 #include <string>
 #include <utility>
+#include <variant>
 #include <vector>
 
 namespace pbgi {
@@ -18,7 +21,8 @@ enum class NonDiffuseMode {
     Black  ///< classic PBGI: glossy surfels send no light, they only occlude
 };
 
-/// Render settings. Step I (bake) depends only on the fields bake_key() lists.
+/// Render settings. Step I (bake) depends only on the fields bake_key() lists. A new member needs
+/// its row in settings_table.cpp (a test counts the members against the rows).
 struct RenderSettings {
     RenderMethod method = RenderMethod::Pbgi;
     int spp = 1;              ///< camera samples per pixel (stratified, box filter)
@@ -53,29 +57,69 @@ struct RenderSettings {
     static constexpr int64_t kDefaultSurfels = 60000;
 };
 
+/// One setting's value, typed by its row: Int rows hold int64_t, Double rows double, Bool rows
+/// bool, Enum and String rows the text (an Enum's choice by name).
+using SettingValue = std::variant<bool, int64_t, double, std::string>;
+/// Typed key/value pairs: settings as they travel from a request to the render, parsed once.
+using SettingList = std::vector<std::pair<std::string, SettingValue>>;
+
 /// Parses key=value pairs (values as text: `0.01`, `true`, `surfels`). A `preset` key is applied
 /// first; explicit keys override it. Throws InvalidSettings naming the key.
 RenderSettings parse_settings(const std::vector<std::pair<std::string, std::string>>& pairs,
                               RenderSettings base = {});
 
+/// Applies typed values like parse_settings: a `preset` first, then the others in order. Each
+/// value is validated (check_setting). Throws InvalidSettings naming the key.
+RenderSettings apply_settings(const SettingList& values, RenderSettings base = {});
+
+/// The typed value of `text` for `key` (`preset` or a table row), validated. Throws
+/// InvalidSettings for an unknown key or a bad value.
+SettingValue parse_setting(const std::string& key, const std::string& text);
+
+/// `value` validated for `key` and converted to its row's type (an integral 4.0 for an Int row,
+/// 2 for a Double row; text is parsed as parse_setting does). Throws InvalidSettings.
+SettingValue check_setting(const std::string& key, const SettingValue& value);
+
 /// Applies one key to `s`; throws InvalidSettings for an unknown key or bad value.
 void apply_setting(RenderSettings& s, const std::string& key, const std::string& value);
+/// Applies one typed value to `s` (validated as check_setting does).
+void apply_setting(RenderSettings& s, const std::string& key, const SettingValue& value);
 
 /// Applies a named preset (draft, preview, final); throws InvalidSettings for another name.
 void apply_preset(RenderSettings& s, const std::string& name);
 
-/// The list of accepted keys, for help texts and the API schema.
+/// The preset names apply_preset accepts.
+const std::vector<std::string>& preset_names();
+
+/// The accepted keys (`preset`, then the table's rows in order), for help texts and errors.
 std::vector<std::string> setting_keys();
+
+/// The canonical typed form of `s`: `preset` when one was applied, then every row in table
+/// order. apply_settings(canonical_settings(s)) == s.
+SettingList canonical_settings(const RenderSettings& s);
+
+/// The text of a value as parse_setting reads it back: true/false, integers, shortest
+/// round-trip decimals, names.
+std::string setting_text(const SettingValue& value);
+
+/// Whether a render of `s` needs Step I's point cloud (PBGI with at least one bounce). The
+/// renderer and the daemon's cache both ask this.
+bool needs_point_cloud(const RenderSettings& s);
+
+/// Whether Step I itself gathers (bounces > 1: the extra bounces run gathers over the cloud), so
+/// that the gather-stage settings shape the lit cloud and enter lighting_bake_key.
+bool bake_gathers(const RenderSettings& s);
 
 /// Canonical text of the settings Step I depends on (cache key material): the geometry part,
 /// then the lighting part.
 std::string bake_key(const RenderSettings& s);
-/// The settings Step I's geometry stage depends on (surfel density, leaf size).
+/// The settings Step I's geometry stage depends on: the table's geometry-stage rows.
 std::string geometry_bake_key(const RenderSettings& s);
-/// The settings Step I's lighting stage depends on (samples, bounces, SH, area lights, seed).
+/// The settings Step I's lighting stage depends on: the lighting-stage rows, and the
+/// gather-stage rows when bake_gathers(s).
 std::string lighting_bake_key(const RenderSettings& s);
 
-/// Canonical text of all settings, for logs and stats.
+/// Canonical text of all settings (key=value for each of canonical_settings), for logs and stats.
 std::string describe(const RenderSettings& s);
 
 }  // namespace pbgi

@@ -36,7 +36,8 @@ target_link_libraries(fuzz_scene PUBLIC glm::glm TBB::tbb stb)
 add_executable(fuzz_gltf fuzz_gltf.cpp)
 target_link_libraries(fuzz_gltf PRIVATE fuzz_scene)
 
-add_executable(fuzz_settings fuzz_settings.cpp ${PBGI_ROOT}/core/render/settings.cpp)
+add_executable(fuzz_settings fuzz_settings.cpp ${PBGI_ROOT}/core/render/settings.cpp
+               ${PBGI_ROOT}/core/render/settings_table.cpp)
 
 # point_cloud.cpp alone of pointcloud/: glossy_radiance.cpp needs the ray tracer and the BRDF.
 file(GLOB PBGI_FUZZ_CLOUD ${PBGI_ROOT}/core/octree/*.cpp ${PBGI_ROOT}/core/pointcloud/point_cloud.cpp
