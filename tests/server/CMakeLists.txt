@@ -4,15 +4,17 @@ if(NOT TARGET pbgid)
     return()  # PBGI_BUILD_SERVER=OFF
 endif()
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
-set(PBGID_TESTS upload job_states cache_hit single_flight cancel priority render errors limits
-    restart crash_loop metrics openapi systemd client relight bake_progress
+set(PBGID_TESTS upload job_states cache_hit single_flight cancel priority render settings_view
+    errors limits restart crash_loop metrics openapi systemd client relight bake_progress
     bounded)
 foreach(name ${PBGID_TESTS})
     add_test(NAME server.${name}
              COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_pbgid.py
                      --pbgid $<TARGET_FILE:pbgid> --source ${PROJECT_SOURCE_DIR}
                      --client $<TARGET_FILE:pbgi> ${name})
-    set_tests_properties(server.${name} PROPERTIES TIMEOUT 300 LABELS server)
+    # Exit code 77 is the harness's skip (a tool missing here, as systemd-analyze for systemd).
+    set_tests_properties(server.${name} PROPERTIES TIMEOUT 300 LABELS server
+                         SKIP_RETURN_CODE 77)
 endforeach()
 
 # Issue 7's hardening tests (tests/server/test_hardening.py): each injects one kind of fault
@@ -25,7 +27,8 @@ foreach(name ${PBGID_HARDENING_TESTS})
              COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_hardening.py
                      --pbgid $<TARGET_FILE:pbgid> --source ${PROJECT_SOURCE_DIR}
                      --client $<TARGET_FILE:pbgi> ${name})
-    set_tests_properties(server.hardening_${name} PROPERTIES TIMEOUT 180 LABELS server)
+    set_tests_properties(server.hardening_${name} PROPERTIES TIMEOUT 180 LABELS server
+                         SKIP_RETURN_CODE 77)
 endforeach()
 
 # The rest of issue 7 (tests/server/test_reliability.py): slow-header clients, wrk against /livez

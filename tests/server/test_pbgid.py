@@ -16,7 +16,8 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import scenes  # noqa: E402
-from harness import check, log, main, parse_raw, raw_request, raw_request_on, sha256  # noqa: E402
+from harness import (Skip, check, log, main, parse_raw, raw_request, raw_request_on,  # noqa: E402
+                     sha256)
 
 SMALL = {"surfel_count": 3000}
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -313,6 +314,41 @@ def test_render(make, source):
         check(r4.status == 200 and r4.body.startswith(PNG_MAGIC), "cornell: %r" % r4)
 
 
+def harness_client():
+    """The pbgi client under test (--client); the test is skipped without one."""
+    import harness
+    if not harness.CLIENT:
+        raise Skip("no pbgi client given (--client)")
+    return harness.CLIENT
+
+
+@test
+def test_settings_view(make, source):
+    """A job's settings are the canonical typed form, the same by /v1/jobs and /v1/render."""
+    d = make().start()
+    glb = scenes.box_glb()
+    query = "bounces=0&spp=2&preset=draft&max_solid_angle=0.25&cluster_sh=off&method=pbgi"
+    r = d.curl("/v1/render?width=8&height=8&format=png&" + query, method="POST", data=glb,
+               content_type="model/gltf-binary")
+    check(r.status == 200, "render: %r" % r)
+    by_query = d.job(r.header("x-pbgi-job"))["settings"]
+    typed = {"bounces": 0, "spp": 2, "preset": "draft", "max_solid_angle": 0.25,
+             "cluster_sh": False, "method": "pbgi"}
+    by_json = d.wait_job(d.submit(sha256(glb), width=8, height=8, settings=typed)["id"])
+    check(by_json["state"] == "completed", "job: %s" % by_json)
+    check(by_query == by_json["settings"], "views differ by route:\n  %s\n  %s"
+          % (by_query, by_json["settings"]))
+    for k, v in typed.items():
+        check(by_query[k] == v and type(by_query[k]) is type(v), "%s: %r" % (k, by_query[k]))
+    # Every setting is shown (the preset's values included), typed.
+    check(by_query["surfel_count"] == 5000 and by_query["gather_spacing"] == 16,
+          "the draft preset's values: %s" % by_query)
+    check(isinstance(by_query["sh_tolerance"], float), "sh_tolerance: %r" % by_query)
+    rows = json.loads(subprocess.run([harness_client(), "settings", "--json"], capture_output=True,
+                                     text=True, check=True).stdout)
+    check(sorted(by_query) == sorted(r["key"] for r in rows), "keys: %s" % sorted(by_query))
+
+
 @test
 def test_errors(make, source):
     d = make(["--workers", "1", "--max-queue", "2", "--max-upload-bytes", "64K",
@@ -604,8 +640,7 @@ def test_systemd(make, source):
     unit = os.path.join(source, "deploy", "pbgid.service")
     exe = shutil.which("systemd-analyze")
     if not exe:
-        log("SKIP: systemd-analyze not installed")
-        return
+        raise Skip("systemd-analyze is not installed")
     # verify checks that ExecStart exists: point it at the binary under test.
     d = make()
     tmp = os.path.join(d.dir, "verify")
@@ -628,16 +663,12 @@ def test_systemd(make, source):
 
 @test
 def test_client(make, source):
-    """pbgi submit / jobs / cancel against a real daemon (skipped until the client has them)."""
-    import harness
-    exe = harness.CLIENT
-    if not exe or not os.path.exists(exe):
-        log("SKIP: no pbgi client given")
-        return
+    """pbgi submit / jobs / cancel against a real daemon (skipped when no client is given)."""
+    exe = harness_client()
+    check(os.path.exists(exe), "the pbgi client %s does not exist" % exe)
     helptext = subprocess.run([exe, "--help"], capture_output=True, text=True).stdout
-    if "submit" not in helptext:
-        log("SKIP: this pbgi has no submit subcommand yet")
-        return
+    for command in ("submit", "jobs", "cancel"):
+        check(command in helptext, "pbgi has no %s subcommand: %s" % (command, helptext))
     d = make().start()
     server = ["--server", "http://127.0.0.1:%d" % d.port]
     scene = os.path.join(d.dir, "box.glb")

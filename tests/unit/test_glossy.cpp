@@ -4,35 +4,19 @@
 // reference at the same bounce count (bounces 1: light -> wall -> panel -> camera).
 #include <catch2/catch.hpp>
 #include <cmath>
-#include <cstdio>
 
 #include "gather/gather.h"
 #include "material/bsdf.h"
 #include "microbuffer/microbuffer.h"
 #include "render/bake.h"
 #include "support/bsdf_quadrature.h"
+#include "support/crop_metrics.h"
 #include "support/scenes.h"
-#include "util/timer.h"
 
 using namespace pbgi;
 using namespace pbgi::test;
 
 namespace {
-
-// Mean over the central crop (half the width and height) of the beauty, or of an AOV.
-double crop_mean(const Image& image, const char* aov = nullptr) {
-    const Aov* a = aov ? image.find_aov(aov) : nullptr;
-    double sum = 0.0;
-    int count = 0;
-    for (int y = image.height / 4; y < 3 * image.height / 4; ++y)
-        for (int x = image.width / 4; x < 3 * image.width / 4; ++x) {
-            const size_t i = size_t(y) * size_t(image.width) + size_t(x);
-            sum += a ? double(a->data[3 * i]) + a->data[3 * i + 1] + a->data[3 * i + 2]
-                     : double(image.pixels[i].x) + image.pixels[i].y + image.pixels[i].z;
-            ++count;
-        }
-    return sum / count;
-}
 
 RenderSettings pbgi_settings(int res) {
     RenderSettings s;
@@ -43,45 +27,26 @@ RenderSettings pbgi_settings(int res) {
     return s;
 }
 
-RenderSettings reference_settings(int spp, uint32_t seed = 0) {
+RenderSettings reference_settings(int spp) {
     RenderSettings s;
-    s.seed = seed;
     s.method = RenderMethod::PathTrace;
     s.bounces = 1;
     s.spp = spp;
     return s;
 }
 
-// Root-mean-square pixel difference over the crop (beauty, channel sums), relative to the
-// reference's crop mean: unlike the means, it sees a reflection blurred by the microbuffer.
-double crop_rms(const Image& image, const Image& reference) {
-    double sum = 0.0;
-    int count = 0;
-    for (int y = image.height / 4; y < 3 * image.height / 4; ++y)
-        for (int x = image.width / 4; x < 3 * image.width / 4; ++x) {
-            const Color a = image.at(x, y), b = reference.at(x, y);
-            const double d = double(a.x + a.y + a.z) - double(b.x + b.y + b.z);
-            sum += d * d;
-            ++count;
-        }
-    return std::sqrt(sum / count) / crop_mean(reference);
-}
-
 struct Errors {
-    double indirect, beauty, rms, ms;
+    double indirect, beauty;
 };
 
 Errors panel_errors(float metallic, float roughness, int res, int size, const Image& reference) {
     const Scene scene = glossy_panel_scene(metallic, roughness);
-    Timer t;
     const RenderResult r =
         render_scene(scene, glossy_panel_camera(), size, size, pbgi_settings(res));
     REQUIRE(image_finite(r.image));
     Errors e;
-    e.ms = t.ms();
     e.indirect = crop_mean(r.image, "indirect") / crop_mean(reference, "indirect") - 1.0;
     e.beauty = crop_mean(r.image) / crop_mean(reference) - 1.0;
-    e.rms = crop_rms(r.image, reference);
     return e;
 }
 
@@ -148,26 +113,6 @@ TEST_CASE("pbgi glossy panel against the path tracer: mean over the panel within
     }
 }
 
-TEST_CASE("measure: glossy receiver error vs microbuffer_res and roughness", "[.measure]") {
-    // Not run by default: prints the table quoted in the README.
-    for (float roughness : {0.1f, 0.3f, 0.6f}) {
-        const Scene scene = glossy_panel_scene(1.0f, roughness);
-        const Image ref =
-            render_scene(scene, glossy_panel_camera(), 32, 32, reference_settings(1024)).image;
-        const Image ref2 =
-            render_scene(scene, glossy_panel_camera(), 32, 32, reference_settings(1024, 1)).image;
-        std::printf("roughness %.1f: two path-traced references differ by pixel rms %.1f%%\n",
-                    roughness, 100 * crop_rms(ref2, ref));
-        for (int res : {8, 16, 32}) {
-            const Errors e = panel_errors(1.0f, roughness, res, 32, ref);
-            std::printf(
-                "roughness %.1f res %2d: indirect %+6.2f%% beauty %+6.2f%% pixel rms %5.1f%% "
-                "(%.0f ms)\n",
-                roughness, res, 100 * e.indirect, 100 * e.beauty, 100 * e.rms, e.ms);
-        }
-    }
-}
-
 TEST_CASE("pbgi glossy floor under an area light against the path tracer: lower half within 5%",
           "[bsdf][pbgi][glossy]") {
     // The box's floor fills the lower half of the image. Roughness 0.3 is convolved; 0.1 is a
@@ -225,37 +170,5 @@ TEST_CASE("the Lambert rule in both renderers: roughness >= 0.9 dielectrics rend
         REQUIRE(one.aovs.size() == rule.aovs.size());
         for (size_t i = 0; i < one.aovs.size(); ++i) REQUIRE(one.aovs[i].data == rule.aovs[i].data);
         REQUIRE(one.pixels != glossy.pixels);
-    }
-}
-
-TEST_CASE("measure: cost of reflected() against irradiance()", "[.measure]") {
-    // Not run by default: per-gather time of the convolution, for the README.
-    const Scene scene = glossy_panel_scene(1.0f, 0.3f);
-    PreparedScene prepared(scene);
-    RenderSettings s;
-    s.surfel_count = 20000;
-    auto baked = bake_point_cloud(prepared, s, nullptr);
-    const Vec3 p(0.1f, 0.05f, 1e-4f), n(0, 0, 1), wo = glm::normalize(Vec3(0, -0.85f, 0.53f));
-    for (int res : {8, 16, 32}) {
-        s.microbuffer_res = res;
-        Gatherer g(baked->octree, baked->cloud, gather_options(s));
-        for (float roughness : {0.3f, 0.6f}) {
-            const Bsdf b(Color(0.9f), 1.0f, roughness);
-            const int n_calls = 200;
-            Timer t0;
-            Color acc(0.0f);
-            for (int k = 0; k < n_calls; ++k) acc += g.irradiance(p, n);
-            const double ms_e = t0.ms() / n_calls;
-            Timer t1;
-            for (int k = 0; k < n_calls; ++k) acc += g.reflected(p, n, wo, b);
-            const double ms_r = t1.ms() / n_calls;
-            Timer t2;
-            for (int k = 0; k < n_calls; ++k) acc += g.convolve(Vec3(0, -0.85f, 0.53f), b, false);
-            const double ms_c = t2.ms() / n_calls;
-            std::printf(
-                "res %2d roughness %.1f: irradiance %.3f ms, reflected %.3f ms "
-                "(convolution alone %.3f ms) %g\n",
-                res, roughness, ms_e, ms_r, ms_c, double(acc.x > 0));
-        }
     }
 }
