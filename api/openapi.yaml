@@ -7,10 +7,11 @@ info:
     cloud (Step I of point-based global illumination), cached in two levels keyed by the loaded
     scene's content, not the upload's bytes: the surfel geometry and octree shape by a digest of
     the geometry (positions, normals, uvs, triangles, materials without emission, their textures)
-    plus the surfel settings, and the lit cloud by that plus a digest of the lighting (punctual
-    lights, emission) plus the lighting settings. Camera, resolution and gather settings never
-    invalidate either; a scene uploaded again with other lights or emission only re-lights the
-    cached geometry (`cache.geometry: hit`).
+    plus the geometry-stage settings, and the lit cloud by that plus a digest of the lighting
+    (punctual lights, emission) plus the lighting-stage settings (and the gather-stage ones when
+    bounces > 1: the bake's own bounces gather; see Settings' x-stage). Camera, resolution and
+    output settings never invalidate either; a scene uploaded again with other lights or emission
+    only re-lights the cached geometry (`cache.geometry: hit`).
 
     Bounded resources: stored scene files under `--scene-store-bytes` (an upload evicts the least
     recently used scenes that no queued or running job needs, else 507); loaded scenes with their
