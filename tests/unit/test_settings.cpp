@@ -333,6 +333,17 @@ TEST_CASE("settings docs: README and api/openapi.yaml hold the generated table",
           settings_markdown());
     CHECK(generated_block(root + "/api/openapi.yaml", kOpenapiBegin, kOpenapiEnd) ==
           settings_openapi_yaml());
+    // `pbgi settings --update-docs` (replace_generated) rewrites the block and nothing else.
+    std::ifstream f(root + "/README.md");
+    std::stringstream readme;
+    readme << f.rdbuf();
+    const std::string stale = replace_generated(readme.str(), kMarkdownBegin, kMarkdownEnd,
+                                                "| `old_key` | 1 | 0 to 2 | camera | gone |\n");
+    REQUIRE(stale != readme.str());
+    REQUIRE(stale.find("`old_key`") != std::string::npos);
+    REQUIRE(replace_generated(stale, kMarkdownBegin, kMarkdownEnd, settings_markdown()) ==
+            readme.str());
+    REQUIRE_THROWS(replace_generated("no markers\n", kMarkdownBegin, kMarkdownEnd, "x\n"));
     // Every key is documented in both, once.
     const std::string md = settings_markdown(), yaml = settings_openapi_yaml();
     for (const std::string& k : setting_keys()) {
