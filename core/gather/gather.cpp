@@ -172,6 +172,7 @@ void Gatherer::rasterize(const Vec3& p, const Vec3& n, GatherStats* stats) {
                 ++local.surfels_splatted;
         }
     }
+    buffer_.settle();
     local.gathers = 1;
     if (stats) stats->add(local);
 }

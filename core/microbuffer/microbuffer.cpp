@@ -108,14 +108,14 @@ Microbuffer::Microbuffer(int res) : layout_(&MicrobufferLayout::get(res)) {
 }
 
 void Microbuffer::clear() {
-    const Layer empty{-INFINITY, 0.0f, Color(0.0f)};
+    const Layer empty{INFINITY, -INFINITY, 0.0f, Color(0.0f)};
     std::fill(pixels_.begin(), pixels_.end(), Pixel{INFINITY, empty, empty, 0.0f, Color(0.0f)});
 }
 
 void Microbuffer::fill(const Color& radiance) {
-    const Layer empty{-INFINITY, 0.0f, Color(0.0f)};
+    const Layer empty{INFINITY, -INFINITY, 0.0f, Color(0.0f)};
     std::fill(pixels_.begin(), pixels_.end(),
-              Pixel{1.0f, Layer{1.0f, 1.0f, radiance}, empty, 0.0f, Color(0.0f)});
+              Pixel{1.0f, Layer{1.0f, 1.0f, 1.0f, radiance}, empty, 0.0f, Color(0.0f)});
 }
 
 bool Microbuffer::interior(int px) const {
@@ -157,6 +157,7 @@ void Microbuffer::composite(int px, float fraction, const Color& radiance, float
     for (Layer* layer : {&p.near, &p.second}) {
         if (layer->cover == 0.0f || depth <= layer->far) {
             if (p.near.cover == 0.0f) p.near_depth = depth;
+            layer->first = std::min(layer->first, depth);
             layer->far = std::max(layer->far, depth + tolerance);
             layer->cover += fraction;
             layer->radiance += fraction * radiance;
@@ -168,6 +169,52 @@ void Microbuffer::composite(int px, float fraction, const Color& radiance, float
     if (add <= 0.0f) return;
     p.back_cover += add;
     p.back_radiance += add * radiance;
+}
+
+void Microbuffer::settle() {
+    const MicrobufferLayout& L = *layout_;
+    const int r2 = L.res * L.res;
+    for (int px = 0; px < L.pixel_count; ++px) {
+        if (L.cos_weight[size_t(px)] <= 0.0f) continue;
+        Pixel& p = pixels_[size_t(px)];
+        if (p.near.cover == 0.0f) continue;
+        const int face = px / r2, j = (px / L.res) % L.res, i = px % L.res;
+        const int around[4][2] = {{i - 1, j}, {i + 1, j}, {i, j - 1}, {i, j + 1}};
+        // What shows of each layer: the near one up to full, the second up to the near one's
+        // gap (resolve fills a gap from the second layer whatever it holds beyond it).
+        const float gap = std::max(0.0f, 1.0f - p.near.cover);
+        const float excess[2] = {p.near.cover - 1.0f, p.second.cover - gap};
+        Layer* layers[2] = {&p.near, &p.second};
+        for (int l = 0; l < 2; ++l) {
+            Layer& from = *layers[l];
+            if (!(excess[l] > 1e-6f)) continue;
+            int to[4];
+            float want[4], total = 0.0f;
+            for (int k = 0; k < 4; ++k) {
+                to[k] = L.neighbor(face, around[k][0], around[k][1]);
+                want[k] = 0.0f;
+                if (to[k] == px || L.cos_weight[size_t(to[k])] <= 0.0f) continue;
+                const Layer& n = pixels_[size_t(to[k])].near;
+                if (n.cover == 0.0f || n.cover >= 1.0f) continue;
+                // The same surface: depth ranges that overlap.
+                if (n.first > from.far || from.first > n.far) continue;
+                want[k] = 1.0f - n.cover;
+                total += want[k];
+            }
+            if (!(total > 0.0f)) continue;
+            const float moved = std::min(excess[l], total);
+            const Color mean = from.radiance / from.cover;
+            for (int k = 0; k < 4; ++k) {
+                if (want[k] <= 0.0f) continue;
+                const float m = moved * want[k] / total;
+                Layer& n = pixels_[size_t(to[k])].near;
+                n.cover += m;
+                n.radiance += m * mean;
+            }
+            from.cover -= moved;
+            from.radiance -= moved * mean;
+        }
+    }
 }
 
 void Microbuffer::splat_solid_angle(const Vec3& dir, float solid_angle, const Color& radiance,
@@ -190,15 +237,33 @@ void Microbuffer::splat_solid_angle(const Vec3& dir, float solid_angle, const Co
         // coverage varies smoothly and a surface of many small splats has no holes.
         const int i0 = int(std::floor(fx)), j0 = int(std::floor(fy));
         const float tx = fx - float(i0), ty = fy - float(j0);
+        int taps[4];
+        float weights[4], sum = 0.0f;
         for (int b = 0; b < 2; ++b) {
             for (int a = 0; a < 2; ++a) {
-                const float w = (a ? tx : 1.0f - tx) * (b ? ty : 1.0f - ty);
-                if (w <= 0.0f) continue;
-                const int px = L.neighbor(face, i0 + a, j0 + b);
-                const float depth = where.at(L.direction[size_t(px)]);
-                composite(px, w * solid_angle / L.solid_angle[size_t(px)], radiance, depth,
-                          where.tolerance(depth));
+                const int t = 2 * b + a;
+                taps[t] = L.neighbor(face, i0 + a, j0 + b);
+                weights[t] = (a ? tx : 1.0f - tx) * (b ? ty : 1.0f - ty);
+                // A planar element is seen only along directions that meet its plane's front:
+                // a tap across its edge-on line would spill its coverage onto whatever lies
+                // beyond its silhouette (a crease's other wall), where it is clamped away.
+                if (where.planar && glm::dot(where.normal, L.direction[size_t(taps[t])]) > -1e-3f)
+                    weights[t] = 0.0f;
+                sum += weights[t];
             }
+        }
+        if (!(sum > 0.0f)) {
+            for (int b = 0; b < 2; ++b)
+                for (int a = 0; a < 2; ++a)
+                    weights[2 * b + a] = (a ? tx : 1.0f - tx) * (b ? ty : 1.0f - ty);
+            sum = 1.0f;
+        }
+        for (int t = 0; t < 4; ++t) {
+            if (weights[t] <= 0.0f) continue;
+            const int px = taps[t];
+            const float depth = where.at(L.direction[size_t(px)]);
+            composite(px, weights[t] / sum * solid_angle / L.solid_angle[size_t(px)], radiance,
+                      depth, where.tolerance(depth));
         }
         return;
     }
@@ -271,6 +336,10 @@ void Microbuffer::splat_triangle(const Vec3& a, const Vec3& b, const Vec3& c,
     const Vec3 e1 = b - a, e2 = c - a;
     const Vec3 s = -a;
     const Vec3 q = glm::cross(s, e1);
+    const Vec3 cr = glm::cross(e1, e2);
+    const float cl = glm::length(cr);
+    const Vec3 plane_n = cl > 0.0f ? cr / cl : Vec3(0.0f);
+    const float plane_d = glm::dot(plane_n, a);
     for (int px = 0; px < L.pixel_count; ++px) {
         if (L.cos_weight[size_t(px)] <= 0.0f) continue;
         if (glm::dot(L.direction[size_t(px)], dir) < reach) continue;
@@ -291,9 +360,19 @@ void Microbuffer::splat_triangle(const Vec3& a, const Vec3& b, const Vec3& c,
             ++hits;
             nearest = std::min(nearest, t);
         }
-        if (hits)
-            composite(px, float(hits) / float(s2), radiance, nearest,
-                      SplatDepth::kSameSurface * nearest);
+        if (hits) {
+            // Depth as planar splats give it (the plane's along the pixel's centre direction),
+            // so a near-field triangle and the disks of the same surface form one layer even
+            // where the surface recedes by more than the tolerance across the pixel.
+            float depth = nearest;
+            const float den = glm::dot(plane_n, L.direction[size_t(px)]);
+            if (std::abs(den) > 1e-3f) {
+                const float t = plane_d / den;
+                if (t > 0.0f) depth = t;
+            }
+            composite(px, float(hits) / float(s2), radiance, depth,
+                      SplatDepth::kSameSurface * depth);
+        }
     }
 }
 

@@ -99,6 +99,11 @@ class Microbuffer {
     /// vertices in the local frame with the receiver at the origin. For near and overlapping
     /// surfels, whose footprints (unlike disks) tile the surface, so creases keep their light.
     void splat_triangle(const Vec3& a, const Vec3& b, const Vec3& c, const Color& radiance);
+    /// Returns coverage that the splat filter spilled across a silhouette or crease to where it
+    /// shows: a surface's coverage that is overfull or hidden in a pixel moves to the 4-neighbours
+    /// where the same surface (overlapping depth) is nearest and not yet full. Call once, after
+    /// the last splat; it changes no pixel whose surfaces stay within their pixel.
+    void settle();
     /// Sets every pixel to `radiance` at full coverage (tests: the integral of a uniform sky).
     void fill(const Color& radiance);
 
@@ -120,6 +125,7 @@ class Microbuffer {
     /// One surface in a pixel: the farthest depth (plus tolerance) of its splats, their summed
     /// coverage (may exceed 1) and coverage-weighted radiance.
     struct Layer {
+        float first;  ///< nearest depth of its splats
         float far;
         float cover;
         Color radiance;

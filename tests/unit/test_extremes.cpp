@@ -157,12 +157,13 @@ TEST_CASE("extremes: albedo 0 plane under a point light is black, albedo 1 is I 
     }
 }
 
-TEST_CASE("extremes: furnace with albedo 0.999 and 50 bounces", "[extremes]") {
-    // Sum of 0.999^k, k = 0..51 = 50.70. Each surfel gather recovers ~99.7% of a closed box's
-    // light at 3000 surfels (measured mean -0.08% at B 1, -0.65% at B 5, -1.5% at B 10, -3.1% at
-    // B 20; -2.5% at B 20 with 6000 surfels), and 50 bounces compound it to -7.9% (worst pixel
-    // -9.7%). Metric: every pixel finite, the mean within 10% and every pixel within 12% below
-    // the sum, none above it (no energy created). 3000 surfels and 8 x 8 pixels keep it fast.
+TEST_CASE("extremes: furnace with albedo 0.999 and 50 bounces", "[extremes][furnace]") {
+    // Sum of 0.999^k, k = 0..51 = 50.70. Every surfel gather of a closed box must return all of
+    // its light, or 50 bounces compound the loss (each gather lost ~0.3% until the microbuffer
+    // kept near-field triangles and disks of one wall in one layer and stopped bilinear taps
+    // spilling coverage across a crease: -7.9% here then). Metric: every pixel finite, the mean
+    // within 0.5% of the sum and every pixel within 1%. 3000 surfels and 8 x 8 pixels keep it
+    // fast.
     RenderSettings s = small_settings(50, 3000);
     const double expected = furnace_expected(0.999, 50);
     const Image img = render_scene(furnace_box(0.999f, 1.0f), box_camera(), 8, 8, s).image;
@@ -171,9 +172,9 @@ TEST_CASE("extremes: furnace with albedo 0.999 and 50 bounces", "[extremes]") {
     for (const Color& c : img.pixels)
         lo = std::min(lo, double(c.x)), hi = std::max(hi, double(c.x));
     CAPTURE(expected, image_mean(img).x, lo, hi);
-    REQUIRE(image_mean(img).x == Approx(expected).epsilon(0.10));
-    REQUIRE(lo > expected * 0.88);
-    REQUIRE(hi < expected);
+    REQUIRE(image_mean(img).x == Approx(expected).epsilon(0.005));
+    REQUIRE(lo > expected * 0.99);
+    REQUIRE(hi < expected * 1.01);
 }
 
 TEST_CASE("extremes: emission 1e6 is exact in float EXR and saturates in half", "[extremes]") {
