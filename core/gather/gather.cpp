@@ -134,16 +134,30 @@ void Gatherer::rasterize(const Vec3& p, const Vec3& n, GatherStats* stats) {
     // Nearest first, so coverage compositing lets near surfaces hide far ones. Sort 64-bit keys
     // (the bits of a non-negative float order like the float), ties broken by position in the
     // list, which traversal makes deterministic.
-    order_.resize(splats_.size());
-    for (size_t i = 0; i < splats_.size(); ++i) {
-        uint32_t bits;
-        std::memcpy(&bits, &splats_[i].distance, sizeof bits);
-        order_[i] = uint64_t(bits) << 32 | uint64_t(i);
+    // A stable LSD radix sort of the distance bits (four 8-bit digits) over indices in list
+    // order gives exactly that order in O(n), without a comparison sort's log n.
+    const size_t count = splats_.size();
+    order_.resize(count);
+    order_tmp_.resize(count);
+    keys_.resize(count);
+    for (size_t i = 0; i < count; ++i) {
+        std::memcpy(&keys_[i], &splats_[i].distance, sizeof(uint32_t));
+        order_[i] = uint32_t(i);
     }
-    std::sort(order_.begin(), order_.end());
+    for (int shift = 0; count > 1 && shift < 32; shift += 8) {
+        uint32_t histogram[257] = {};
+        for (size_t i = 0; i < count; ++i) ++histogram[((keys_[i] >> shift) & 0xFFu) + 1];
+        if (histogram[((keys_[0] >> shift) & 0xFFu) + 1] == count) continue;  // one digit
+        for (int b = 0; b < 256; ++b) histogram[b + 1] += histogram[b];
+        for (size_t i = 0; i < count; ++i) {
+            const uint32_t k = order_[i];
+            order_tmp_[histogram[(keys_[k] >> shift) & 0xFFu]++] = k;
+        }
+        order_.swap(order_tmp_);
+    }
     buffer_.clear();
-    for (uint64_t key : order_) {
-        const Splat& s = splats_[size_t(key & 0xFFFFFFFFu)];
+    for (uint32_t index : order_) {
+        const Splat& s = splats_[index];
         if (s.kind == 2) {
             const uint32_t i = s.index;
             const Vec3 c = frame.to_local(cloud_.positions[i] - p);

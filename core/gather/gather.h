@@ -81,7 +81,8 @@ class Gatherer {
     Microbuffer buffer_;
     std::vector<uint32_t> stack_;
     std::vector<Splat> splats_;
-    std::vector<uint64_t> order_;
+    std::vector<uint32_t> keys_;  ///< per splat: its distance's bits (sort key)
+    std::vector<uint32_t> order_, order_tmp_;
 };
 
 }  // namespace pbgi

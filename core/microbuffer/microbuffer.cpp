@@ -82,8 +82,7 @@ bool MicrobufferLayout::face_coords(const Vec3& d, int& face, float& u, float& v
     return true;
 }
 
-int MicrobufferLayout::neighbor(int face, int i, int j) const {
-    if (i >= 0 && i < res && j >= 0 && j < res) return (face * res + j) * res + i;
+int MicrobufferLayout::neighbor_across(int face, int i, int j) const {
     // Past the face's edge: the pixel on the adjacent face that the extended direction reaches.
     const float step = 2.0f / float(res);
     const Vec3 d = microbuffer_face_point(face, -1.0f + (float(i) + 0.5f) * step,

@@ -52,7 +52,13 @@ struct MicrobufferLayout {
     /// Pixel whose cone contains local direction d, or -1 when d maps to the missing -z face.
     int pixel_of(const Vec3& d) const;
     /// Pixel (i, j) of `face`, where i or j may run one past the face's edge onto its neighbour.
-    int neighbor(int face, int i, int j) const;
+    int neighbor(int face, int i, int j) const {
+        if (unsigned(i) < unsigned(res) && unsigned(j) < unsigned(res))
+            return (face * res + j) * res + i;
+        return neighbor_across(face, i, j);
+    }
+    /// neighbor() for (i, j) past the face's edge.
+    int neighbor_across(int face, int i, int j) const;
     /// Face (0..4) and face coordinates in [-1, 1] of local direction d; false for the -z face.
     bool face_coords(const Vec3& d, int& face, float& u, float& v) const;
 };
