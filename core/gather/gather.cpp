@@ -97,7 +97,10 @@ void Gatherer::rasterize(const Vec3& p, const Vec3& n, GatherStats* stats) {
             // NDPBGI: a cluster over glossy surfels adds its lobes towards the receiver.
             if (!octree_.node_lobes.empty()) radiance += octree_.lobe_radiance(k, w);
             if (projected > 0.0f) {
-                splats_.push_back({d, k, 0, projected / d2, frame.to_local(v / d), radiance});
+                // Everything the splat pass needs, while the node is in cache.
+                splats_.push_back({d, k, uint8_t(node.model == ClusterModel::Disk ? 0 : 3),
+                                   projected / d2, frame.to_local(v / d), radiance,
+                                   frame.to_local(node.normal), node.radius});
             }
             continue;
         }
@@ -127,7 +130,8 @@ void Gatherer::rasterize(const Vec3& p, const Vec3& n, GatherStats* stats) {
             // Depth tolerance: the surfel's own size plus how far its surface recedes across one
             // microbuffer pixel when seen obliquely, so a receding surface stays one surface.
             splats_.push_back({qd, i, uint8_t(exact ? 2 : 1), area * cos_e / qd2,
-                               frame.to_local(q / qd), radiance});
+                               frame.to_local(q / qd), radiance,
+                               exact ? Vec3(0.0f) : frame.to_local(cloud_.normals[i]), r});
         }
     }
 
@@ -169,21 +173,14 @@ void Gatherer::rasterize(const Vec3& p, const Vec3& n, GatherStats* stats) {
             SplatDepth where;
             where.point = s.dir * s.distance;
             where.distance = s.distance;
-            if (s.kind == 0) {
-                const OctreeNode& node = octree_.nodes[s.index];
-                where.radius = node.radius;
-                where.planar = node.model == ClusterModel::Disk;
-                where.normal = frame.to_local(node.normal);
-            } else {
-                where.radius = std::sqrt(cloud_.areas[s.index] * kInvPi);
-                where.planar = true;
-                where.normal = frame.to_local(cloud_.normals[s.index]);
-            }
+            where.radius = s.radius;
+            where.planar = s.kind != 3;
+            where.normal = s.normal;
             buffer_.splat_solid_angle(s.dir, s.solid_angle, s.radiance, where);
-            if (s.kind == 0)
-                ++local.clusters_splatted;
-            else
+            if (s.kind == 1)
                 ++local.surfels_splatted;
+            else
+                ++local.clusters_splatted;
         }
     }
     buffer_.settle();

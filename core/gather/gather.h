@@ -70,10 +70,12 @@ class Gatherer {
     struct Splat {
         float distance;
         uint32_t index;  ///< node or surfel
-        uint8_t kind;    ///< 0 cluster, 1 surfel square, 2 surfel disk
+        uint8_t kind;    ///< 0 planar cluster, 1 surfel disk, 2 surfel exact, 3 curved cluster
         float solid_angle;
         Vec3 dir;  ///< unit, local frame
         Color radiance;
+        Vec3 normal;   ///< unit, local frame (clusters and surfel squares)
+        float radius;  ///< element size (clusters and surfel squares)
     };
     const Octree& octree_;
     const PointCloud& cloud_;
