@@ -331,47 +331,47 @@ void Microbuffer::splat_triangle(const Vec3& a, const Vec3& b, const Vec3& c,
     const float bound = dist > radius ? std::asin(std::min(1.0f, radius / dist)) : kPi;
     const float reach = std::cos(std::min(kPi, bound + 1.5f * L.max_radius));
     const int s2 = MicrobufferLayout::kSubsamples * MicrobufferLayout::kSubsamples;
-    // Moeller-Trumbore with the ray origin at the receiver (the origin of the local frame).
-    const Vec3 e1 = b - a, e2 = c - a;
-    const Vec3 s = -a;
-    const Vec3 q = glm::cross(s, e1);
-    const Vec3 cr = glm::cross(e1, e2);
+    // With the receiver at the origin a direction meets the triangle exactly when it lies on
+    // the inner side of the three planes through the origin and an edge (and then at t > 0):
+    // three dot products per subsample instead of a ray-triangle test.
+    const Vec3 cr = glm::cross(b - a, c - a);
     const float cl = glm::length(cr);
-    const Vec3 plane_n = cl > 0.0f ? cr / cl : Vec3(0.0f);
+    if (!(cl > 0.0f)) return;
+    const Vec3 plane_n = cr / cl;
     const float plane_d = glm::dot(plane_n, a);
+    const float side = plane_d < 0.0f ? -1.0f : 1.0f;  // the sign of det(a, b, c)
+    const Vec3 nab = side * glm::cross(a, b), nbc = side * glm::cross(b, c),
+               nca = side * glm::cross(c, a);
     for (int px = 0; px < L.pixel_count; ++px) {
         if (L.cos_weight[size_t(px)] <= 0.0f) continue;
         if (glm::dot(L.direction[size_t(px)], dir) < reach) continue;
         int hits = 0;
-        float nearest = INFINITY;
+        uint32_t hit_mask = 0;
         const Vec3* sub = &L.subsamples[size_t(px) * size_t(s2)];
         for (int k = 0; k < s2; ++k) {
-            const Vec3 pv = glm::cross(sub[k], e2);
-            const float det = glm::dot(e1, pv);
-            if (std::abs(det) < 1e-30f) continue;
-            const float inv = 1.0f / det;
-            const float u = glm::dot(s, pv) * inv;
-            if (u < 0.0f || u > 1.0f) continue;
-            const float v = glm::dot(sub[k], q) * inv;
-            if (v < 0.0f || u + v > 1.0f) continue;
-            const float t = glm::dot(e2, q) * inv;
-            if (!(t > 0.0f)) continue;
-            ++hits;
-            nearest = std::min(nearest, t);
-        }
-        if (hits) {
-            // Depth as planar splats give it (the plane's along the pixel's centre direction),
-            // so a near-field triangle and the disks of the same surface form one layer even
-            // where the surface recedes by more than the tolerance across the pixel.
-            float depth = nearest;
-            const float den = glm::dot(plane_n, L.direction[size_t(px)]);
-            if (std::abs(den) > 1e-3f) {
-                const float t = plane_d / den;
-                if (t > 0.0f) depth = t;
+            const Vec3& d = sub[k];
+            if (glm::dot(d, nab) >= 0.0f && glm::dot(d, nbc) >= 0.0f && glm::dot(d, nca) >= 0.0f) {
+                ++hits;
+                hit_mask |= 1u << k;
             }
-            composite(px, float(hits) / float(s2), radiance, depth,
-                      SplatDepth::kSameSurface * depth);
         }
+        if (!hits) continue;
+        // Depth as planar splats give it (the plane's along the pixel's centre direction), so a
+        // near-field triangle and the disks of the same surface form one layer even where the
+        // surface recedes by more than the tolerance across the pixel.
+        float depth = INFINITY;
+        const float den = glm::dot(plane_n, L.direction[size_t(px)]);
+        if (std::abs(den) > 1e-3f && plane_d / den > 0.0f) {
+            depth = plane_d / den;
+        } else {
+            for (int k = 0; k < s2; ++k)
+                if (hit_mask >> k & 1u) {
+                    const float t = plane_d / glm::dot(plane_n, sub[k]);
+                    if (t > 0.0f) depth = std::min(depth, t);
+                }
+            if (!(depth < INFINITY)) depth = dist;
+        }
+        composite(px, float(hits) / float(s2), radiance, depth, SplatDepth::kSameSurface * depth);
     }
 }
 
