@@ -244,9 +244,12 @@ void Microbuffer::splat_solid_angle(const Vec3& dir, float solid_angle, const Co
                 taps[t] = L.neighbor(face, i0 + a, j0 + b);
                 weights[t] = (a ? tx : 1.0f - tx) * (b ? ty : 1.0f - ty);
                 // A planar element is seen only along directions that meet its plane's front:
-                // a tap across its edge-on line would spill its coverage onto whatever lies
-                // beyond its silhouette (a crease's other wall), where it is clamped away.
-                if (where.planar && glm::dot(where.normal, L.direction[size_t(taps[t])]) > -1e-3f)
+                // a tap whose pixel lies behind the plane (its centre over half a pixel radius
+                // past edge-on) would spill coverage onto whatever lies beyond the element's
+                // silhouette (a crease's other wall), where it is clamped away. Pixels the plane
+                // cuts through keep their tap (at res 1 a face is half in front).
+                if (where.planar && glm::dot(where.normal, L.direction[size_t(taps[t])]) >
+                                        MicrobufferLayout::kEdgeOnClip * L.radius[size_t(taps[t])])
                     weights[t] = 0.0f;
                 sum += weights[t];
             }

@@ -46,6 +46,9 @@ struct MicrobufferLayout {
     /// Splats up to this many pixel radii across are splatted bilinearly to 4 pixels; larger ones
     /// get an anti-aliased footprint.
     static constexpr float kBilinearMaxChord = 1.0f;
+    /// A planar splat's bilinear tap is dropped when the tap pixel's centre lies more than this
+    /// many pixel radii behind the splat's plane (the pixel cannot see the plane's front).
+    static constexpr float kEdgeOnClip = 0.5f;
 
     /// The shared layout for `res` (1..128), built on first use.
     static const MicrobufferLayout& get(int res);
