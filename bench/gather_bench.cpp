@@ -3,6 +3,10 @@
 // Prints one JSON line per setting: ms per gather (median of the repeats, thread CPU time),
 // nodes visited and splats per gather, and the mean irradiance (a checksum of what changed).
 // Usage: pbgi_gather_bench [scene.gltf] [receivers] [repeats]
+//        pbgi_gather_bench --furnace [surfels] [key=value settings...]
+// The furnace mode gathers at every surfel of a closed box of uniform radiance 1 (E / pi - 1
+// should be 0); WORST=1 lists receivers below -0.8%, PIXELS=x,y,z the losing pixels of the
+// receiver nearest (x, y, z).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -128,17 +132,19 @@ void furnace(int64_t surfels, const RenderSettings& base) {
         for (int px = 0; px < L.pixel_count; ++px) {
             const double loss = L.cos_weight[size_t(px)] * (1.0 - mb.radiance(px).x) / M_PI;
             if (std::abs(loss) > 1e-5)
-                std::printf("px %d face %d i %d j %d cover %.3f rad %.4f depth %.3f loss %.5f\n", px,
-                            px / (L.res * L.res), px % L.res, (px / L.res) % L.res, mb.coverage(px),
-                            mb.radiance(px).x, mb.depth(px), loss);
+                std::printf("px %d face %d i %d j %d cover %.3f rad %.4f depth %.3f loss %.5f\n",
+                            px, px / (L.res * L.res), px % L.res, (px / L.res) % L.res,
+                            mb.coverage(px), mb.radiance(px).x, mb.depth(px), loss);
         }
     }
-    std::printf("{\"furnace_surfels\": %zu, \"res\": %d, \"msa\": %g, \"mean\": %.5f, \"min\": %.4f, "
-                "\"max\": %.4f, \"by_crease_spacing\": [",
-                cloud.size(), settings.microbuffer_res, settings.max_solid_angle, sum / double(cloud.size()), lo,
-                hi);
+    std::printf(
+        "{\"furnace_surfels\": %zu, \"res\": %d, \"msa\": %g, \"mean\": %.5f, \"min\": %.4f, "
+        "\"max\": %.4f, \"by_crease_spacing\": [",
+        cloud.size(), settings.microbuffer_res, settings.max_solid_angle,
+        sum / double(cloud.size()), lo, hi);
     for (int b = 0; b < 6; ++b)
-        std::printf("%s[%.0f, %.5f]", b ? ", " : "", band_n[b], band_n[b] > 0 ? band_sum[b] / band_n[b] : 0.0);
+        std::printf("%s[%.0f, %.5f]", b ? ", " : "", band_n[b],
+                    band_n[b] > 0 ? band_sum[b] / band_n[b] : 0.0);
     std::printf("]}\n");
 }
 
