@@ -3,6 +3,8 @@ add_executable(pbgi_vmf_bench vmf_bench.cpp)
 target_link_libraries(pbgi_vmf_bench PRIVATE pbgi::core pbgi_warnings)
 add_executable(pbgi_encode_bench encode_bench.cpp)
 target_link_libraries(pbgi_encode_bench PRIVATE pbgi::core pbgi_warnings)
+add_executable(pbgi_gather_bench gather_bench.cpp)
+target_link_libraries(pbgi_gather_bench PRIVATE pbgi::core pbgi_warnings)
 
 # The glossy-receiver figures of the README's Materials section (formerly [.measure] tests).
 add_executable(pbgi_glossy_measure glossy_measure.cpp

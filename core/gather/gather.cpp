@@ -97,7 +97,10 @@ void Gatherer::rasterize(const Vec3& p, const Vec3& n, GatherStats* stats) {
             // NDPBGI: a cluster over glossy surfels adds its lobes towards the receiver.
             if (!octree_.node_lobes.empty()) radiance += octree_.lobe_radiance(k, w);
             if (projected > 0.0f) {
-                splats_.push_back({d, k, 0, projected / d2, frame.to_local(v / d), radiance});
+                // Everything the splat pass needs, while the node is in cache.
+                splats_.push_back({d, k, uint8_t(node.model == ClusterModel::Disk ? 0 : 3),
+                                   projected / d2, frame.to_local(v / d), radiance,
+                                   frame.to_local(node.normal), node.radius});
             }
             continue;
         }
@@ -127,23 +130,38 @@ void Gatherer::rasterize(const Vec3& p, const Vec3& n, GatherStats* stats) {
             // Depth tolerance: the surfel's own size plus how far its surface recedes across one
             // microbuffer pixel when seen obliquely, so a receding surface stays one surface.
             splats_.push_back({qd, i, uint8_t(exact ? 2 : 1), area * cos_e / qd2,
-                               frame.to_local(q / qd), radiance});
+                               frame.to_local(q / qd), radiance,
+                               exact ? Vec3(0.0f) : frame.to_local(cloud_.normals[i]), r});
         }
     }
 
     // Nearest first, so coverage compositing lets near surfaces hide far ones. Sort 64-bit keys
     // (the bits of a non-negative float order like the float), ties broken by position in the
     // list, which traversal makes deterministic.
-    order_.resize(splats_.size());
-    for (size_t i = 0; i < splats_.size(); ++i) {
-        uint32_t bits;
-        std::memcpy(&bits, &splats_[i].distance, sizeof bits);
-        order_[i] = uint64_t(bits) << 32 | uint64_t(i);
+    // A stable LSD radix sort of the distance bits (four 8-bit digits) over indices in list
+    // order gives exactly that order in O(n), without a comparison sort's log n.
+    const size_t count = splats_.size();
+    order_.resize(count);
+    order_tmp_.resize(count);
+    keys_.resize(count);
+    for (size_t i = 0; i < count; ++i) {
+        std::memcpy(&keys_[i], &splats_[i].distance, sizeof(uint32_t));
+        order_[i] = uint32_t(i);
     }
-    std::sort(order_.begin(), order_.end());
+    for (int shift = 0; count > 1 && shift < 32; shift += 8) {
+        uint32_t histogram[257] = {};
+        for (size_t i = 0; i < count; ++i) ++histogram[((keys_[i] >> shift) & 0xFFu) + 1];
+        if (histogram[((keys_[0] >> shift) & 0xFFu) + 1] == count) continue;  // one digit
+        for (int b = 0; b < 256; ++b) histogram[b + 1] += histogram[b];
+        for (size_t i = 0; i < count; ++i) {
+            const uint32_t k = order_[i];
+            order_tmp_[histogram[(keys_[k] >> shift) & 0xFFu]++] = k;
+        }
+        order_.swap(order_tmp_);
+    }
     buffer_.clear();
-    for (uint64_t key : order_) {
-        const Splat& s = splats_[size_t(key & 0xFFFFFFFFu)];
+    for (uint32_t index : order_) {
+        const Splat& s = splats_[index];
         if (s.kind == 2) {
             const uint32_t i = s.index;
             const Vec3 c = frame.to_local(cloud_.positions[i] - p);
@@ -155,23 +173,17 @@ void Gatherer::rasterize(const Vec3& p, const Vec3& n, GatherStats* stats) {
             SplatDepth where;
             where.point = s.dir * s.distance;
             where.distance = s.distance;
-            if (s.kind == 0) {
-                const OctreeNode& node = octree_.nodes[s.index];
-                where.radius = node.radius;
-                where.planar = node.model == ClusterModel::Disk;
-                where.normal = frame.to_local(node.normal);
-            } else {
-                where.radius = std::sqrt(cloud_.areas[s.index] * kInvPi);
-                where.planar = true;
-                where.normal = frame.to_local(cloud_.normals[s.index]);
-            }
+            where.radius = s.radius;
+            where.planar = s.kind != 3;
+            where.normal = s.normal;
             buffer_.splat_solid_angle(s.dir, s.solid_angle, s.radiance, where);
-            if (s.kind == 0)
-                ++local.clusters_splatted;
-            else
+            if (s.kind == 1)
                 ++local.surfels_splatted;
+            else
+                ++local.clusters_splatted;
         }
     }
+    buffer_.settle();
     local.gathers = 1;
     if (stats) stats->add(local);
 }

@@ -46,13 +46,22 @@ struct MicrobufferLayout {
     /// Splats up to this many pixel radii across are splatted bilinearly to 4 pixels; larger ones
     /// get an anti-aliased footprint.
     static constexpr float kBilinearMaxChord = 1.0f;
+    /// A planar splat's bilinear tap is dropped when the tap pixel's centre lies more than this
+    /// many pixel radii behind the splat's plane (the pixel cannot see the plane's front).
+    static constexpr float kEdgeOnClip = 0.5f;
 
     /// The shared layout for `res` (1..128), built on first use.
     static const MicrobufferLayout& get(int res);
     /// Pixel whose cone contains local direction d, or -1 when d maps to the missing -z face.
     int pixel_of(const Vec3& d) const;
     /// Pixel (i, j) of `face`, where i or j may run one past the face's edge onto its neighbour.
-    int neighbor(int face, int i, int j) const;
+    int neighbor(int face, int i, int j) const {
+        if (unsigned(i) < unsigned(res) && unsigned(j) < unsigned(res))
+            return (face * res + j) * res + i;
+        return neighbor_across(face, i, j);
+    }
+    /// neighbor() for (i, j) past the face's edge.
+    int neighbor_across(int face, int i, int j) const;
     /// Face (0..4) and face coordinates in [-1, 1] of local direction d; false for the -z face.
     bool face_coords(const Vec3& d, int& face, float& u, float& v) const;
 };
@@ -99,6 +108,11 @@ class Microbuffer {
     /// vertices in the local frame with the receiver at the origin. For near and overlapping
     /// surfels, whose footprints (unlike disks) tile the surface, so creases keep their light.
     void splat_triangle(const Vec3& a, const Vec3& b, const Vec3& c, const Color& radiance);
+    /// Returns coverage that the splat filter spilled across a silhouette or crease to where it
+    /// shows: a surface's coverage that is overfull or hidden in a pixel moves to the 4-neighbours
+    /// where the same surface (overlapping depth) is nearest and not yet full. Call once, after
+    /// the last splat; it changes no pixel whose surfaces stay within their pixel.
+    void settle();
     /// Sets every pixel to `radiance` at full coverage (tests: the integral of a uniform sky).
     void fill(const Color& radiance);
 
@@ -120,6 +134,7 @@ class Microbuffer {
     /// One surface in a pixel: the farthest depth (plus tolerance) of its splats, their summed
     /// coverage (may exceed 1) and coverage-weighted radiance.
     struct Layer {
+        float first;  ///< nearest depth of its splats
         float far;
         float cover;
         Color radiance;
