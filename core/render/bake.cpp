@@ -4,6 +4,7 @@
 
 #include "gather/gather.h"
 #include "pointcloud/glossy_radiance.h"
+#include "render/bounce_receivers.h"
 #include "render/glossy_bounce.h"
 #include "util/parallel.h"
 #include "util/timer.h"
@@ -26,6 +27,8 @@ GlossyOptions glossy_options(const RenderSettings& s) {
 // Where each stage ends, as a fraction of the whole bake (the host's "baking" phase). The
 // geometry stage is cheap next to lighting; the gathers share what the direct light leaves.
 constexpr double kPlacedFraction = 0.10, kGeometryFraction = 0.15, kDirectFraction = 0.45;
+// Receivers per gather work item (progress and cancel granularity).
+constexpr int64_t kGatherChunk = 512;
 
 // One stage's items counted into its slice [lo, hi] of the bake's progress. Thread-safe; the
 // host keeps the reported fraction monotonic when chunks finish out of order.
@@ -48,29 +51,34 @@ class StageProgress {
     std::atomic<int64_t> done_{0};
 };
 
-// Gathers onto every surfel: out[i] = albedo/pi x irradiance from the octree's current radiance.
-void gather_onto_surfels(const BakedCloud& baked, const GatherOptions& options,
-                         std::vector<Color>& out, GatherStats& stats, Progress* progress,
-                         StageProgress& stage) {
+// Gathers at the surfels `at` (all when null): out[k] = irradiance at surfel at[k] from the
+// octree's current radiance.
+void gather_irradiance(const BakedCloud& baked, const GatherOptions& options,
+                       const std::vector<uint32_t>* at, std::vector<Color>& out, GatherStats& stats,
+                       Progress* progress, StageProgress& stage) {
     const PointCloud& cloud = baked.cloud;
-    const int64_t n = int64_t(cloud.size());
-    const int64_t chunk = 512;
-    const int64_t chunks = (n + chunk - 1) / chunk;
+    const int64_t n = at ? int64_t(at->size()) : int64_t(cloud.size());
+    const int64_t chunks = (n + kGatherChunk - 1) / kGatherChunk;
     std::vector<GatherStats> per_chunk(static_cast<size_t>(chunks));
     out.resize(size_t(n));
     parallel_for(chunks, 1, [&](int64_t cb, int64_t ce) {
         Gatherer gatherer(baked.octree, cloud, options);
         for (int64_t c = cb; c < ce; ++c) {
             check_canceled(progress);
-            for (int64_t i = c * chunk; i < std::min(n, (c + 1) * chunk); ++i) {
-                Color e = gatherer.irradiance(cloud.positions[size_t(i)], cloud.normals[size_t(i)],
-                                              &per_chunk[size_t(c)]);
-                out[size_t(i)] = cloud.albedo[size_t(i)] * kInvPi * e;
+            for (int64_t k = c * kGatherChunk; k < std::min(n, (c + 1) * kGatherChunk); ++k) {
+                const size_t i = at ? (*at)[size_t(k)] : size_t(k);
+                out[size_t(k)] = gatherer.irradiance(cloud.positions[i], cloud.normals[i],
+                                                     &per_chunk[size_t(c)]);
             }
             stage.add(1);
         }
     });
     for (const GatherStats& s : per_chunk) stats.add(s);
+}
+
+// Turns irradiance at every surfel into reflected radiance, albedo/pi x E, in place.
+void reflect(const PointCloud& cloud, std::vector<Color>& e) {
+    for (size_t i = 0; i < cloud.size(); ++i) e[i] = cloud.albedo[i] * kInvPi * e[i];
 }
 
 }  // namespace
@@ -144,7 +152,7 @@ std::shared_ptr<const BakedCloud> light_point_cloud(const PreparedScene& prepare
     const int gathers = (area_gather ? 1 : 0) + std::max(0, settings.bounces - 1);
     const double direct_end = gathers > 0 ? kDirectFraction : 1.0;
     const double per_gather = (1.0 - kDirectFraction) / std::max(1, gathers);
-    const int64_t gather_chunks = (int64_t(cloud.size()) + 511) / 512;
+    const int64_t gather_chunks = (int64_t(cloud.size()) + kGatherChunk - 1) / kGatherChunk;
     double at = direct_end;
 
     // Emission, then direct light at every surfel, with the same code camera points use.
@@ -181,30 +189,49 @@ std::shared_ptr<const BakedCloud> light_point_cloud(const PreparedScene& prepare
     GatherStats gstats;
     std::vector<Color> gathered;
     if (area_gather) {
-        // Area lights as surfels: their direct light on the cloud is itself a gather of emission.
+        // Area lights as surfels: their direct light on the cloud is itself a gather of emission,
+        // with shadows as sharp as the camera's, so at every surfel.
         t = Timer();
         StageProgress stage(progress, at, at + per_gather, gather_chunks);
         at += per_gather;
         std::fill(cloud.reflected.begin(), cloud.reflected.end(), Color(0.0f));
         baked->octree.update_radiance(cloud, true);
-        gather_onto_surfels(*baked, gopt, gathered, gstats, progress, stage);
+        gather_irradiance(*baked, gopt, nullptr, gathered, gstats, progress, stage);
+        reflect(cloud, gathered);
         for (size_t i = 0; i < cloud.size(); ++i) direct_reflected[i] += gathered[i];
         cloud.reflected = direct_reflected;
         stats.timings_ms["surfel_area_lights"] = t.ms();
     }
     baked->octree.update_radiance(cloud, false);
-    const DirectLobes direct_lobes{cloud.lobe_offset, cloud.lobes};
-    for (int b = 1; b < settings.bounces; ++b) {
+    if (settings.bounces > 1) {
         t = Timer();
-        StageProgress stage(progress, at, at + per_gather, gather_chunks);
-        at += per_gather;
-        gather_onto_surfels(*baked, gopt, gathered, gstats, progress, stage);
-        refit_glossy_lobes(scene, baked->octree, gopt, direct_lobes, settings.vmf_lobes, cloud,
-                           progress);
-        for (size_t i = 0; i < cloud.size(); ++i)
-            cloud.reflected[i] = direct_reflected[i] + gathered[i];
-        baked->octree.update_radiance(cloud, false);
-        stats.timings_ms["bounce_" + std::to_string(b)] = t.ms();
+        const BounceReceivers receivers = BounceReceivers::plan(cloud, settings.bounce_spacing);
+        const bool all = receivers.receivers().size() == cloud.size();
+        stats.timings_ms["bounce_receivers"] = t.ms();
+        stats.counts["bounce_receivers"] = double(receivers.receivers().size());
+        const DirectLobes direct_lobes{cloud.lobe_offset, cloud.lobes};
+        const int64_t bounce_chunks =
+            (int64_t(receivers.receivers().size()) + kGatherChunk - 1) / kGatherChunk;
+        std::vector<Color> at_receivers;
+        for (int b = 1; b < settings.bounces; ++b) {
+            t = Timer();
+            StageProgress stage(progress, at, at + per_gather, bounce_chunks);
+            at += per_gather;
+            if (all) {
+                gather_irradiance(*baked, gopt, nullptr, gathered, gstats, progress, stage);
+            } else {
+                gather_irradiance(*baked, gopt, &receivers.receivers(), at_receivers, gstats,
+                                  progress, stage);
+                receivers.interpolate(at_receivers, gathered);
+            }
+            reflect(cloud, gathered);
+            refit_glossy_lobes(scene, baked->octree, gopt, direct_lobes, settings.vmf_lobes, cloud,
+                               progress);
+            for (size_t i = 0; i < cloud.size(); ++i)
+                cloud.reflected[i] = direct_reflected[i] + gathered[i];
+            baked->octree.update_radiance(cloud, false);
+            stats.timings_ms["bounce_" + std::to_string(b)] = t.ms();
+        }
     }
     // Camera gathers see emitters as surfels only when area lights are not sampled.
     if (area_as_surfels) baked->octree.update_radiance(cloud, true);

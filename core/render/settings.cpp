@@ -110,6 +110,10 @@ const std::map<std::string, Setter>& setters() {
              else
                  throw InvalidSettings(k, "'" + v + "' is not sampled or surfels");
          }},
+        {"bounce_spacing",
+         [](RenderSettings& s, const std::string& k, const std::string& v) {
+             s.bounce_spacing = parse_number(k, v, 1.0, 64.0);
+         }},
         {"nondiffuse",
          [](RenderSettings& s, const std::string& k, const std::string& v) {
              if (v == "vmf")
@@ -149,6 +153,7 @@ void apply_preset(RenderSettings& s, const std::string& name) {
         s.surfel_count = 5000;
         s.microbuffer_res = 4;
         s.max_solid_angle = 0.3;
+        s.bounce_spacing = 2.0;
     } else if (name == "preview") {  // measured 0.80 s CPU, relMSE 4.8e-4
         s.spp = 36;
         s.gather_spacing = 8;
@@ -156,6 +161,7 @@ void apply_preset(RenderSettings& s, const std::string& name) {
         s.surfel_count = 15000;
         s.microbuffer_res = 6;
         s.max_solid_angle = 0.1;
+        s.bounce_spacing = 3.0;
     } else if (name == "final") {  // measured 1.98 s CPU, relMSE 2.9e-4
         s.spp = 16;
         s.gather_spacing = 4;
@@ -163,6 +169,7 @@ void apply_preset(RenderSettings& s, const std::string& name) {
         s.surfel_count = 60000;
         s.microbuffer_res = 8;
         s.max_solid_angle = 0.03;
+        s.bounce_spacing = 6.0;
     } else {
         throw InvalidSettings("preset", "'" + name + "' is not draft, preview or final");
     }
@@ -210,7 +217,9 @@ std::string lighting_bake_key(const RenderSettings& s) {
       << ";sh_tol=" << s.sh_tolerance << ";area=" << int(s.area_lights) << ";bounces=" << s.bounces
       << ";seed=" << s.seed;
     // The multi-bounce cloud depends on the gather settings used for its bounces.
-    if (s.bounces > 1) o << ";msa=" << s.max_solid_angle << ";res=" << s.microbuffer_res;
+    if (s.bounces > 1)
+        o << ";msa=" << s.max_solid_angle << ";res=" << s.microbuffer_res
+          << ";bounce_spacing=" << s.bounce_spacing;
     return o.str();
 }
 

@@ -42,6 +42,10 @@ struct RenderSettings {
     double max_solid_angle = 0.03;  ///< cut: clusters below this solid angle (sr) are splatted
     int microbuffer_res = 8;        ///< pixels per cube-face side
     AreaLightMode area_lights = AreaLightMode::Sampled;
+    /// Step I's surfel bounces (bounces >= 2) gather at receivers this many mean surfel spacings
+    /// apart and interpolate the rest on the same surface (1 = at every surfel): about
+    /// 1/bounce_spacing^2 of the surfels gather.
+    double bounce_spacing = 6.0;
     int gather_spacing = 2;  ///< camera gathers at every Nth pixel, interpolated (1 = every sample)
 
     // Output.
