@@ -94,6 +94,7 @@ TEST_CASE("bounce energy: a closed box lit by a point light reflects Phi sum rho
         RenderSettings full;
         full.bounces = bounces;
         full.surfel_count = 8000;
+        full.bounce_spacing = 1.0;  // a gather at every surfel
         auto reference = bake_point_cloud(prepared, full);
         CAPTURE(bounces);
         REQUIRE(reflected_power(reference->cloud) / phi == Approx(expected).epsilon(0.01));
