@@ -63,6 +63,7 @@ void apply_preset(RenderSettings& s, const std::string& name) {
         s.surfel_count = 5000;
         s.microbuffer_res = 4;
         s.max_solid_angle = 0.3;
+        s.bounce_spacing = 2.0;
     } else if (name == "preview") {  // measured 0.80 s CPU, relMSE 4.8e-4
         s.spp = 36;
         s.gather_spacing = 8;
@@ -70,6 +71,7 @@ void apply_preset(RenderSettings& s, const std::string& name) {
         s.surfel_count = 15000;
         s.microbuffer_res = 6;
         s.max_solid_angle = 0.1;
+        s.bounce_spacing = 3.0;
     } else if (name == "final") {  // measured 1.98 s CPU, relMSE 2.9e-4
         s.spp = 16;
         s.gather_spacing = 4;
@@ -77,6 +79,7 @@ void apply_preset(RenderSettings& s, const std::string& name) {
         s.surfel_count = 60000;
         s.microbuffer_res = 8;
         s.max_solid_angle = 0.03;
+        s.bounce_spacing = 6.0;
     } else {
         throw InvalidSettings("preset", "'" + name + "' is not draft, preview or final");
     }

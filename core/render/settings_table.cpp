@@ -154,6 +154,10 @@ std::vector<SettingSpec> make_table() {
              "the cut: clusters smaller than this (sr, at most 4 pi) are splatted whole", "msa"),
         integer("microbuffer_res", &S::microbuffer_res, 1, 128, Stage::Gather,
                 "pixels per cube-face side", "res"),
+        real("bounce_spacing", &S::bounce_spacing, 1.0, 64.0, Stage::Gather,
+             "surfel bounces (bounces >= 2) gather at receivers this many surfel spacings apart "
+             "(about 1/spacing^2 of the surfels) and interpolate the rest on the same surface; 1 = "
+             "at every surfel"),
 
         // Camera: the camera pass only.
         choice("method", &S::method, {"pbgi", "pathtrace"}, Stage::Camera,

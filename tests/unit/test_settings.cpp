@@ -55,7 +55,9 @@ std::string legacy_lighting_key(const RenderSettings& s) {
     o << "direct_samples=" << s.direct_samples << ";sh=" << s.cluster_sh
       << ";sh_tol=" << s.sh_tolerance << ";area=" << int(s.area_lights) << ";bounces=" << s.bounces
       << ";seed=" << s.seed;
-    if (s.bounces > 1) o << ";msa=" << s.max_solid_angle << ";res=" << s.microbuffer_res;
+    if (s.bounces > 1)
+        o << ";msa=" << s.max_solid_angle << ";res=" << s.microbuffer_res
+          << ";bounce_spacing=" << s.bounce_spacing;
     return o.str();
 }
 
