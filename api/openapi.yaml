@@ -663,14 +663,28 @@ components:
           maximum: 65536
           default: 1
           x-stage: camera
-          description: "camera samples per pixel (stratified, box filter)"
+          description: "camera samples per pixel (Owen-scrambled Sobol, box filter; the maximum when adaptive)"
         gather_spacing:
           type: integer
           minimum: 1
           maximum: 16
           default: 2
           x-stage: camera
-          description: "camera gathers at every Nth pixel, interpolated on the same surface (1 = at every sample)"
+          description: "coarsest anchor grid of the camera gathers, refined by halves where needed, interpolated on the same surface (1 = a gather at every sample)"
+        gather_tolerance:
+          type: number
+          minimum: 0
+          maximum: 1.0e+02
+          default: 0.3
+          x-stage: camera
+          description: "an anchor serves samples within this x the harmonic mean distance its gather saw (smaller: more gathers near corners and contacts)"
+        noise_threshold:
+          type: number
+          minimum: 0
+          maximum: 1
+          default: 0
+          x-stage: camera
+          description: "adaptive sampling: a pixel stops at this relative standard error (relMSE scale); spp is then the maximum; 0 = spp everywhere"
         aovs:
           type: boolean
           default: true

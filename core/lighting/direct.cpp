@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "math/sobol.h"
 #include "math/spherical_polygon.h"
 
 namespace pbgi {
@@ -92,11 +93,10 @@ Color DirectLighting::punctual_reflected(const Vec3& p, const Vec3& n, const Vec
     return l_out;
 }
 
-template <class Response>
-Color DirectLighting::area_light(const Vec3& p, const Vec3& n, int samples, uint32_t stream,
+template <class Points, class Response>
+Color DirectLighting::area_light(const Vec3& p, const Vec3& n, Points points,
                                  Response response) const {
     Color total(0.0f);
-    const int grid = std::max(1, int(std::ceil(std::sqrt(float(std::max(samples, 1))))));
     for (size_t j = 0; j < emitters_.size(); ++j) {
         const Emitter& em = emitters_[j];
         // One-sided emitters light only the half-space in front of them.
@@ -108,33 +108,27 @@ Color DirectLighting::area_light(const Vec3& p, const Vec3& n, int samples, uint
         // Visible fraction, weighted by the geometry term: exact when unoccluded and untextured.
         double weight_sum = 0.0;
         glm::dvec3 visible_sum(0.0);
-        uint32_t seed = hash_u32(stream * 0x9E3779B9u ^ uint32_t(j) * 0x85EBCA6Bu);
-        for (int sy = 0; sy < grid; ++sy) {
-            for (int sx = 0; sx < grid; ++sx) {
-                seed = hash_u32(seed + 0x632BE5ABu);
-                float u = (float(sx) + u32_to_unit(seed)) / float(grid);
-                float v = (float(sy) + u32_to_unit(hash_u32(seed ^ 0xA511E9B3u))) / float(grid);
-                float su = std::sqrt(u);
-                float b0 = 1.0f - su, b1 = v * su, b2 = 1.0f - b0 - b1;
-                Vec3 x = b0 * em.v0 + b1 * em.v1 + b2 * em.v2;
-                Vec3 d = x - p;
-                float dist2 = glm::dot(d, d);
-                if (!(dist2 > 0.0f)) continue;
-                Vec3 l = d / std::sqrt(dist2);
-                float cos_r = glm::dot(n, l);
-                float cos_e = std::abs(glm::dot(em.normal, l));
-                if (cos_r <= 0.0f) continue;
-                double w = double(cos_r) * double(cos_e) / double(dist2);
-                weight_sum += w;
-                Color le = em.radiance;
-                if (em.textured) {
-                    const glm::uvec3& t = scene_.triangles[em.triangle];
-                    Vec2 uv = b0 * scene_.uvs[t.x] + b1 * scene_.uvs[t.y] + b2 * scene_.uvs[t.z];
-                    le = evaluate_material(scene_, em.triangle, uv).emission;
-                }
-                if (!tracer_.occluded(p, n, x)) visible_sum += w * glm::dvec3(le * response(l));
+        points(uint32_t(j), [&](float u, float v) {
+            float su = std::sqrt(u);
+            float b0 = 1.0f - su, b1 = v * su, b2 = 1.0f - b0 - b1;
+            Vec3 x = b0 * em.v0 + b1 * em.v1 + b2 * em.v2;
+            Vec3 d = x - p;
+            float dist2 = glm::dot(d, d);
+            if (!(dist2 > 0.0f)) return;
+            Vec3 l = d / std::sqrt(dist2);
+            float cos_r = glm::dot(n, l);
+            float cos_e = std::abs(glm::dot(em.normal, l));
+            if (cos_r <= 0.0f) return;
+            double w = double(cos_r) * double(cos_e) / double(dist2);
+            weight_sum += w;
+            Color le = em.radiance;
+            if (em.textured) {
+                const glm::uvec3& t = scene_.triangles[em.triangle];
+                Vec2 uv = b0 * scene_.uvs[t.x] + b1 * scene_.uvs[t.y] + b2 * scene_.uvs[t.z];
+                le = evaluate_material(scene_, em.triangle, uv).emission;
             }
-        }
+            if (!tracer_.occluded(p, n, x)) visible_sum += w * glm::dvec3(le * response(l));
+        });
         if (weight_sum > 0.0) {
             total += geometric * Color(visible_sum / weight_sum);
         } else {
@@ -147,16 +141,66 @@ Color DirectLighting::area_light(const Vec3& p, const Vec3& n, int samples, uint
     return total;
 }
 
+namespace {
+
+/// The emitter points of surfels and the path tracer: a grid x grid stratification of the
+/// triangle's unit square with hashed jitter, from the receiver's stream.
+struct StratifiedPoints {
+    int samples;
+    uint32_t stream;
+    template <class Visit>
+    void operator()(uint32_t emitter, Visit visit) const {
+        const int grid = std::max(1, int(std::ceil(std::sqrt(float(std::max(samples, 1))))));
+        uint32_t seed = hash_u32(stream * 0x9E3779B9u ^ emitter * 0x85EBCA6Bu);
+        for (int sy = 0; sy < grid; ++sy) {
+            for (int sx = 0; sx < grid; ++sx) {
+                seed = hash_u32(seed + 0x632BE5ABu);
+                float u = (float(sx) + u32_to_unit(seed)) / float(grid);
+                float v = (float(sy) + u32_to_unit(hash_u32(seed ^ 0xA511E9B3u))) / float(grid);
+                visit(u, v);
+            }
+        }
+    }
+};
+
+/// The emitter points of camera samples: `samples` consecutive points of the pixel's
+/// Owen-scrambled Sobol sequence per emitter, so a pixel's samples jointly stratify each emitter.
+struct SequencePoints {
+    int samples;
+    SequenceSample at;
+    template <class Visit>
+    void operator()(uint32_t emitter, Visit visit) const {
+        for (int k = 0; k < samples; ++k) {
+            const Vec2 u = sobol_2d(at.index * uint32_t(samples) + uint32_t(k), at.seed,
+                                    kSobolEmitters + emitter);
+            visit(u.x, u.y);
+        }
+    }
+};
+
+}  // namespace
+
 Color DirectLighting::area_irradiance(const Vec3& p, const Vec3& n, int samples,
                                       uint32_t stream) const {
-    return area_light(p, n, samples, stream, [](const Vec3&) { return Color(1.0f); });
+    return area_light(p, n, StratifiedPoints{samples, stream},
+                      [](const Vec3&) { return Color(1.0f); });
+}
+
+Color DirectLighting::irradiance(const Vec3& p, const Vec3& n, const DirectOptions& options,
+                                 const SequenceSample& at) const {
+    Color e(0.0f);
+    if (options.punctual) e += punctual_irradiance(p, n);
+    if (options.area_lights && !emitters_.empty())
+        e += area_light(p, n, SequencePoints{options.samples, at},
+                        [](const Vec3&) { return Color(1.0f); });
+    return e;
 }
 
 Color DirectLighting::area_reflected(const Vec3& p, const Vec3& n, const Vec3& wo, const Bsdf& bsdf,
                                      int samples, uint32_t stream, bool diffuse_only) const {
     const Frame frame = Frame::from_normal(n);
     const Vec3 wo_local = frame.to_local(wo);
-    return area_light(p, n, samples, stream, [&](const Vec3& l) {
+    return area_light(p, n, StratifiedPoints{samples, stream}, [&](const Vec3& l) {
         const Vec3 wi = frame.to_local(l);
         return diffuse_only ? bsdf.eval_diffuse(wo_local, wi) : bsdf.eval(wo_local, wi);
     });

@@ -20,6 +20,13 @@ struct DirectOptions {
     bool area_specular = true;
 };
 
+/// Where a camera sample draws its emitter points: sample `index` of the pixel's Owen-scrambled
+/// Sobol sequence `seed` (math/sobol.h).
+struct SequenceSample {
+    uint32_t seed;
+    uint32_t index;
+};
+
 /// Precomputed emitter data plus the queries.
 class DirectLighting {
   public:
@@ -29,6 +36,10 @@ class DirectLighting {
     /// the deterministic sample pattern (a pixel or surfel id).
     Color irradiance(const Vec3& p, const Vec3& n, const DirectOptions& options,
                      uint32_t stream) const;
+    /// The same for camera samples: emitter points from the pixel's low-discrepancy sequence, so
+    /// the pixel's samples stratify every emitter together (penumbras converge faster than 1/N).
+    Color irradiance(const Vec3& p, const Vec3& n, const DirectOptions& options,
+                     const SequenceSample& at) const;
     /// Punctual lights only.
     Color punctual_irradiance(const Vec3& p, const Vec3& n) const;
     /// Emissive triangles only: analytic unoccluded irradiance (Lambert's polygon formula on the
@@ -55,10 +66,11 @@ class DirectLighting {
     /// Calls add(l, E) per unshadowed punctual light: unit direction to it and its irradiance.
     template <class Add>
     void visit_punctual(const Vec3& p, const Vec3& n, Add add) const;
-    /// area_irradiance with each point's radiance scaled by response(l), l the unit direction.
-    template <class Response>
-    Color area_light(const Vec3& p, const Vec3& n, int samples, uint32_t stream,
-                     Response response) const;
+    /// Lambert's polygon irradiance of each emitter times its visible fraction, estimated at the
+    /// points `points(emitter, visit)` yields (unit-square coordinates), each point's radiance
+    /// scaled by response(l), l the unit direction to it.
+    template <class Points, class Response>
+    Color area_light(const Vec3& p, const Vec3& n, Points points, Response response) const;
     struct Emitter {
         uint32_t triangle;
         Vec3 v0, v1, v2;

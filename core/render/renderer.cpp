@@ -5,6 +5,8 @@
 
 #include "gather/gather.h"
 #include "material/bsdf.h"
+#include "math/sobol.h"
+#include "render/adaptive_sampling.h"
 #include "render/camera.h"
 #include "render/glossy_shading.h"
 #include "render/path_tracer.h"
@@ -72,7 +74,10 @@ RenderResult render(const PreparedScene& prepared, const RenderJob& job,
     const int tiles_y = (job.height + kTile - 1) / kTile;
     const int64_t tiles = int64_t(tiles_x) * tiles_y;
     std::vector<GatherStats> tile_stats(static_cast<size_t>(tiles));
+    std::vector<AnchorStats> tile_anchor_stats(static_cast<size_t>(tiles));
     std::vector<int64_t> tile_direct_gathers(static_cast<size_t>(tiles), 0);
+    std::vector<int64_t> tile_samples(static_cast<size_t>(tiles), 0);
+    const AdaptiveSchedule schedule{settings.spp, settings.noise_threshold};
     std::atomic<int64_t> done{0};
     Timer t;
     parallel_for(tiles, 1, [&](int64_t tb, int64_t te) {
@@ -82,66 +87,116 @@ RenderResult render(const PreparedScene& prepared, const RenderJob& job,
             scene,           tracer,         lights,
             direct,          gatherer.get(), kSmoothAlphaPerRes / float(gopt.microbuffer_res),
             settings.bounces};
-        ScreenIrradiance cache(settings.gather_spacing);
-        PixelGathers own;  // this pixel's own gathers, where the anchors failed it
+        ScreenIrradiance cache(settings.gather_spacing, float(settings.gather_tolerance));
         const bool cached = gather && settings.gather_spacing > 1;
+        // Per pixel of the tile: its sums, its variance and the gathers it made itself.
+        struct PixelState {
+            PixelSum sum;
+            PixelVariance variance;
+            PixelGathers own;
+        };
+        std::vector<PixelState> pixels;
+        std::vector<uint8_t> unconverged, active;
         for (int64_t tile = tb; tile < te; ++tile) {
             check_canceled(progress);
+            GatherStats* gstats = &tile_stats[size_t(tile)];
+            AnchorStats* astats = &tile_anchor_stats[size_t(tile)];
             const int x0 = int(tile % tiles_x) * kTile, y0 = int(tile / tiles_x) * kTile;
-            if (cached)
-                cache.build(x0, y0, std::min(x0 + kTile, job.width),
-                            std::min(y0 + kTile, job.height), job.width, job.height, camera, tracer,
-                            *gatherer, &tile_stats[size_t(tile)]);
-            for (int y = y0; y < std::min(y0 + kTile, job.height); ++y) {
-                for (int x = x0; x < std::min(x0 + kTile, job.width); ++x) {
-                    const uint32_t pixel_id = uint32_t(y) * uint32_t(job.width) + uint32_t(x);
-                    PixelSum sum;
-                    own.clear();
-                    for (int s = 0; s < settings.spp; ++s) {
-                        const uint32_t stream = camera_stream(pixel_id, settings.seed, s);
-                        Vec2 off = stratified_pixel_sample(s, settings.spp, stream);
-                        Ray ray = camera.generate(float(x) + off.x, float(y) + off.y);
-                        SurfaceHit hit;
-                        if (!tracer.intersect(ray, hit)) continue;
-                        SurfaceSample m = evaluate_material(scene, hit.triangle, hit.uv);
-                        const Vec3 n = hit.shading_normal;
-                        Color emitted = (hit.front_face || m.double_sided) ? m.emission : Color(0);
-                        const Bsdf bsdf(m);
-                        if (!bsdf.lambert_only()) {
-                            // Glossy: view-dependent, so gathered here, never interpolated.
-                            Color l_direct, l_indirect;
-                            const int64_t before = tile_stats[size_t(tile)].gathers;
-                            glossy.shade(hit, -ray.direction, bsdf, stream,
-                                         &tile_stats[size_t(tile)], l_direct, l_indirect);
-                            if (tile_stats[size_t(tile)].gathers > before)
-                                ++tile_direct_gathers[size_t(tile)];
-                            sum.add(emitted, l_direct, l_indirect, m.albedo, n, hit.t);
-                            continue;
-                        }
-                        Color e_direct = lights.irradiance(hit.position, n, direct, stream);
-                        Color e_indirect(0.0f);
-                        const Vec2 film(float(x) + off.x, float(y) + off.y);
-                        if (gatherer && !(cached && cache.lookup(film, hit.position, n, hit.t,
-                                                                 camera, e_indirect))) {
-                            const float reach = PixelGathers::reach(camera.footprint(hit.t),
-                                                                    glm::dot(n, ray.direction));
-                            if (!(cached && own.find(hit.position, n, reach, e_indirect))) {
-                                e_indirect = gatherer->irradiance(hit.position, n,
-                                                                  &tile_stats[size_t(tile)]);
-                                ++tile_direct_gathers[size_t(tile)];
-                                if (cached) own.add(hit.position, n, e_indirect);
-                            }
-                        }
-                        sum.add(emitted, m.albedo * kInvPi * e_direct,
-                                m.albedo * kInvPi * e_indirect, m.albedo, n, hit.t);
-                    }
-                    output.store(size_t(pixel_id), sum, settings.spp);
+            const int x1 = std::min(x0 + kTile, job.width), y1 = std::min(y0 + kTile, job.height);
+            const int tw = x1 - x0, th = y1 - y0;
+            if (cached) cache.begin_tile(x0, y0, x1, y1, job.width, job.height);
+            pixels.assign(size_t(tw) * size_t(th), PixelState{});
+
+            // One camera sample s of pixel (x, y): a primary ray, its direct light from the
+            // pixel's Sobol sequence, and indirect light from the anchors where they serve it.
+            auto sample = [&](int x, int y, int s, PixelState& px) {
+                const uint32_t pixel_id = uint32_t(y) * uint32_t(job.width) + uint32_t(x);
+                const uint32_t stream = camera_stream(pixel_id, settings.seed, s);
+                const uint32_t sequence = pixel_sequence(pixel_id, settings.seed);
+                const Vec2 off =
+                    settings.spp == 1 ? Vec2(0.5f) : sobol_2d(uint32_t(s), sequence, kSobolFilm);
+                const Ray ray = camera.generate(float(x) + off.x, float(y) + off.y);
+                SurfaceHit hit;
+                if (!tracer.intersect(ray, hit)) {
+                    px.variance.add(0.0);
+                    return;
                 }
+                const SurfaceSample m = evaluate_material(scene, hit.triangle, hit.uv);
+                const Vec3 n = hit.shading_normal;
+                const Color emitted = (hit.front_face || m.double_sided) ? m.emission : Color(0);
+                const Bsdf bsdf(m);
+                if (!bsdf.lambert_only()) {
+                    // Glossy: view-dependent, so gathered here, never interpolated.
+                    Color l_direct, l_indirect;
+                    const int64_t before = gstats->gathers;
+                    glossy.shade(hit, -ray.direction, bsdf, stream, gstats, l_direct, l_indirect);
+                    if (gstats->gathers > before) ++tile_direct_gathers[size_t(tile)];
+                    px.sum.add(emitted, l_direct, l_indirect, m.albedo, n, hit.t);
+                    px.variance.add(luminance(emitted + l_direct + l_indirect));
+                    return;
+                }
+                const Color e_direct = lights.irradiance(hit.position, n, direct,
+                                                         SequenceSample{sequence, uint32_t(s)});
+                Color e_indirect(0.0f);
+                const Vec2 film(float(x) + off.x, float(y) + off.y);
+                const float view_cos = glm::dot(n, ray.direction);
+                if (gatherer &&
+                    !(cached && cache.lookup(film, hit.position, n, hit.t, camera, tracer,
+                                             *gatherer, gstats, astats, e_indirect))) {
+                    const float reach = PixelGathers::reach(camera.footprint(hit.t), view_cos);
+                    if (!(cached && px.own.find(hit.position, n, reach, e_indirect))) {
+                        e_indirect = gatherer->irradiance(hit.position, n, gstats);
+                        ++tile_direct_gathers[size_t(tile)];
+                        if (cached) px.own.add(hit.position, n, e_indirect);
+                    }
+                }
+                const Color l_direct = m.albedo * kInvPi * e_direct;
+                const Color l_indirect = m.albedo * kInvPi * e_indirect;
+                px.sum.add(emitted, l_direct, l_indirect, m.albedo, n, hit.t);
+                px.variance.add(luminance(emitted + l_direct + l_indirect));
+            };
+
+            // Rounds: every pixel takes the first round, then the unconverged ones (dilated)
+            // double their count until they converge or reach spp.
+            int target = schedule.first_round();
+            unconverged.assign(pixels.size(), 1);
+            active.assign(pixels.size(), 1);
+            for (;;) {
+                for (int y = y0; y < y1; ++y)
+                    for (int x = x0; x < x1; ++x) {
+                        const size_t i = size_t(y - y0) * size_t(tw) + size_t(x - x0);
+                        if (!active[i]) continue;
+                        PixelState& px = pixels[i];
+                        for (int s = px.variance.n; s < target; ++s) sample(x, y, s, px);
+                    }
+                if (target >= schedule.spp) break;
+                for (size_t i = 0; i < pixels.size(); ++i)
+                    unconverged[i] = !schedule.converged(pixels[i].variance);
+                if (dilate_active(unconverged, tw, th, active) == 0) break;
+                target = schedule.next_round(target);
             }
+            for (int y = y0; y < y1; ++y)
+                for (int x = x0; x < x1; ++x) {
+                    const PixelState& px = pixels[size_t(y - y0) * size_t(tw) + size_t(x - x0)];
+                    tile_samples[size_t(tile)] += px.variance.n;
+                    output.store(size_t(y) * size_t(job.width) + size_t(x), px.sum, px.variance.n);
+                }
             if (progress) progress->fraction(double(++done) / double(tiles));
         }
     });
     result.stats.timings_ms["gather"] = t.ms();
+    int64_t samples = 0;
+    AnchorStats as;
+    for (size_t i = 0; i < size_t(tiles); ++i) {
+        samples += tile_samples[i];
+        as.add(tile_anchor_stats[i]);
+    }
+    result.stats.counts["camera_samples"] = double(samples);
+    result.stats.counts["mean_spp"] = double(samples) / double(int64_t(job.width) * job.height);
+    if (gather && settings.gather_spacing > 1) {
+        result.stats.counts["anchor_gathers"] = double(as.anchors);
+        result.stats.counts["anchor_refinements"] = double(as.refined);
+    }
     GatherStats gs;
     for (const GatherStats& s : tile_stats) gs.add(s);
     if (gs.gathers > 0) {

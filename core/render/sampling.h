@@ -60,6 +60,11 @@ inline uint32_t camera_stream(uint32_t pixel_id, uint32_t seed, int s) {
     return hash_u32(pixel_id ^ seed * 0x9E3779B9u) + uint32_t(s) * 0x68E31DA4u;
 }
 
+/// The seed of a pixel's Owen-scrambled Sobol sequence (math/sobol.h) for render seed `seed`.
+inline uint32_t pixel_sequence(uint32_t pixel_id, uint32_t seed) {
+    return hash_u32(pixel_id * 0x9E3779B1u ^ hash_u32(seed + 0x7F4A7C15u));
+}
+
 /// Stratified sample s of n inside a pixel: a k x m grid with a hashed jitter per cell; the pixel
 /// centre when n = 1 (the same pattern as render/renderer.cpp).
 inline Vec2 stratified_pixel_sample(int s, int n, uint32_t stream) {

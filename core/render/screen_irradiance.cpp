@@ -20,67 +20,100 @@ bool same_surface(const Vec3& p, const Vec3& n, const Vec3& q, const Vec3& nq, f
     return len <= reach && std::abs(glm::dot(nq, d)) <= kMaxPlaneOffset * len;
 }
 
+/// Ward's R_i: the harmonic mean distance of the surfaces a gather saw, cosine-weighted over its
+/// microbuffer (empty pixels count as infinitely far). Irradiance changes on about this scale.
+float harmonic_mean_distance(const Microbuffer& buffer) {
+    const MicrobufferLayout& layout = buffer.layout();
+    double weight = 0.0, inverse = 0.0;
+    for (int i = 0; i < layout.pixel_count; ++i) {
+        const double w = layout.cos_weight[size_t(i)];
+        if (!(w > 0.0)) continue;
+        weight += w;
+        const float d = buffer.depth(i);
+        if (std::isfinite(d) && d > 0.0f) inverse += w * double(buffer.coverage(i)) / double(d);
+    }
+    return inverse > 0.0 ? float(weight / inverse) : INFINITY;
+}
+
 }  // namespace
 
-void ScreenIrradiance::build(int x0, int y0, int x1, int y1, int width, int height,
-                             const CameraRays& camera, const RayTracer& tracer, Gatherer& gatherer,
-                             GatherStats* stats) {
+void ScreenIrradiance::begin_tile(int x0, int y0, int x1, int y1, int width, int height) {
+    // A sample at film x in [x0, x1) interpolates anchors at multiples of the spacing from
+    // floor((x - 0.5) / s) * s to one spacing further; finer levels stay inside that span.
     const int s = spacing_;
-    // Samples at film x in [x0, x1) interpolate anchors floor((x - 0.5) / s) .. that + 1.
-    ax0_ = int(std::floor((float(x0) - 0.5f) / float(s)));
-    ay0_ = int(std::floor((float(y0) - 0.5f) / float(s)));
-    const int ax1 = int(std::floor((float(x1) - 0.5f) / float(s))) + 1;
-    const int ay1 = int(std::floor((float(y1) - 0.5f) / float(s))) + 1;
-    nx_ = ax1 - ax0_ + 1;
-    ny_ = ay1 - ay0_ + 1;
-    anchors_.assign(size_t(nx_) * size_t(ny_), Anchor{});
-    for (int j = 0; j < ny_; ++j) {
-        for (int i = 0; i < nx_; ++i) {
-            const int px = (ax0_ + i) * s, py = (ay0_ + j) * s;
-            if (px < 0 || py < 0 || px >= width || py >= height) continue;
-            Ray ray = camera.generate(float(px) + 0.5f, float(py) + 0.5f);
-            SurfaceHit hit;
-            if (!tracer.intersect(ray, hit)) continue;
-            Anchor& a = anchors_[size_t(j) * size_t(nx_) + size_t(i)];
-            a.valid = true;
+    width_ = width;
+    height_ = height;
+    rx0_ = std::max(0, int(std::floor((float(x0) - 0.5f) / float(s))) * s);
+    ry0_ = std::max(0, int(std::floor((float(y0) - 0.5f) / float(s))) * s);
+    const int rx1 = std::min(width - 1, (int(std::floor((float(x1) - 0.5f) / float(s))) + 1) * s);
+    const int ry1 = std::min(height - 1, (int(std::floor((float(y1) - 0.5f) / float(s))) + 1) * s);
+    rw_ = std::max(0, rx1 - rx0_ + 1);
+    rh_ = std::max(0, ry1 - ry0_ + 1);
+    anchors_.assign(size_t(rw_) * size_t(rh_), Anchor{});
+}
+
+const ScreenIrradiance::Anchor* ScreenIrradiance::anchor(int px, int py, const CameraRays& camera,
+                                                         const RayTracer& tracer,
+                                                         Gatherer& gatherer, GatherStats* stats,
+                                                         AnchorStats* anchor_stats) {
+    const int i = px - rx0_, j = py - ry0_;
+    if (i < 0 || j < 0 || i >= rw_ || j >= rh_) return nullptr;
+    Anchor& a = anchors_[size_t(j) * size_t(rw_) + size_t(i)];
+    if (a.state == State::Unknown) {
+        a.state = State::Missed;
+        Ray ray = camera.generate(float(px) + 0.5f, float(py) + 0.5f);
+        SurfaceHit hit;
+        if (tracer.intersect(ray, hit)) {
+            a.state = State::Valid;
             a.position = hit.position;
             a.normal = hit.shading_normal;
             a.irradiance = gatherer.irradiance(hit.position, hit.shading_normal, stats);
+            a.valid_radius = tolerance_ * harmonic_mean_distance(gatherer.microbuffer());
+            if (anchor_stats) ++anchor_stats->anchors;
         }
     }
-}
-
-const ScreenIrradiance::Anchor* ScreenIrradiance::anchor(int ax, int ay) const {
-    const int i = ax - ax0_, j = ay - ay0_;
-    if (i < 0 || j < 0 || i >= nx_ || j >= ny_) return nullptr;
-    const Anchor& a = anchors_[size_t(j) * size_t(nx_) + size_t(i)];
-    return a.valid ? &a : nullptr;
+    return a.state == State::Valid ? &a : nullptr;
 }
 
 bool ScreenIrradiance::lookup(Vec2 film, const Vec3& p, const Vec3& n, float distance,
-                              const CameraRays& camera, Color& irradiance) const {
-    const float s = float(spacing_);
-    const float gx = (film.x - 0.5f) / s, gy = (film.y - 0.5f) / s;
-    const int i0 = int(std::floor(gx)), j0 = int(std::floor(gy));
-    const float tx = gx - float(i0), ty = gy - float(j0);
-    // Anchors are not widened for oblique views: interpolating over the longer world distances
-    // there raised the Cornell box's relMSE by 11-15% (measured) for 1.7x fewer gathers.
-    const float reach = kMaxFootprints * s * camera.footprint(distance);
-    float weight = 0.0f;
-    Color sum(0.0f);
-    for (int b = 0; b < 2; ++b) {
-        for (int a = 0; a < 2; ++a) {
-            const float w = (a ? tx : 1.0f - tx) * (b ? ty : 1.0f - ty);
-            if (w <= 0.0f) continue;
-            const Anchor* an = anchor(i0 + a, j0 + b);
-            if (!an || !same_surface(p, n, an->position, an->normal, reach)) continue;
-            weight += w;
-            sum += w * an->irradiance;
+                              const CameraRays& camera, const RayTracer& tracer, Gatherer& gatherer,
+                              GatherStats* stats, AnchorStats* anchor_stats, Color& irradiance) {
+    const float footprint = camera.footprint(distance);
+    // Levels stop at spacing 2: pixel-centre anchors would extrapolate into creases from one
+    // pixel away (+0.5% mean indirect in the Cornell box, measured); the pixel's own gather
+    // serves there instead.
+    for (int s = spacing_; s >= 2; s /= 2) {
+        const float gx = (film.x - 0.5f) / float(s), gy = (film.y - 0.5f) / float(s);
+        const int i0 = int(std::floor(gx)), j0 = int(std::floor(gy));
+        const float tx = gx - float(i0), ty = gy - float(j0);
+        // Anchors are not widened for oblique views: interpolating over the longer world
+        // distances there raised the Cornell box's relMSE by 11-15% (measured) for 1.7x fewer
+        // gathers, and the mean indirect by 0.5% at spacing 2.
+        const float reach = kMaxFootprints * float(s) * footprint;
+        float weight = 0.0f;
+        Color sum(0.0f);
+        for (int b = 0; b < 2; ++b) {
+            for (int a = 0; a < 2; ++a) {
+                const float w = (a ? tx : 1.0f - tx) * (b ? ty : 1.0f - ty);
+                if (w <= 0.0f) continue;
+                const Anchor* an = anchor((i0 + a) * s, (j0 + b) * s, camera, tracer, gatherer,
+                                          stats, anchor_stats);
+                if (!an || !same_surface(p, n, an->position, an->normal, reach)) continue;
+                // Within the anchor's irradiance-cache radius only.
+                if (glm::length(p - an->position) > an->valid_radius) continue;
+                weight += w;
+                sum += w * an->irradiance;
+            }
         }
+        if (weight < kMinWeight) {
+            if (anchor_stats) ++anchor_stats->refined;
+            continue;
+        }
+        irradiance = sum / weight;
+        return true;
     }
-    if (weight < kMinWeight) return false;
-    irradiance = sum / weight;
-    return true;
+    if (anchor_stats) ++anchor_stats->lookups_failed;
+    return false;
 }
 
 bool PixelGathers::find(const Vec3& p, const Vec3& n, float reach, Color& irradiance) const {

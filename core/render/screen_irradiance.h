@@ -1,9 +1,13 @@
 #pragma once
-/// Screen-space irradiance caching for the camera gather: gathers run at a sparse grid of "anchor"
-/// pixels and every camera sample on the same surface interpolates them (bilinearly, in film
-/// space), so gathers no longer scale with pixels x spp. Samples whose anchors lie on another
-/// surface (crease, silhouette, depth jump) gather themselves. Indirect light is smooth, which is
-/// what makes this safe; `gather_spacing` = 1 turns it off.
+/// Screen-space irradiance caching for the camera gather: gathers run at "anchor" pixels and every
+/// camera sample on the same surface interpolates them (bilinearly, in film space), so gathers no
+/// longer scale with pixels x spp. The anchors form a hierarchy: the grid of `gather_spacing`
+/// first, refined by halves (down to spacing 2) wherever a sample's anchors lie on another surface
+/// (crease, silhouette, depth jump) or farther than their irradiance-cache radius (Ward's R_i
+/// times `tolerance`: corners, contacts). Anchors are gathered lazily, so a flat wall costs one
+/// gather per coarse cell and only edges pay for fine ones. Samples that no level serves gather
+/// themselves (PixelGathers). Indirect light is smooth, which is what makes this safe;
+/// `gather_spacing` = 1 turns it off.
 #include <algorithm>
 #include <cmath>
 #include <vector>
@@ -14,31 +18,53 @@
 
 namespace pbgi {
 
-/// Anchors and their irradiance for one image tile.
+/// Counters of the anchor hierarchy, for the stats report.
+struct AnchorStats {
+    int64_t anchors = 0;         ///< anchor gathers made (all levels)
+    int64_t refined = 0;         ///< lookups refined because the anchors disagreed
+    int64_t lookups_failed = 0;  ///< samples no level could serve
+    void add(const AnchorStats& o) {
+        anchors += o.anchors;
+        refined += o.refined;
+        lookups_failed += o.lookups_failed;
+    }
+};
+
+/// Lazily gathered anchors for one image tile and the pixels around it.
 class ScreenIrradiance {
   public:
-    explicit ScreenIrradiance(int spacing) : spacing_(spacing) {}
+    /// `spacing`: the coarsest anchor grid (pixels, a power of two is best); `tolerance`: an
+    /// anchor serves samples within tolerance x the harmonic mean distance of the surfaces its
+    /// gather saw (Ward's irradiance-cache radius), so corners and contacts refine.
+    ScreenIrradiance(int spacing, float tolerance) : spacing_(spacing), tolerance_(tolerance) {}
 
-    /// Gathers at every anchor pixel (multiples of the spacing) whose bilinear footprint reaches
-    /// the tile [x0, x1) x [y0, y1) of a width x height image.
-    void build(int x0, int y0, int x1, int y1, int width, int height, const CameraRays& camera,
-               const RayTracer& tracer, Gatherer& gatherer, GatherStats* stats);
+    /// Forgets all anchors and prepares for samples in the tile [x0, x1) x [y0, y1) of a
+    /// width x height image.
+    void begin_tile(int x0, int y0, int x1, int y1, int width, int height);
 
-    /// Interpolated irradiance for a sample at film position `film` whose hit is (p, n, distance);
-    /// false when too few anchors lie on the same surface.
+    /// Interpolated irradiance for a sample at film position `film` whose hit is (p, n, distance),
+    /// gathering the anchors it needs; false when no level has enough anchors on its surface.
     bool lookup(Vec2 film, const Vec3& p, const Vec3& n, float distance, const CameraRays& camera,
-                Color& irradiance) const;
+                const RayTracer& tracer, Gatherer& gatherer, GatherStats* stats,
+                AnchorStats* anchor_stats, Color& irradiance);
 
   private:
+    enum class State : uint8_t { Unknown, Valid, Missed };
     struct Anchor {
-        bool valid = false;
+        State state = State::Unknown;
         Vec3 position, normal;
         Color irradiance;
+        float valid_radius;  ///< tolerance x harmonic mean distance of what the gather saw
     };
-    const Anchor* anchor(int ax, int ay) const;
+    /// The anchor at pixel (px, py), gathered on first use; null when its ray misses or it lies
+    /// outside the image.
+    const Anchor* anchor(int px, int py, const CameraRays& camera, const RayTracer& tracer,
+                         Gatherer& gatherer, GatherStats* stats, AnchorStats* anchor_stats);
 
     int spacing_;
-    int ax0_ = 0, ay0_ = 0, nx_ = 0, ny_ = 0;  ///< anchor grid origin (in anchor units) and size
+    float tolerance_;
+    int width_ = 0, height_ = 0;
+    int rx0_ = 0, ry0_ = 0, rw_ = 0, rh_ = 0;  ///< the pixel region anchors may come from
     std::vector<Anchor> anchors_;
 };
 

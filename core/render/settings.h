@@ -47,6 +47,14 @@ struct RenderSettings {
     int microbuffer_res = 8;        ///< pixels per cube-face side
     AreaLightMode area_lights = AreaLightMode::Sampled;
     int gather_spacing = 2;  ///< camera gathers at every Nth pixel, interpolated (1 = every sample)
+    /// Anchors serve samples within this x the harmonic mean distance their gather saw
+    /// (render/screen_irradiance.h); 0 refines down to every pixel.
+    double gather_tolerance = 0.3;
+
+    // Camera sampling.
+    /// Adaptive sampling: a pixel stops once its relative standard error (relMSE's scale) is
+    /// below this; spp is then the maximum. 0 = every pixel takes spp samples.
+    double noise_threshold = 0.0;
 
     // Output.
     bool half_float = false;  ///< EXR as 16-bit half

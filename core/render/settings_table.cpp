@@ -159,10 +159,17 @@ std::vector<SettingSpec> make_table() {
         choice("method", &S::method, {"pbgi", "pathtrace"}, Stage::Camera,
                "PBGI, or the reference path tracer"),
         integer("spp", &S::spp, 1, 65536, Stage::Camera,
-                "camera samples per pixel (stratified, box filter)"),
+                "camera samples per pixel (Owen-scrambled Sobol, box filter; the maximum when "
+                "adaptive)"),
         integer("gather_spacing", &S::gather_spacing, 1, 16, Stage::Camera,
-                "camera gathers at every Nth pixel, interpolated on the same surface (1 = at "
-                "every sample)"),
+                "coarsest anchor grid of the camera gathers, refined by halves where needed, "
+                "interpolated on the same surface (1 = a gather at every sample)"),
+        real("gather_tolerance", &S::gather_tolerance, 0.0, 100.0, Stage::Camera,
+             "an anchor serves samples within this x the harmonic mean distance its gather "
+             "saw (smaller: more gathers near corners and contacts)"),
+        real("noise_threshold", &S::noise_threshold, 0.0, 1.0, Stage::Camera,
+             "adaptive sampling: a pixel stops at this relative standard error (relMSE scale); "
+             "spp is then the maximum; 0 = spp everywhere"),
 
         // Output: the written file only.
         boolean("aovs", &S::aovs, Stage::Output,
