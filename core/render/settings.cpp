@@ -52,30 +52,38 @@ std::string stage_key(const RenderSettings& s, SettingStage stage) {
 }  // namespace
 
 void apply_preset(RenderSettings& s, const std::string& name) {
-    // Points on the error/time front measured on the Cornell box at 128x128 against a 4096-spp
-    // path-traced reference (README, "The trade"; bench/trade/run.sh). Camera sampling dominates
-    // the error there, so the cheap presets buy spp with one shadow ray per emitter and sparse
-    // gathers (the screen-space cache and per-pixel reuse keep gathers per pixel, not per sample).
-    if (name == "draft") {  // measured 0.55 s CPU, relMSE 9.6e-4
-        s.spp = 16;
+    // Presets name a target error: adaptive sampling (noise_threshold) stops each pixel there and
+    // spp is only the ceiling, so edges and penumbras get samples and flat walls do not. Picked on
+    // the bench suite (bench/suite: 7 scenes, 128x128, bounces 1, against 4096-spp Cycles), where
+    // error falls and time rises draft -> preview -> final on every scene. Cornell, render CPU,
+    // one thread, loaded machine: draft 0.26 s / 8.3e-4, preview 0.69 s / 3.7e-4, final 2.7 s /
+    // 1.1e-4.
+    if (name == "draft") {
+        s.spp = 64;
+        s.noise_threshold = 0.08;
         s.gather_spacing = 16;
+        s.gather_tolerance = 100.0;  // coarse anchors wherever they lie on the same surface
         s.direct_samples = 1;
         s.surfel_count = 5000;
         s.microbuffer_res = 4;
         s.max_solid_angle = 0.3;
         s.bounce_spacing = 2.0;
-    } else if (name == "preview") {  // measured 0.80 s CPU, relMSE 4.8e-4
-        s.spp = 36;
+    } else if (name == "preview") {
+        s.spp = 256;
+        s.noise_threshold = 0.04;
         s.gather_spacing = 8;
+        s.gather_tolerance = 0.5;
         s.direct_samples = 1;
         s.surfel_count = 15000;
         s.microbuffer_res = 6;
         s.max_solid_angle = 0.1;
         s.bounce_spacing = 3.0;
-    } else if (name == "final") {  // measured 1.98 s CPU, relMSE 2.9e-4
-        s.spp = 16;
+    } else if (name == "final") {
+        s.spp = 1024;
+        s.noise_threshold = 0.015;
         s.gather_spacing = 4;
-        s.direct_samples = 4;
+        s.gather_tolerance = 0.3;
+        s.direct_samples = 1;
         s.surfel_count = 60000;
         s.microbuffer_res = 8;
         s.max_solid_angle = 0.03;
