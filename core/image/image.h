@@ -54,7 +54,9 @@ void write_image(const Image& image, const std::string& path, const EncodeOption
 /// Picks the format from the file extension (.exr, .png); throws OutputError otherwise.
 ImageFormat format_from_path(const std::string& path);
 
-/// Reads an EXR written by pbgi (our own outputs only; uploads are never opened with OIIO).
-Image read_exr(const std::string& path);
+/// Reads an EXR written by pbgi (our own outputs only; uploads are never opened with OIIO). Other
+/// formats OIIO reads (a PNG) come back as stored, not linearised; `srgb_encoded`, when given, is
+/// set when the file says its values are sRGB-encoded (e.g. an 8-bit PNG), so a caller can warn.
+Image read_exr(const std::string& path, bool* srgb_encoded = nullptr);
 
 }  // namespace pbgi

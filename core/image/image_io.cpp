@@ -141,13 +141,19 @@ void write_image(const Image& image, const std::string& path, const EncodeOption
     }
 }
 
-Image read_exr(const std::string& path) {
+Image read_exr(const std::string& path, bool* srgb_encoded) {
     auto in = OIIO::ImageInput::open(path);
     if (!in) throw OutputError(path, "cannot read: " + OIIO::geterror());
     const OIIO::ImageSpec& spec = in->spec();
     if (spec.width <= 0 || spec.height <= 0 || spec.width > 65536 || spec.height > 65536 ||
         spec.nchannels < 3)
         throw OutputError(path, "not an RGB image of sane size");
+    if (srgb_encoded) {
+        // OIIO tags 8-bit PNG/JPEG "sRGB" and EXR linear ("Linear", "lin_srgb", "lin_rec709").
+        std::string cs = spec.get_string_attribute("oiio:ColorSpace");
+        std::transform(cs.begin(), cs.end(), cs.begin(), ::tolower);
+        *srgb_encoded = cs.rfind("lin", 0) != 0 && cs.find("srgb") != std::string::npos;
+    }
     std::vector<float> buf(size_t(spec.width) * size_t(spec.height) * size_t(spec.nchannels));
     if (!in->read_image(OIIO::TypeDesc::FLOAT, buf.data()))
         throw OutputError(path, "read failed: " + in->geterror());
