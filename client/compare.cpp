@@ -116,8 +116,9 @@ int run_compare(const CompareArgs& args) {
                     (long long)m.inf_reference);
         print_blocks(b8);
         print_blocks(b16);
-        std::printf("fireflies            %lld   pixels > 4x their 3x3 median, not so in B\n",
-                    (long long)fireflies);
+        std::printf(
+            "fireflies            %lld   pixels > 4x their 3x3 median and 2x B, not hot in B\n",
+            (long long)fireflies);
         if (over) std::printf("rel_mse exceeds the threshold %.6g\n", args.threshold);
     }
     return (m.nonfinite() > 0 || over) ? 1 : 0;

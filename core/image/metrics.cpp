@@ -215,7 +215,9 @@ int64_t count_fireflies(const Image& image, const Image& reference) {
     int64_t count = 0;
     for (int y = 0; y < image.height; ++y) {
         for (int x = 0; x < image.width; ++x) {
-            if (!std::isfinite(lb[size_t(y) * size_t(image.width) + size_t(x)])) continue;
+            const size_t i = size_t(y) * size_t(image.width) + size_t(x);
+            if (!std::isfinite(lb[i])) continue;
+            if (!(la[i] > kFireflyExcess * std::max(lb[i], 0.0) + kRelativeErrorEpsilon)) continue;
             if (is_firefly(la, image.width, image.height, x, y) &&
                 !is_firefly(lb, image.width, image.height, x, y))
                 ++count;

@@ -87,9 +87,15 @@ BlockMetrics block_metrics(const Image& image, const Image& reference, int size)
 /// epsilon keeping near-black neighbourhoods from counting every speck.
 constexpr double kFireflyRatio = 4.0;
 
+/// The least excess of a firefly over the reference's own pixel: at an emitter's edge the two
+/// renders cover the edge pixels differently, so an edge pixel can be hot against its own
+/// neighbours in one image only, while it is no brighter than the reference's.
+constexpr double kFireflyExcess = 2.0;
+
 /// Pixels that are fireflies in `image` where the same pixel of `reference` is not one (a small
-/// highlight or an emitter's pixel that the reference also has is not an artifact). Pixels with a
-/// NaN or Inf in either image are not counted. Throws like compare_images.
+/// highlight or an emitter's pixel that the reference also has is not an artifact) and that are
+/// brighter than kFireflyExcess x the reference's pixel plus kRelativeErrorEpsilon. Pixels with
+/// a NaN or Inf in either image are not counted. Throws like compare_images.
 int64_t count_fireflies(const Image& image, const Image& reference);
 
 /// Draws a one-pixel outline just inside each of `blocks` (size x size) in `colour`, clipped to

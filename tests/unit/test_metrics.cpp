@@ -220,6 +220,17 @@ TEST_CASE("metrics: a hot pixel is one firefly unless the reference has it too",
     Image b_hot = b;
     b_hot.at(5, 7) = Color(3.0f);  // hot in the reference too, if dimmer
     REQUIRE(count_fireflies(a, b_hot) == 1);
+    // An emitter's edge pixel, hot against its own neighbours but not brighter than the
+    // reference's pixel (whose neighbours there cover more of the emitter): no firefly.
+    Image edge_ref = b, edge = b;
+    edge_ref.at(9, 9) = Color(8.0f);
+    for (int x = 8; x <= 10; ++x) edge_ref.at(x, 8) = Color(8.0f);
+    for (int x = 8; x <= 10; ++x) edge_ref.at(x, 10) = Color(8.0f);
+    edge.at(9, 9) = Color(7.5f);
+    REQUIRE(count_fireflies(edge_ref, edge_ref) == 0);
+    REQUIRE(count_fireflies(edge, edge_ref) == 0);
+    edge.at(9, 9) = Color(20.0f);  // far brighter than the reference's pixel: a firefly
+    REQUIRE(count_fireflies(edge, edge_ref) == 1);
     // 3x the median is not a firefly; neither is a speck on black below the epsilon.
     Image c = b;
     c.at(8, 8) = Color(1.5f);
