@@ -6,6 +6,23 @@
 #include "math/spherical_polygon.h"
 
 namespace pbgi {
+namespace {
+
+// area_light's per-point hook when a caller needs none.
+constexpr auto no_point = [](const auto&, const Vec3&, double, const Color&, int) {};
+
+// Veach's power heuristic (beta = 2) for n_a samples of density pdf_a against n_b of pdf_b, in
+// double so that a mirror-like lobe's density neither overflows nor gives NaN. (render/sampling.h
+// has the float form; lighting sits below render.)
+double power_weight(double n_a, double pdf_a, double n_b, double pdf_b) {
+    const double a = n_a * pdf_a * n_a * pdf_a, b = n_b * pdf_b * n_b * pdf_b;
+    if (!(a > 0.0)) return 0.0;
+    if (std::isinf(a)) return std::isinf(b) ? 0.5 : 1.0;
+    return a / (a + b);
+}
+
+}  // namespace
+
 float spot_falloff(const PunctualLight& light, float cos_angle) {
     float cos_outer = std::cos(light.outer_cone);
     float cos_inner = std::cos(light.inner_cone);
@@ -26,11 +43,15 @@ DirectLighting::DirectLighting(const Scene& scene, const RayTracer& tracer)
         e.v1 = scene.positions[t.y];
         e.v2 = scene.positions[t.z];
         e.normal = glm::normalize(scene.triangle_cross(tri));
+        e.area = 0.5f * glm::length(scene.triangle_cross(tri));
         e.double_sided = m.double_sided;
         e.textured = m.emissive_texture >= 0;
         e.radiance = m.emissive;
         emitters_.push_back(e);
     }
+    // emitter_pdf finds a triangle's emitter by binary search (the indices come ascending).
+    std::sort(emitters_.begin(), emitters_.end(),
+              [](const Emitter& a, const Emitter& b) { return a.triangle < b.triangle; });
 }
 
 Color DirectLighting::irradiance(const Vec3& p, const Vec3& n, const DirectOptions& options,
@@ -92,9 +113,9 @@ Color DirectLighting::punctual_reflected(const Vec3& p, const Vec3& n, const Vec
     return l_out;
 }
 
-template <class Response>
+template <class Response, class PerPoint>
 Color DirectLighting::area_light(const Vec3& p, const Vec3& n, int samples, uint32_t stream,
-                                 Response response) const {
+                                 Response response, PerPoint per_point) const {
     Color total(0.0f);
     const int grid = std::max(1, int(std::ceil(std::sqrt(float(std::max(samples, 1))))));
     for (size_t j = 0; j < emitters_.size(); ++j) {
@@ -132,7 +153,10 @@ Color DirectLighting::area_light(const Vec3& p, const Vec3& n, int samples, uint
                     Vec2 uv = b0 * scene_.uvs[t.x] + b1 * scene_.uvs[t.y] + b2 * scene_.uvs[t.z];
                     le = evaluate_material(scene_, em.triangle, uv).emission;
                 }
-                if (!tracer_.occluded(p, n, x)) visible_sum += w * glm::dvec3(le * response(l));
+                if (!tracer_.occluded(p, n, x)) {
+                    visible_sum += w * glm::dvec3(le * response(l));
+                    per_point(em, l, w, le, grid * grid);
+                }
             }
         }
         if (weight_sum > 0.0) {
@@ -149,17 +173,55 @@ Color DirectLighting::area_light(const Vec3& p, const Vec3& n, int samples, uint
 
 Color DirectLighting::area_irradiance(const Vec3& p, const Vec3& n, int samples,
                                       uint32_t stream) const {
-    return area_light(p, n, samples, stream, [](const Vec3&) { return Color(1.0f); });
+    return area_light(
+        p, n, samples, stream, [](const Vec3&) { return Color(1.0f); }, no_point);
 }
 
 Color DirectLighting::area_reflected(const Vec3& p, const Vec3& n, const Vec3& wo, const Bsdf& bsdf,
                                      int samples, uint32_t stream, bool diffuse_only) const {
     const Frame frame = Frame::from_normal(n);
     const Vec3 wo_local = frame.to_local(wo);
-    return area_light(p, n, samples, stream, [&](const Vec3& l) {
+    return area_light(
+        p, n, samples, stream,
+        [&](const Vec3& l) {
+            const Vec3 wi = frame.to_local(l);
+            return diffuse_only ? bsdf.eval_diffuse(wo_local, wi) : bsdf.eval(wo_local, wi);
+        },
+        no_point);
+}
+
+Color DirectLighting::area_reflected_mis(const Vec3& p, const Vec3& n, const Vec3& wo,
+                                         const Bsdf& bsdf, int samples, uint32_t stream,
+                                         int bsdf_samples) const {
+    const Frame frame = Frame::from_normal(n);
+    const Vec3 wo_local = frame.to_local(wo);
+    glm::dvec3 specular(0.0);
+    // Uniform points on a triangle of area A: density d^2 / (cos_e A) per steradian, so one
+    // point's estimate is f L cos_r / pdf = f L w A with w = cos_r cos_e / d^2.
+    auto per_point = [&](const Emitter& em, const Vec3& l, double w, const Color& le, int count) {
         const Vec3 wi = frame.to_local(l);
-        return diffuse_only ? bsdf.eval_diffuse(wo_local, wi) : bsdf.eval(wo_local, wi);
-    });
+        const Color f = bsdf.eval_specular(wo_local, wi);
+        if (!(max_component(f) > 0.0f)) return;
+        const double pdf_light = 1.0 / (w / double(wi.z) * double(em.area));  // per sr
+        const double pdf_bsdf = bsdf.pdf_specular(wo_local, wi);
+        const double mis = power_weight(count, pdf_light, bsdf_samples, pdf_bsdf);
+        specular += glm::dvec3(f * le) * (w * double(em.area) * mis / double(count));
+    };
+    const Color diffuse = area_light(
+        p, n, samples, stream,
+        [&](const Vec3& l) { return bsdf.eval_diffuse(wo_local, frame.to_local(l)); }, per_point);
+    return diffuse + Color(specular);
+}
+
+float DirectLighting::emitter_pdf(uint32_t triangle, const Vec3& p, const Vec3& x) const {
+    const auto it = std::lower_bound(emitters_.begin(), emitters_.end(), triangle,
+                                     [](const Emitter& e, uint32_t t) { return e.triangle < t; });
+    if (it == emitters_.end() || it->triangle != triangle || !(it->area > 0.0f)) return 0.0f;
+    const Vec3 d = x - p;
+    const float dist2 = glm::dot(d, d);
+    const float cos_e = std::abs(glm::dot(it->normal, d)) / std::sqrt(dist2);
+    if (!(cos_e > 0.0f)) return 0.0f;
+    return dist2 / (cos_e * it->area);
 }
 
 Color DirectLighting::reflected(const Vec3& p, const Vec3& n, const Vec3& wo, const Bsdf& bsdf,

@@ -1,6 +1,8 @@
 #pragma once
 /// Direct lighting at a surface point: exact shadowed punctual lights, and emissive triangles as
 /// area lights. Camera points and surfels share this code, so Step I and the image agree.
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -48,6 +50,23 @@ class DirectLighting {
     Color area_reflected(const Vec3& p, const Vec3& n, const Vec3& wo, const Bsdf& bsdf,
                          int samples, uint32_t stream, bool diffuse_only = false) const;
 
+    /// Emissive triangles' light reflected by a glossy `bsdf` at p towards wo, for a caller that
+    /// also traces `bsdf_samples` GGX samples (Bsdf::sample_specular) and meets emitters with them:
+    /// the diffuse part as area_reflected(diffuse_only), plus the specular part by uniform points
+    /// on each triangle, weighted by the power heuristic against those GGX samples (Veach 1997,
+    /// sec. 9.2), on the same points and shadow rays. The caller weights an emitter it meets
+    /// with the complement, from emitter_pdf().
+    Color area_reflected_mis(const Vec3& p, const Vec3& n, const Vec3& wo, const Bsdf& bsdf,
+                             int samples, uint32_t stream, int bsdf_samples) const;
+    /// Density per steradian with which area_reflected_mis picks the direction from p to point x
+    /// of emissive triangle `triangle`, per point (uniform on its area); 0 for other triangles.
+    float emitter_pdf(uint32_t triangle, const Vec3& p, const Vec3& x) const;
+    /// Points area_reflected_mis (and area_reflected) take per triangle for `samples`.
+    static int points_per_emitter(int samples) {
+        const int grid = std::max(1, int(std::ceil(std::sqrt(float(std::max(samples, 1))))));
+        return grid * grid;
+    }
+
     bool has_area_lights() const { return !emitters_.empty(); }
     size_t emitter_count() const { return emitters_.size(); }
 
@@ -55,21 +74,23 @@ class DirectLighting {
     /// Calls add(l, E) per unshadowed punctual light: unit direction to it and its irradiance.
     template <class Add>
     void visit_punctual(const Vec3& p, const Vec3& n, Add add) const;
-    /// area_irradiance with each point's radiance scaled by response(l), l the unit direction.
-    template <class Response>
-    Color area_light(const Vec3& p, const Vec3& n, int samples, uint32_t stream,
-                     Response response) const;
+    /// area_irradiance with each point's radiance scaled by response(l), l the unit direction;
+    /// per_point(emitter, l, cos_r cos_e / d^2, radiance, points) is called at each visible point.
+    template <class Response, class PerPoint>
+    Color area_light(const Vec3& p, const Vec3& n, int samples, uint32_t stream, Response response,
+                     PerPoint per_point) const;
     struct Emitter {
         uint32_t triangle;
         Vec3 v0, v1, v2;
         Vec3 normal;  ///< unit front normal
+        float area;
         bool double_sided;
         bool textured;
         Color radiance;  ///< constant part (emissive factor x strength)
     };
     const Scene& scene_;
     const RayTracer& tracer_;
-    std::vector<Emitter> emitters_;
+    std::vector<Emitter> emitters_;  ///< sorted by triangle
 };
 
 /// glTF KHR_lights_punctual spot falloff for the angle whose cosine is `cos_angle`.

@@ -151,6 +151,17 @@ BsdfSample Bsdf::sample_specular(const Vec3& wo_in, Vec2 u2) const {
     return s;
 }
 
+float Bsdf::pdf_specular(const Vec3& wo_in, const Vec3& wi) const {
+    if (!(wi.z > 0.0f) || lambert_only_) return 0.0f;
+    const Vec3 wo = above_surface(wo_in);
+    const Vec3 sum = wo + wi;
+    const float len = glm::length(sum);
+    if (!(len > 0.0f)) return 0.0f;
+    const Vec3 h = sum / len;
+    // As sample_specular: visible-normal density times the reflection Jacobian.
+    return h.z > 0.0f ? masking(wo.z) * distribution(h.z) / (4.0f * wo.z) : 0.0f;
+}
+
 float Bsdf::pdf(const Vec3& wo_in, const Vec3& wi) const {
     if (!(wi.z > 0.0f)) return 0.0f;
     const float cosine = wi.z * kInvPi;

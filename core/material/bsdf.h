@@ -61,6 +61,8 @@ class Bsdf {
     /// estimate of their weights, and warps u2 within it. Lambert: cosine sampling only, u_lobe
     /// unused, weight = albedo exactly.
     BsdfSample sample(const Vec3& wo, float u_lobe, Vec2 u2) const;
+    /// Density (per sr) with which sample_specular() returns wi.
+    float pdf_specular(const Vec3& wo, const Vec3& wi) const;
     /// Density (per sr) with which sample() returns wi: the lobe mixture.
     float pdf(const Vec3& wo, const Vec3& wi) const;
 

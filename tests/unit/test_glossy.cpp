@@ -2,14 +2,17 @@
 // definition. Metric for images: the relative error of the mean over the panel (a central crop
 // that sees only the panel) of the indirect AOV and of the beauty, PBGI against a path-traced
 // reference at the same bounce count (bounces 1: light -> wall -> panel -> camera).
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdio>
 
 #include "gather/gather.h"
+#include "image/metrics.h"
 #include "material/bsdf.h"
 #include "microbuffer/microbuffer.h"
 #include "render/bake.h"
+#include "render/glossy_shading.h"
 #include "support/bsdf_quadrature.h"
 #include "support/scenes.h"
 #include "util/timer.h"
@@ -129,9 +132,9 @@ TEST_CASE("gather: a Lambertian lobe through reflected() is albedo / pi x irradi
 
 TEST_CASE("pbgi glossy panel against the path tracer: mean over the panel within 5%",
           "[bsdf][pbgi][glossy]") {
-    // Rough metal (roughness 0.6, convolved at res 8) and a glossy one (0.3, convolved at res
-    // 16; traced at res 8, alpha 0.09 > 0.075 so still convolved). Threshold 5% on the panel's
-    // mean indirect and beauty; measured figures are in the README's Materials section.
+    // Rough metal (roughness 0.6, convolved at res 8) and glossy ones (0.3 at res 16 and 0.15 at
+    // res 8, both traced: alpha below 2 / res). Threshold 5% on the panel's mean indirect and
+    // beauty; measured figures are in the README's Materials section.
     struct Case {
         float roughness;
         int res;
@@ -170,9 +173,10 @@ TEST_CASE("measure: glossy receiver error vs microbuffer_res and roughness", "[.
 
 TEST_CASE("pbgi glossy floor under an area light against the path tracer: lower half within 5%",
           "[bsdf][pbgi][glossy]") {
-    // The box's floor fills the lower half of the image. Roughness 0.3 is convolved; 0.1 is a
-    // smooth receiver (alpha 0.01 < 0.075), whose traced ray meets the emitter, so emitter
-    // handling is checked too (direct AOV = emitter via the ray + its diffuse part).
+    // The box's floor fills the lower half of the image. Roughness 0.3 and 0.1 are smooth
+    // receivers (alpha 0.09, 0.01 < 2 / 8), whose traced rays meet the emitter, so emitter
+    // handling is checked too (direct AOV = emitter via the rays and light points by MIS, plus
+    // its diffuse part).
     for (float roughness : {0.3f, 0.1f}) {
         for (float metallic : {1.0f, 0.0f}) {
             const Scene scene = glossy_floor_box(metallic, roughness);
@@ -200,6 +204,86 @@ TEST_CASE("pbgi glossy floor under an area light against the path tracer: lower 
             const double tol = roughness < 0.2f && metallic > 0.5f ? 0.07 : 0.05;
             REQUIRE(lower(img) / lower(ref) == Approx(1.0).epsilon(tol));
         }
+    }
+}
+
+TEST_CASE("pbgi smooth metal floor under an area light: no fireflies, bounded pixel error",
+          "[bsdf][pbgi][glossy]") {
+    // Roughness 0.3 (alpha 0.09) at microbuffer_res 6 is a smooth receiver, as at preset=preview:
+    // its specular part is traced, and the lamp it mirrors is small (0.5 x 0.5 m) and bright.
+    // Metric, against a 1024-spp path-traced reference: fireflies (image/metrics.h) over the
+    // image, the floor's (lower rows) pixel RMS relative to its reference mean, and the worst 8x8
+    // block's relative error. Measured with one GGX ray per camera sample and no MIS (the code
+    // before): 3 fireflies, RMS 1.11, worst block 35%; with 4 stratified rays, MIS with the light
+    // points and regularised hits: 0, 0.065, 2.7%.
+    const int size = 32;
+    const Scene scene = glossy_floor_box(1.0f, 0.3f);
+    const Image ref =
+        render_scene(scene, glossy_floor_camera(), size, size, reference_settings(1024)).image;
+    RenderSettings s = pbgi_settings(6);
+    s.spp = 8;
+    s.direct_samples = 1;
+    REQUIRE(0.09f < kSmoothAlphaPerRes / 6.0f);  // the floor is traced, not convolved
+    const Image img = render_scene(scene, glossy_floor_camera(), size, size, s).image;
+    REQUIRE(image_finite(img));
+    double sum_sq = 0.0, sum_ref = 0.0;
+    int count = 0;
+    for (int y = size / 2 + 2; y < size; ++y)
+        for (int x = 0; x < size; ++x) {
+            const Color a = img.at(x, y), b = ref.at(x, y);
+            const double d = double(a.x + a.y + a.z) - double(b.x + b.y + b.z);
+            sum_sq += d * d;
+            sum_ref += double(b.x + b.y + b.z);
+            ++count;
+        }
+    const double rms = std::sqrt(sum_sq / count) / (sum_ref / count);
+    const int64_t fireflies = count_fireflies(img, ref);
+    const BlockMetrics blocks = block_metrics(img, ref, 8);
+    CAPTURE(fireflies, rms, blocks.worst, blocks.worst_x, blocks.worst_y, blocks.p90);
+    REQUIRE(fireflies == 0);
+    REQUIRE(rms < 0.25);
+    REQUIRE(blocks.worst < 0.08);
+}
+
+TEST_CASE("glossy direct light by MIS: light points plus a GGX ray average to the exact value",
+          "[bsdf][direct][glossy]") {
+    // A metal point under a 1 x 1 m emitter (two triangles) at height 1, its mirror direction
+    // meeting the emitter's edge, so that both strategies carry a share. glossy_direct (one point
+    // per triangle and one GGX ray, power heuristic) averaged over 40000 streams against
+    // area_reflected with 256 x 256 points per triangle (no occluders: converged to ~0.1%; at
+    // 64 x 64 the narrowest lobe was still 0.9% off). Metric: relative difference of the mean,
+    // 2%; measured within 1.0% over two seed sets (the narrow lobe's mean spreads by ~0.5%).
+    const Scene scene = parallel_squares(1.0f, 1.0f, 0.8f, 5.0f);
+    PreparedScene prepared(scene);
+    DirectOptions direct;
+    direct.samples = 1;
+    const GlossyShading glossy{scene, prepared.tracer(), prepared.lights(), direct, nullptr, 0.0f,
+                               1};
+    SurfaceHit hit;
+    hit.position = Vec3(0.2f, -0.1f, 0.0f);
+    hit.geometric_normal = hit.shading_normal = Vec3(0, 0, 1);
+    const Vec3 wo = glm::normalize(Vec3(-0.3f, 0.25f, 1.0f));  // mirror dir. meets the edge
+    for (float roughness : {0.15f, 0.3f, 0.6f}) {
+        const Bsdf metal(Color(0.9f), 1.0f, roughness);
+        const Color exact = prepared.lights().area_reflected(hit.position, hit.shading_normal, wo,
+                                                             metal, 256 * 256, 3);
+        const int trials = 40000;
+        double sum = 0.0, points = 0.0;
+        for (int t = 0; t < trials; ++t) {
+            const uint32_t stream = uint32_t(t) * 0x9E3779B9u + 12345u;
+            sum += glossy.glossy_direct(hit, wo, metal, stream).x;
+            points +=
+                prepared.lights()
+                    .area_reflected_mis(hit.position, hit.shading_normal, wo, metal, 1, stream, 1)
+                    .x;
+        }
+        const double mean = sum / trials, share = points / sum;
+        CAPTURE(roughness, mean, exact.x, share);
+        // Each strategy carries more than the tolerance (measured: the points 12%, 42%, 97% at
+        // roughness 0.15, 0.3, 0.6), so dropping or double counting either one fails.
+        REQUIRE(std::min(share, 1.0 - share) > 0.025);
+        REQUIRE(exact.x > 0.05f);
+        REQUIRE(mean == Approx(exact.x).epsilon(0.02));
     }
 }
 
