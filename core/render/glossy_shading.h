@@ -11,15 +11,15 @@
 
 namespace pbgi {
 
-/// Receivers with alpha below kSmoothAlphaPerRes / res trace their specular part; rougher ones
-/// convolve the microbuffer. A GGX lobe about a microbuffer pixel wide ((pi / 2) / res radians;
-/// the reflected lobe is about 2.6 alpha wide at half maximum) is resolved poorly by it, and a
-/// glossy receiver gathers per camera sample, so tracing is also the cheaper of the two where the
-/// lobe is narrow. Measured at 64x64 against the path tracer (metal floors, bounces 1): at
-/// roughness 0.3, final (res 8), floor p90 block error 8.5% convolved, 2.8% traced; at roughness
-/// 0.4 and 0.5, preview (res 6), the same or lower error traced at a quarter of the render time.
-/// (It was 0.6 while a single ray without MIS traced the lobe.)
-constexpr float kSmoothAlphaPerRes = 2.0f;
+/// A GGX lobe narrower than a microbuffer pixel (about (pi / 2) / res radians across) cannot be
+/// resolved by the microbuffer: its reflected lobe is about 2.6 alpha wide at half maximum, so
+/// receivers with alpha below kSmoothAlphaPerRes / res trace their specular part instead.
+/// Tracing wider lobes too (2 / res) was measured: at 64x64 against the path tracer it lowers
+/// the block error of area-lit metal floors (roughness 0.3 at res 8: p90 8.5% -> 2.8%) and cuts
+/// the render time 4-6x (no gather per camera sample), but on the spot-lit glossy panel at 4 spp
+/// the traced lobe's pixel RMS is 15% against the convolution's 4.2%: grain. So it stays here
+/// until the ray count grows with the lobe.
+constexpr float kSmoothAlphaPerRes = 0.6f;
 
 /// GGX rays a smooth receiver traces per camera sample for its specular part, stratified over the
 /// lobe. Measured on examples/glossy.gltf, 64x64, roughness-0.3 floor against the path tracer:

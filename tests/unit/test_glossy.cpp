@@ -132,9 +132,9 @@ TEST_CASE("gather: a Lambertian lobe through reflected() is albedo / pi x irradi
 
 TEST_CASE("pbgi glossy panel against the path tracer: mean over the panel within 5%",
           "[bsdf][pbgi][glossy]") {
-    // Rough metal (roughness 0.6, convolved at res 8) and glossy ones (0.3 at res 16 and 0.15 at
-    // res 8, both traced: alpha below 2 / res). Threshold 5% on the panel's mean indirect and
-    // beauty; measured figures are in the README's Materials section.
+    // Rough metal (roughness 0.6, convolved at res 8) and a glossy one (0.3, convolved at res
+    // 16; traced at res 8, alpha 0.09 > 0.075 so still convolved). Threshold 5% on the panel's
+    // mean indirect and beauty; measured figures are in the README's Materials section.
     struct Case {
         float roughness;
         int res;
@@ -173,8 +173,8 @@ TEST_CASE("measure: glossy receiver error vs microbuffer_res and roughness", "[.
 
 TEST_CASE("pbgi glossy floor under an area light against the path tracer: lower half within 5%",
           "[bsdf][pbgi][glossy]") {
-    // The box's floor fills the lower half of the image. Roughness 0.3 and 0.1 are smooth
-    // receivers (alpha 0.09, 0.01 < 2 / 8), whose traced rays meet the emitter, so emitter
+    // The box's floor fills the lower half of the image. Roughness 0.3 is convolved; 0.1 is a
+    // smooth receiver (alpha 0.01 < 0.075), whose traced rays meet the emitter, so emitter
     // handling is checked too (direct AOV = emitter via the rays and light points by MIS, plus
     // its diffuse part).
     for (float roughness : {0.3f, 0.1f}) {
