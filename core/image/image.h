@@ -55,7 +55,9 @@ void write_image(const Image& image, const std::string& path, const EncodeOption
 ImageFormat format_from_path(const std::string& path);
 
 /// Reads the R, G, B channels of an EXR: pbgi's outputs or another renderer's (Cycles writes
-/// RGBA ZIP float). Uploads are never opened with it.
-Image read_exr(const std::string& path);
+/// RGBA ZIP float); an 8-bit PNG comes back as stored (sRGB-encoded, not linearised).
+/// `srgb_encoded`, when given, is set for such a PNG, so a caller can warn. Uploads are never
+/// opened with it.
+Image read_exr(const std::string& path, bool* srgb_encoded = nullptr);
 
 }  // namespace pbgi

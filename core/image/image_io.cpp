@@ -1,11 +1,13 @@
 // Image encoding: fixed formats, checked dimensions, NaN/Inf removed and half range saturated
 // before any codec sees a value; EXR through OpenEXR, PNG through stb (exr_codec, png_codec).
+#include <stb/stb_image.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <memory>
 
 #include "image/exr_codec.h"
 #include "image/image.h"
@@ -123,6 +125,24 @@ void write_image(const Image& image, const std::string& path, const EncodeOption
     }
 }
 
-Image read_exr(const std::string& path) { return decode_exr_file(path); }
+Image read_exr(const std::string& path, bool* srgb_encoded) {
+    std::ifstream probe(path, std::ios::binary);
+    unsigned char magic[8] = {0};
+    probe.read(reinterpret_cast<char*>(magic), 8);
+    const bool png = probe.gcount() == 8 && magic[0] == 0x89 && magic[1] == 'P' &&
+                     magic[2] == 'N' && magic[3] == 'G';
+    if (srgb_encoded) *srgb_encoded = png;
+    if (!png) return decode_exr_file(path);
+    int w = 0, h = 0, channels = 0;
+    std::unique_ptr<unsigned char, void (*)(void*)> data(
+        stbi_load(path.c_str(), &w, &h, &channels, 3), stbi_image_free);
+    if (!data || w <= 0 || h <= 0 || w > 65536 || h > 65536)
+        throw OutputError(path, "not a readable PNG of sane size");
+    Image img(w, h);
+    for (size_t i = 0; i < img.pixels.size(); ++i)
+        img.pixels[i] =
+            Color(data.get()[3 * i], data.get()[3 * i + 1], data.get()[3 * i + 2]) / 255.0f;
+    return img;
+}
 
 }  // namespace pbgi
