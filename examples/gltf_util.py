@@ -215,7 +215,8 @@ class Document:
 
     def light(self, kind, position, colour, intensity, target=None, inner_deg=None,
               outer_deg=None):
-        """KHR_lights_punctual point or spot (W/sr in this renderer's units)."""
+        """KHR_lights_punctual point or spot (W/sr in this renderer's units), or directional
+        (irradiance W/m^2 on a perpendicular surface, travelling from position to target)."""
         self.extensions.add("KHR_lights_punctual")
         lights = self.doc.setdefault("extensions", {}).setdefault(
             "KHR_lights_punctual", {"lights": []})["lights"]
@@ -224,6 +225,8 @@ class Document:
         if kind == "spot":
             light["spot"] = {"innerConeAngle": math.radians(inner_deg),
                              "outerConeAngle": math.radians(outer_deg)}
+            node["rotation"] = list(look_at_rotation(position, target))
+        elif kind == "directional":
             node["rotation"] = list(look_at_rotation(position, target))
         lights.append(light)
         node["extensions"] = {"KHR_lights_punctual": {"light": len(lights) - 1}}
