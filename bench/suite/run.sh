@@ -8,7 +8,8 @@
 #
 # Usage: bench/suite/run.sh [--scenes a,b] [--bounces 1,4] [--presets draft,preview,final,defaults]
 #            [--quick] [--large] [--size 128] [--ref-spp 4096] [--ref-threads 2] [--repeats 3]
-#            [--build DIR | --pbgi EXE --pbgid EXE] [--no-warm] [--refs-only] [--fresh-cycles]
+#            [--build DIR | --pbgi EXE --pbgid EXE] [--compare EXE] [--no-warm] [--refs-only]
+#            [--fresh-cycles]
 #            [--nice 10] [--md-only]
 #   --scenes       comma-separated (default: cornell,cornell_small,bright_emitter,sun_room,
 #                  indirect,interior,glossy; examples/<name>.gltf)
@@ -17,6 +18,7 @@
 #   --ref-spp      reference samples per pixel (default 4096; 2 threads, --ref-threads)
 #   --repeats      runs per timed point, median kept; a point stops repeating past 10 s CPU
 #   --build        where client/pbgi and server/pbgid are (default build)
+#   --compare      the pbgi binary whose `compare --json` measures the errors (default: --pbgi)
 #   --no-warm      skip the daemon (warm) measurement
 #   --refs-only    only make the missing references (start them early, in the background)
 #   --fresh-cycles re-time Cycles' ladder instead of reusing cached points
@@ -24,5 +26,5 @@
 #   --md-only      rewrite bench/results/suite.md from the CSVs
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-case "${1:-}" in -h|--help) sed -n 2,26p "$0"; exit 0 ;; esac
+case "${1:-}" in -h|--help) sed -n "2,/^set -e/{/^#/p}" "$0"; exit 0 ;; esac
 exec python3 bench/suite/suite.py "$@"

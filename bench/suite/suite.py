@@ -153,7 +153,8 @@ def reference(a, name, scene, bounces):
 
 
 def compare(a, image, ref):
-    r = subprocess.run([a.pbgi, "compare", image, ref, "--json"], capture_output=True, text=True)
+    r = subprocess.run([a.compare, "compare", image, ref, "--json"], capture_output=True,
+                       text=True)
     if not r.stdout.strip():
         raise RuntimeError("pbgi compare failed: %s" % r.stderr)
     return json.loads(r.stdout)
@@ -588,6 +589,7 @@ def main():
     ap.add_argument("--build", default="build")
     ap.add_argument("--pbgi")
     ap.add_argument("--pbgid")
+    ap.add_argument("--compare", help="the pbgi whose `compare` measures errors (default --pbgi)")
     ap.add_argument("--no-warm", action="store_true")
     ap.add_argument("--refs-only", action="store_true")
     ap.add_argument("--fresh-cycles", action="store_true")
@@ -598,6 +600,7 @@ def main():
     build = os.path.join(ROOT, a.build) if not os.path.isabs(a.build) else a.build
     a.pbgi = os.path.abspath(a.pbgi or os.path.join(build, "client", "pbgi"))
     a.pbgid = os.path.abspath(a.pbgid or os.path.join(build, "server", "pbgid"))
+    a.compare = os.path.abspath(a.compare or a.pbgi)
     a.work = os.path.join(ROOT, "build", "bench", "suite")
     a.cache = os.path.join(ROOT, "build", "bench", "cache")
     os.makedirs(a.work, exist_ok=True)
