@@ -252,24 +252,68 @@ def cycles_points(a, name, scene, bounces, ref):
     return [points[t] for t in order]
 
 
+def front(curve):
+    """The curve's (log relMSE, log time) points that no cheaper point beats on error, by
+    time: repeats of a capped adaptive run or timing noise can make a later point both slower
+    and no better, and such a point would bend the interpolation backwards."""
+    pts = sorted((float(p["cpu_s"]), float(p["rel_mse"])) for p in curve
+                 if float(p["rel_mse"]) > 0 and float(p["cpu_s"]) > 0)
+    out, best = [], math.inf
+    for t, e in pts:
+        if e < best:
+            out.append((math.log(e), math.log(t)))
+            best = e
+    return out
+
+
 def time_at(curve, err):
     """Cycles' CPU time at relMSE err on a (cpu_s, rel_mse) curve: log-log interpolation between
-    the bracketing points in the curve's own order (by spp or threshold), else the nearest
-    segment extended. Returns (time, extrapolated) or (None, None)."""
-    pts = [(math.log(p["rel_mse"]), math.log(p["cpu_s"])) for p in curve
-           if p["rel_mse"] > 0 and p["cpu_s"] > 0]
+    the two points of its front (see front) that bracket err; outside them, a least-squares
+    power law through the three front points at that end (only when time falls as error rises).
+    Returns (time, extrapolated) or (None, None)."""
+    pts = front(curve)
     if len(pts) < 2:
         return None, None
     le = math.log(err)
-    segs = list(zip(pts, pts[1:]))
-    for (e0, t0), (e1, t1) in segs:
-        if min(e0, e1) <= le <= max(e0, e1) and e0 != e1:
+    for (e0, t0), (e1, t1) in zip(pts, pts[1:]):  # error falls, time rises along the front
+        if e1 <= le <= e0:
             return math.exp(t0 + (t1 - t0) * (le - e0) / (e1 - e0)), False
-    # outside: the segment at the nearer end (by error)
-    (e0, t0), (e1, t1) = segs[0] if abs(le - pts[0][0]) < abs(le - pts[-1][0]) else segs[-1]
-    if e0 == e1:
+    end = pts[:3] if le > pts[0][0] else pts[-3:]
+    n = len(end)
+    me, mt = sum(e for e, _ in end) / n, sum(t for _, t in end) / n
+    see = sum((e - me) ** 2 for e, _ in end)
+    if see <= 0:
         return None, None
-    return math.exp(t0 + (t1 - t0) * (le - e0) / (e1 - e0)), True
+    slope = sum((e - me) * (t - mt) for e, t in end) / see
+    if slope >= 0:
+        return None, None
+    return math.exp(mt + slope * (le - me)), True
+
+
+def add_ratios(row, ladder, adaptive):
+    """Cycles' time at the row's relMSE (cold image) and warm relMSE, and the speed ratios."""
+    for k in ("cycles_equal_s", "cycles_equal_curve", "cycles_equal_extrapolated", "cold_ratio",
+              "warm_ratio", "warm_extrapolated"):
+        row.pop(k, None)
+    for curve_name, curve in (("spp", ladder), ("adaptive", adaptive)):
+        t, ex = time_at(curve, float(row["rel_mse"]))
+        row["cycles_%s_s" % curve_name] = t
+        row["cycles_%s_extrapolated" % curve_name] = ex
+    cands = pick([(row["cycles_%s_s" % c], row["cycles_%s_extrapolated" % c], c)
+                  for c in ("spp", "adaptive") if row["cycles_%s_s" % c] is not None])
+    if cands:
+        t, ex, c = min(cands)
+        row.update({"cycles_equal_s": t, "cycles_equal_curve": c, "cycles_equal_extrapolated": ex,
+                    "cold_ratio": t / float(row["cpu_s"])})
+    warm = row.get("warm_cpu_s")
+    if warm not in (None, "") and float(warm) > 0:
+        # at the warm image's own error (the same image when the daemon renders what the CLI does)
+        wc = pick([c for c in (time_at(cv, float(row["warm_rel_mse"])) for cv in (ladder, adaptive))
+                   if c[0] is not None])
+        if wc:
+            tw, exw = min(wc)
+            row["warm_ratio"] = tw / float(warm)
+            row["warm_extrapolated"] = exw
 
 
 # ------------------------------------------------------------------------------------------
@@ -415,6 +459,8 @@ def bench_scene(a, name, bounces, daemon):
         cold, cold_runs, st = pbgi_cold(a, scene, bounces, settings, exr, stats)
         m = compare(a, exr, ref)
         row = {"renderer": "pbgi", "curve": "preset", "label": label,
+               "binary": "%s (sha256 %s)" % (os.path.relpath(a.pbgi, ROOT), sha12(a.pbgi)),
+               "measured": datetime.datetime.utcnow().isoformat(timespec="seconds") + "Z",
                "settings": " ".join("%s=%s" % kv for kv in settings.items()),
                "cpu_s": cold, "cpu_runs": cold_runs,
                "cpu_render_s": st["cpu_ms"]["render"] / 1000.0,
@@ -431,25 +477,7 @@ def bench_scene(a, name, bounces, daemon):
                         "warm_rel_mse": wm["rel_mse"],
                         "warm_job_gather_ms": job["timings_ms"].get("gather"),
                         "warm_job_total_ms": job["timings_ms"].get("total")})
-        for curve_name, curve in (("spp", ladder), ("adaptive", adaptive)):
-            t, ex = time_at(curve, row["rel_mse"])
-            row["cycles_%s_s" % curve_name] = t
-            row["cycles_%s_extrapolated" % curve_name] = ex
-        cands = pick([(row["cycles_%s_s" % c], row["cycles_%s_extrapolated" % c], c)
-                      for c in ("spp", "adaptive") if row["cycles_%s_s" % c] is not None])
-        if cands:
-            t, ex, c = min(cands)
-            row.update({"cycles_equal_s": t, "cycles_equal_curve": c,
-                        "cycles_equal_extrapolated": ex, "cold_ratio": t / cold})
-            if "warm_cpu_s" in row:
-                # warm compares at the warm image's own error (the same image, bit for bit,
-                # when the daemon renders what the CLI does)
-                wc = [time_at(cv, row["warm_rel_mse"]) for cv in (ladder, adaptive)]
-                wc = pick([c for c in wc if c[0] is not None])
-                if wc and row["warm_cpu_s"] > 0:
-                    tw, exw = min(wc)
-                    row["warm_ratio"] = tw / row["warm_cpu_s"]
-                    row["warm_extrapolated"] = exw
+        add_ratios(row, ladder, adaptive)
         log("  pbgi   %-9s cold %6.2f s warm %s relMSE %.3e  cycles@equal %s  cold x%s warm x%s" % (
             label, cold, "%6.2f s" % row["warm_cpu_s"] if "warm_cpu_s" in row else "-",
             row["rel_mse"], "%.2f s" % row["cycles_equal_s"] if row.get("cycles_equal_s") else "-",
@@ -467,7 +495,7 @@ CSV_FIELDS = ["renderer", "curve", "label", "settings", "spp", "threshold", "cpu
               "cycles_equal_s", "cycles_equal_curve", "cycles_equal_extrapolated", "cold_ratio",
               "warm_ratio", "warm_extrapolated", "cpu_render_s", "cpu_process_s", "wall_s",
               "peak_mib", "surfels", "warm_job_gather_ms", "warm_job_total_ms", "reference",
-              "measured"]
+              "measured", "binary"]
 
 
 def write_csv(a, name, bounces, rows):
@@ -507,15 +535,34 @@ def block_summary(v, key):
     return "%.3g" % x if isinstance(x, (int, float)) else str(x)
 
 
+def recompute(path):
+    """Re-derives a CSV's ratios from its own Cycles rows (the interpolation may change)."""
+    rows = read_csv(path)
+    cyc = [r for r in rows if r["renderer"] == "cycles"]
+    ladder = [r for r in cyc if r["curve"] == "spp"]
+    adaptive = [r for r in cyc if r["curve"] == "adaptive"]
+    for r in rows:
+        if r["renderer"] == "pbgi":
+            add_ratios(r, ladder, adaptive)
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=CSV_FIELDS, extrasaction="ignore")
+        w.writeheader()
+        w.writerows(rows)
+
+
 def write_md(a):
     """bench/results/suite.md from every suite_*_b*.csv (so a partial rerun keeps the rest)."""
     files = sorted(f for f in os.listdir(a.results) if re.match(r"suite_.*_b\d+\.csv$", f))
+    for f in files:
+        recompute(os.path.join(a.results, f))
     order = {s: i for i, s in enumerate(SCENES + ["large"])}
 
     def key(f):
         m = re.match(r"suite_(.*)_b(\d+)\.csv$", f)
         return order.get(m.group(1), 99), m.group(1), int(m.group(2))
 
+    binaries = sorted({r.get("binary") or "?" for f in files
+                       for r in read_csv(os.path.join(a.results, f)) if r["renderer"] == "pbgi"})
     lines = ["# The bench suite: pbgi against Blender Cycles at equal error", "",
              "Written by `bench/suite/run.sh` (%s, pbgi %s). %dx%d, one thread per timed render; "
              "errors against a Cycles reference (%d spp); CPU seconds (medians). cold = the whole "
@@ -526,7 +573,7 @@ def write_md(a):
              "(a curve that brackets pbgi's error is preferred; * = extrapolated past both "
              "curves' ends). Ratio > 1: pbgi is faster." % (
                  datetime.datetime.utcnow().strftime("%Y-%m-%d %H:%M UTC"),
-                 os.path.relpath(a.pbgi, ROOT), a.size, a.size, a.ref_spp), "",
+                 ", ".join(binaries), a.size, a.size, a.ref_spp), "",
              "| scene | bounces | preset | cold CPU s | warm CPU s | relMSE | Cycles at equal "
              "error s | cold ratio | warm ratio | worst 8x8 block | fireflies |",
              "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
@@ -564,13 +611,21 @@ def write_md(a):
               "rising)", "", "| scene | bounces | relMSE | cold CPU s | ordered |",
               "| --- | --- | --- | --- | --- |"] + order_notes
     lines += ["", "## Cycles' curves", "",
-              "| scene | bounces | curve | CPU s | relMSE |", "| --- | --- | --- | --- | --- |"]
+              "Each relMSE is against the reference, so it includes the reference's own noise; "
+              "the last column bounds that noise by the ladder's top point scaled as 1/spp to the "
+              "reference's spp (an upper bound: Cycles' sampling converges faster than 1/spp).",
+              "", "| scene | bounces | curve | CPU s | relMSE | reference noise <= |",
+              "| --- | --- | --- | --- | --- | --- |"]
     for f in sorted(files, key=key):
         _, scene, bounces = key(f)
-        for r in read_csv(os.path.join(a.results, f)):
-            if r["renderer"] == "cycles":
-                lines.append("| %s | %d | %s | %.2f | %.2e |" % (
-                    scene, bounces, r["label"], fnum(r["cpu_s"]), fnum(r["rel_mse"])))
+        cyc = [r for r in read_csv(os.path.join(a.results, f)) if r["renderer"] == "cycles"]
+        top = max((r for r in cyc if r["curve"] == "spp"), key=lambda r: fnum(r["spp"]),
+                  default=None)
+        for r in cyc:
+            noise = "%.1e" % (fnum(top["rel_mse"]) * fnum(top["spp"]) / a.ref_spp) \
+                if r is top else ""
+            lines.append("| %s | %d | %s | %.2f | %.2e | %s |" % (
+                scene, bounces, r["label"], fnum(r["cpu_s"]), fnum(r["rel_mse"]), noise))
     with open(os.path.join(a.results, "suite.md"), "w") as out:
         out.write("\n".join(lines) + "\n")
 
