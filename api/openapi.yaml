@@ -651,6 +651,13 @@ components:
           default: 8
           x-stage: gather
           description: "pixels per cube-face side"
+        bounce_spacing:
+          type: number
+          minimum: 1
+          maximum: 64
+          default: 6
+          x-stage: gather
+          description: "surfel bounces (bounces >= 2) gather at receivers this many surfel spacings apart (about 1/spacing^2 of the surfels) and interpolate the rest on the same surface; 1 = at every surfel"
         method:
           type: string
           enum: [pbgi, pathtrace]
