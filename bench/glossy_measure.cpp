@@ -17,24 +17,6 @@ using namespace pbgi::test;
 
 namespace {
 
-RenderSettings pbgi_settings(int res) {
-    RenderSettings s;
-    s.bounces = 1;
-    s.spp = 4;
-    s.surfel_count = 20000;
-    s.microbuffer_res = res;
-    return s;
-}
-
-RenderSettings reference_settings(int spp, uint32_t seed) {
-    RenderSettings s;
-    s.seed = seed;
-    s.method = RenderMethod::PathTrace;
-    s.bounces = 1;
-    s.spp = spp;
-    return s;
-}
-
 // Glossy receiver error vs microbuffer_res and roughness, on the glossy panel at 32x32.
 void measure_error() {
     const int size = 32;
@@ -42,14 +24,15 @@ void measure_error() {
         const Scene scene = glossy_panel_scene(1.0f, roughness);
         const Camera camera = glossy_panel_camera();
         const Image ref =
-            render_scene(scene, camera, size, size, reference_settings(1024, 0)).image;
+            render_scene(scene, camera, size, size, glossy_reference_settings(1024, 0)).image;
         const Image ref2 =
-            render_scene(scene, camera, size, size, reference_settings(1024, 1)).image;
+            render_scene(scene, camera, size, size, glossy_reference_settings(1024, 1)).image;
         std::printf("roughness %.1f: two path-traced references differ by pixel rms %.1f%%\n",
                     roughness, 100 * crop_rms(ref2, ref));
         for (int res : {8, 16, 32}) {
             Timer t;
-            const Image img = render_scene(scene, camera, size, size, pbgi_settings(res)).image;
+            const Image img =
+                render_scene(scene, camera, size, size, glossy_pbgi_settings(res)).image;
             const double ms = t.ms();
             const double indirect = crop_mean(img, "indirect") / crop_mean(ref, "indirect") - 1.0;
             const double beauty = crop_mean(img) / crop_mean(ref) - 1.0;

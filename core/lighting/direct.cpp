@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "math/mis.h"
 #include "math/sobol.h"
 #include "math/spherical_polygon.h"
 
@@ -11,16 +12,6 @@ namespace {
 
 // area_light's per-point hook when a caller needs none.
 constexpr auto no_point = [](const auto&, const Vec3&, double, const Color&, int) {};
-
-// Veach's power heuristic (beta = 2) for n_a samples of density pdf_a against n_b of pdf_b, in
-// double so that a mirror-like lobe's density neither overflows nor gives NaN. (render/sampling.h
-// has the float form; lighting sits below render.)
-double power_weight(double n_a, double pdf_a, double n_b, double pdf_b) {
-    const double a = n_a * pdf_a * n_a * pdf_a, b = n_b * pdf_b * n_b * pdf_b;
-    if (!(a > 0.0)) return 0.0;
-    if (std::isinf(a)) return std::isinf(b) ? 0.5 : 1.0;
-    return a / (a + b);
-}
 
 }  // namespace
 
@@ -276,7 +267,7 @@ Color DirectLighting::reflected(const Vec3& p, const Vec3& n, const Vec3& wo, co
     Color l_out(0.0f);
     if (options.punctual) l_out += punctual_reflected(p, n, wo, bsdf);
     if (options.area_lights && !emitters_.empty())
-        l_out += area_reflected(p, n, wo, bsdf, options.samples, stream, !options.area_specular);
+        l_out += area_reflected(p, n, wo, bsdf, options.samples, stream);
     return l_out;
 }
 

@@ -17,9 +17,6 @@ struct DirectOptions {
     int samples = 16;         ///< shadow-ray samples per emissive triangle (stratified)
     bool punctual = true;     ///< KHR_lights_punctual lights
     bool area_lights = true;  ///< emissive triangles sampled with shadow rays
-    /// reflected(): false lights a glossy surface by emitters through the BRDF's diffuse part
-    /// only, for callers that trace the specular part (smooth receivers) and meet emitters there.
-    bool area_specular = true;
 };
 
 /// Where a camera sample draws its emitter points: sample `index` of the pixel's Owen-scrambled

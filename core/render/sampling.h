@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 
+#include "math/mis.h"
 #include "math/vecmath.h"
 #include "math/warp.h"
 
@@ -80,15 +81,6 @@ inline Vec2 stratified_pixel_sample(int s, int n, uint32_t stream) {
 inline Vec2 uniform_triangle(Vec2 u) {
     const float su = std::sqrt(u.x);
     return Vec2(u.y * su, 1.0f - su);
-}
-
-/// Veach's power heuristic (beta = 2) weight of the strategy with density `pdf_a` against `pdf_b`.
-/// Squares in double, so densities up to float's maximum neither overflow nor give NaN.
-inline float power_heuristic(float pdf_a, float pdf_b) {
-    const double a = double(pdf_a) * pdf_a, b = double(pdf_b) * pdf_b;
-    if (!(a > 0.0)) return 0.0f;
-    if (std::isinf(a)) return std::isinf(b) ? 0.5f : 1.0f;
-    return float(a / (a + b));
 }
 
 }  // namespace pbgi

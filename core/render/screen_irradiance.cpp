@@ -112,7 +112,6 @@ bool ScreenIrradiance::lookup(Vec2 film, const Vec3& p, const Vec3& n, float dis
         irradiance = sum / weight;
         return true;
     }
-    if (anchor_stats) ++anchor_stats->lookups_failed;
     return false;
 }
 

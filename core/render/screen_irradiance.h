@@ -20,13 +20,11 @@ namespace pbgi {
 
 /// Counters of the anchor hierarchy, for the stats report.
 struct AnchorStats {
-    int64_t anchors = 0;         ///< anchor gathers made (all levels)
-    int64_t refined = 0;         ///< lookups refined because the anchors disagreed
-    int64_t lookups_failed = 0;  ///< samples no level could serve
+    int64_t anchors = 0;  ///< anchor gathers made (all levels)
+    int64_t refined = 0;  ///< lookups refined because the anchors disagreed
     void add(const AnchorStats& o) {
         anchors += o.anchors;
         refined += o.refined;
-        lookups_failed += o.lookups_failed;
     }
 };
 

@@ -169,6 +169,24 @@ double furnace_expected(double rho, int bounces) {
     return sum;
 }
 
+RenderSettings glossy_pbgi_settings(int res) {
+    RenderSettings s;
+    s.bounces = 1;
+    s.spp = 4;
+    s.surfel_count = 20000;
+    s.microbuffer_res = res;
+    return s;
+}
+
+RenderSettings glossy_reference_settings(int spp, uint32_t seed) {
+    RenderSettings s;
+    s.seed = seed;
+    s.method = RenderMethod::PathTrace;
+    s.bounces = 1;
+    s.spp = spp;
+    return s;
+}
+
 RenderResult render_scene(const Scene& scene, const Camera& camera, int width, int height,
                           const RenderSettings& settings) {
     PreparedScene prepared(scene);

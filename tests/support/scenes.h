@@ -40,6 +40,11 @@ Scene glossy_floor_box(float metallic = 0.5f, float roughness = 0.3f, float le =
 /// Looks into glossy_floor_box from its open side.
 Camera glossy_floor_camera();
 
+/// PBGI at bounces 1, 4 spp, 20k surfels and microbuffer `res`: the glossy scenes' test settings.
+RenderSettings glossy_pbgi_settings(int res);
+/// The path-traced reference for them at bounces 1.
+RenderSettings glossy_reference_settings(int spp, uint32_t seed = 0);
+
 /// The furnace's analytic pixel value: sum of rho^k for k = 0..bounces+1 (emission, direct and
 /// `bounces` indirect bounces).
 double furnace_expected(double rho, int bounces);

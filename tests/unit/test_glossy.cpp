@@ -21,23 +21,6 @@ using namespace pbgi::test;
 
 namespace {
 
-RenderSettings pbgi_settings(int res) {
-    RenderSettings s;
-    s.bounces = 1;
-    s.spp = 4;
-    s.surfel_count = 20000;
-    s.microbuffer_res = res;
-    return s;
-}
-
-RenderSettings reference_settings(int spp) {
-    RenderSettings s;
-    s.method = RenderMethod::PathTrace;
-    s.bounces = 1;
-    s.spp = spp;
-    return s;
-}
-
 struct Errors {
     double indirect, beauty;
 };
@@ -45,7 +28,7 @@ struct Errors {
 Errors panel_errors(float metallic, float roughness, int res, int size, const Image& reference) {
     const Scene scene = glossy_panel_scene(metallic, roughness);
     const RenderResult r =
-        render_scene(scene, glossy_panel_camera(), size, size, pbgi_settings(res));
+        render_scene(scene, glossy_panel_camera(), size, size, glossy_pbgi_settings(res));
     REQUIRE(image_finite(r.image));
     Errors e;
     e.indirect = crop_mean(r.image, "indirect") / crop_mean(reference, "indirect") - 1.0;
@@ -107,7 +90,8 @@ TEST_CASE("pbgi glossy panel against the path tracer: mean over the panel within
     for (Case c : {Case{0.6f, 8}, Case{0.3f, 16}, Case{0.15f, 8}}) {
         const Scene scene = glossy_panel_scene(1.0f, c.roughness);
         const Image ref =
-            render_scene(scene, glossy_panel_camera(), 24, 24, reference_settings(512)).image;
+            render_scene(scene, glossy_panel_camera(), 24, 24, glossy_reference_settings(512))
+                .image;
         const Errors e = panel_errors(1.0f, c.roughness, c.res, 24, ref);
         CAPTURE(c.roughness, c.res, e.indirect, e.beauty);
         REQUIRE(crop_mean(ref, "indirect") > 0.05 * crop_mean(ref));  // indirect matters here
@@ -126,11 +110,12 @@ TEST_CASE("pbgi glossy floor under an area light against the path tracer: lower 
         for (float metallic : {1.0f, 0.0f}) {
             const Scene scene = glossy_floor_box(metallic, roughness);
             const int size = 24;
-            const Image ref =
-                render_scene(scene, glossy_floor_camera(), size, size, reference_settings(512))
-                    .image;
+            const Image ref = render_scene(scene, glossy_floor_camera(), size, size,
+                                           glossy_reference_settings(512))
+                                  .image;
             const Image img =
-                render_scene(scene, glossy_floor_camera(), size, size, pbgi_settings(8)).image;
+                render_scene(scene, glossy_floor_camera(), size, size, glossy_pbgi_settings(8))
+                    .image;
             REQUIRE(image_finite(img));
             auto lower = [&](const Image& im) {
                 double s = 0.0;
@@ -164,8 +149,9 @@ TEST_CASE("pbgi smooth metal floor under an area light: no fireflies, bounded pi
     const int size = 32;
     const Scene scene = glossy_floor_box(1.0f, 0.3f);
     const Image ref =
-        render_scene(scene, glossy_floor_camera(), size, size, reference_settings(1024)).image;
-    RenderSettings s = pbgi_settings(6);
+        render_scene(scene, glossy_floor_camera(), size, size, glossy_reference_settings(1024))
+            .image;
+    RenderSettings s = glossy_pbgi_settings(6);
     s.spp = 8;
     s.direct_samples = 1;
     REQUIRE(0.09f < kSmoothAlphaPerRes / 6.0f);  // the floor is traced, not convolved
@@ -239,8 +225,8 @@ TEST_CASE("the Lambert rule in both renderers: roughness >= 0.9 dielectrics rend
     // adds the specular lobe and changes the image.
     auto render_with = [](float roughness, RenderMethod method) {
         Scene scene = glossy_floor_box(0.0f, roughness);
-        RenderSettings s =
-            method == RenderMethod::PathTrace ? reference_settings(8) : pbgi_settings(8);
+        RenderSettings s = method == RenderMethod::PathTrace ? glossy_reference_settings(8)
+                                                             : glossy_pbgi_settings(8);
         s.spp = method == RenderMethod::PathTrace ? 8 : 1;
         s.surfel_count = 4000;
         return render_scene(scene, glossy_floor_camera(), 16, 16, s).image;
