@@ -810,7 +810,10 @@ def test_bake_progress(make, source):
     d = make(["--workers", "1"]).start()
     r = d.upload(cornell(source), "model/gltf+json")
     sid = r.json()["id"]
-    j = d.submit(sid, width=16, height=16, settings={"surfel_count": 5000, "bounces": 3})
+    # bounce_spacing 1: every surfel gathers, so the bake lasts long enough to be polled (the
+    # sparse default bakes this scene in ~0.1 s, faster than the polls).
+    j = d.submit(sid, width=16, height=16,
+                 settings={"surfel_count": 5000, "bounces": 3, "bounce_spacing": 1})
     events = []
 
     def listen():
