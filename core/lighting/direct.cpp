@@ -15,82 +15,20 @@ constexpr auto no_point = [](const auto&, const Vec3&, double, const Color&, int
 
 }  // namespace
 
-float spot_falloff(const PunctualLight& light, float cos_angle) {
-    float cos_outer = std::cos(light.outer_cone);
-    float cos_inner = std::cos(light.inner_cone);
-    float scale = 1.0f / std::max(0.001f, cos_inner - cos_outer);
-    float offset = -cos_outer * scale;
-    float att = std::clamp(cos_angle * scale + offset, 0.0f, 1.0f);
-    return att * att;
-}
-
-DirectLighting::DirectLighting(const Scene& scene, const RayTracer& tracer)
-    : scene_(scene), tracer_(tracer) {
-    for (uint32_t tri : scene.emissive_triangle_indices()) {
-        const Material& m = scene.materials[scene.triangle_material[tri]];
-        const glm::uvec3& t = scene.triangles[tri];
-        Emitter e;
-        e.triangle = tri;
-        e.v0 = scene.positions[t.x];
-        e.v1 = scene.positions[t.y];
-        e.v2 = scene.positions[t.z];
-        e.normal = glm::normalize(scene.triangle_cross(tri));
-        e.area = 0.5f * glm::length(scene.triangle_cross(tri));
-        e.double_sided = m.double_sided;
-        e.textured = m.emissive_texture >= 0;
-        e.radiance = m.emissive;
-        emitters_.push_back(e);
-    }
-    // emitter_pdf finds a triangle's emitter by binary search (the indices come ascending).
-    std::sort(emitters_.begin(), emitters_.end(),
-              [](const Emitter& a, const Emitter& b) { return a.triangle < b.triangle; });
-}
+DirectLighting::DirectLighting(const LightSet& lights) : lights_(lights) {}
 
 Color DirectLighting::irradiance(const Vec3& p, const Vec3& n, const DirectOptions& options,
                                  uint32_t stream) const {
     Color e(0.0f);
     if (options.punctual) e += punctual_irradiance(p, n);
-    if (options.area_lights && !emitters_.empty())
+    if (options.area_lights && has_area_lights())
         e += area_irradiance(p, n, options.samples, stream);
     return e;
 }
 
-template <class Add>
-void DirectLighting::visit_punctual(const Vec3& p, const Vec3& n, Add add) const {
-    for (const PunctualLight& light : scene_.lights) {
-        if (light.type == LightType::Directional) {
-            Vec3 l = -light.direction;
-            float cos_r = glm::dot(n, l);
-            if (cos_r <= 0.0f) continue;
-            // Shadow ray to a point beyond the scene's bounds.
-            float far = 2.0f * scene_.bounds.diagonal() + glm::length(p - scene_.bounds.center());
-            if (tracer_.occluded(p, n, p + far * l)) continue;
-            add(l, light.intensity * cos_r);
-            continue;
-        }
-        Vec3 d = light.position - p;
-        float dist2 = glm::dot(d, d);
-        if (!(dist2 > 0.0f)) continue;
-        float dist = std::sqrt(dist2);
-        Vec3 l = d / dist;
-        float cos_r = glm::dot(n, l);
-        if (cos_r <= 0.0f) continue;
-        float att = 1.0f / dist2;
-        if (light.range > 0.0f) {
-            float r = dist / light.range;
-            att *= std::clamp(1.0f - r * r * r * r, 0.0f, 1.0f);
-        }
-        if (light.type == LightType::Spot)
-            att *= spot_falloff(light, glm::dot(light.direction, -l));
-        if (att <= 0.0f) continue;
-        if (tracer_.occluded(p, n, light.position)) continue;
-        add(l, light.intensity * (cos_r * att));
-    }
-}
-
 Color DirectLighting::punctual_irradiance(const Vec3& p, const Vec3& n) const {
     Color e(0.0f);
-    visit_punctual(p, n, [&](const Vec3&, const Color& c) { e += c; });
+    lights_.visit_punctual(p, n, [&](const PunctualArrival& a) { e += a.irradiance(); });
     return e;
 }
 
@@ -99,8 +37,8 @@ Color DirectLighting::punctual_reflected(const Vec3& p, const Vec3& n, const Vec
     const Frame frame = Frame::from_normal(n);
     const Vec3 wo_local = frame.to_local(wo);
     Color l_out(0.0f);
-    visit_punctual(p, n, [&](const Vec3& l, const Color& e) {
-        l_out += bsdf.eval(wo_local, frame.to_local(l)) * e;
+    lights_.visit_punctual(p, n, [&](const PunctualArrival& a) {
+        l_out += bsdf.eval(wo_local, frame.to_local(a.l)) * a.irradiance();
     });
     return l_out;
 }
@@ -108,9 +46,11 @@ Color DirectLighting::punctual_reflected(const Vec3& p, const Vec3& n, const Vec
 template <class Points, class Response, class PerPoint>
 Color DirectLighting::area_light(const Vec3& p, const Vec3& n, Points points, Response response,
                                  PerPoint per_point) const {
+    const std::vector<Emitter>& emitters = lights_.emitters();
+    const RayTracer& tracer = lights_.tracer();
     Color total(0.0f);
-    for (size_t j = 0; j < emitters_.size(); ++j) {
-        const Emitter& em = emitters_[j];
+    for (size_t j = 0; j < emitters.size(); ++j) {
+        const Emitter& em = emitters[j];
         // One-sided emitters light only the half-space in front of them.
         float side = glm::dot(em.normal, p - em.v0);
         if (!em.double_sided && side <= 0.0f) continue;
@@ -123,7 +63,7 @@ Color DirectLighting::area_light(const Vec3& p, const Vec3& n, Points points, Re
         points(uint32_t(j), [&](float u, float v) {
             float su = std::sqrt(u);
             float b0 = 1.0f - su, b1 = v * su, b2 = 1.0f - b0 - b1;
-            Vec3 x = b0 * em.v0 + b1 * em.v1 + b2 * em.v2;
+            Vec3 x = LightSet::point_on(em, b0, b1, b2);
             Vec3 d = x - p;
             float dist2 = glm::dot(d, d);
             if (!(dist2 > 0.0f)) return;
@@ -133,13 +73,8 @@ Color DirectLighting::area_light(const Vec3& p, const Vec3& n, Points points, Re
             if (cos_r <= 0.0f) return;
             double w = double(cos_r) * double(cos_e) / double(dist2);
             weight_sum += w;
-            Color le = em.radiance;
-            if (em.textured) {
-                const glm::uvec3& t = scene_.triangles[em.triangle];
-                Vec2 uv = b0 * scene_.uvs[t.x] + b1 * scene_.uvs[t.y] + b2 * scene_.uvs[t.z];
-                le = evaluate_material(scene_, em.triangle, uv).emission;
-            }
-            if (!tracer_.occluded(p, n, x)) {
+            const Color le = lights_.emission_at(em, b0, b1, b2);
+            if (!tracer.occluded(p, n, x)) {
                 visible_sum += w * glm::dvec3(le * response(l));
                 per_point(em, l, w, le, points.count());
             }
@@ -149,7 +84,7 @@ Color DirectLighting::area_light(const Vec3& p, const Vec3& n, Points points, Re
         } else {
             // Only a sliver is above the horizon: judge its visibility by the centroid.
             Vec3 c = (em.v0 + em.v1 + em.v2) / 3.0f;
-            if (!tracer_.occluded(p, n, c))
+            if (!tracer.occluded(p, n, c))
                 total += geometric * (em.radiance * response(glm::normalize(c - p)));
         }
     }
@@ -207,7 +142,7 @@ Color DirectLighting::irradiance(const Vec3& p, const Vec3& n, const DirectOptio
                                  const SequenceSample& at) const {
     Color e(0.0f);
     if (options.punctual) e += punctual_irradiance(p, n);
-    if (options.area_lights && !emitters_.empty())
+    if (options.area_lights && has_area_lights())
         e += area_light(
             p, n, SequencePoints{options.samples, at}, [](const Vec3&) { return Color(1.0f); },
             no_point);
@@ -251,9 +186,8 @@ Color DirectLighting::area_reflected_mis(const Vec3& p, const Vec3& n, const Vec
 }
 
 float DirectLighting::emitter_pdf(uint32_t triangle, const Vec3& p, const Vec3& x) const {
-    const auto it = std::lower_bound(emitters_.begin(), emitters_.end(), triangle,
-                                     [](const Emitter& e, uint32_t t) { return e.triangle < t; });
-    if (it == emitters_.end() || it->triangle != triangle || !(it->area > 0.0f)) return 0.0f;
+    const Emitter* it = lights_.find_emitter(triangle);
+    if (!it || !(it->area > 0.0f)) return 0.0f;
     const Vec3 d = x - p;
     const float dist2 = glm::dot(d, d);
     const float cos_e = std::abs(glm::dot(it->normal, d)) / std::sqrt(dist2);
@@ -266,7 +200,7 @@ Color DirectLighting::reflected(const Vec3& p, const Vec3& n, const Vec3& wo, co
     if (bsdf.lambert_only()) return bsdf.base() * kInvPi * irradiance(p, n, options, stream);
     Color l_out(0.0f);
     if (options.punctual) l_out += punctual_reflected(p, n, wo, bsdf);
-    if (options.area_lights && !emitters_.empty())
+    if (options.area_lights && has_area_lights())
         l_out += area_reflected(p, n, wo, bsdf, options.samples, stream);
     return l_out;
 }

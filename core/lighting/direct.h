@@ -6,9 +6,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "lighting/light_set.h"
 #include "material/bsdf.h"
-#include "raytrace/raytracer.h"
-#include "scene/scene.h"
 
 namespace pbgi {
 
@@ -26,10 +25,11 @@ struct SequenceSample {
     uint32_t index;
 };
 
-/// Precomputed emitter data plus the queries.
+/// Direct-light queries over a scene's LightSet.
 class DirectLighting {
   public:
-    DirectLighting(const Scene& scene, const RayTracer& tracer);
+    /// Keeps a reference to `lights` (it must outlive this).
+    explicit DirectLighting(const LightSet& lights);
 
     /// Irradiance (W/m^2 per channel) arriving at p on the side of unit normal n. `stream` selects
     /// the deterministic sample pattern (a pixel or surfel id).
@@ -75,13 +75,10 @@ class DirectLighting {
         return grid * grid;
     }
 
-    bool has_area_lights() const { return !emitters_.empty(); }
-    size_t emitter_count() const { return emitters_.size(); }
+    bool has_area_lights() const { return !lights_.emitters().empty(); }
+    size_t emitter_count() const { return lights_.emitters().size(); }
 
   private:
-    /// Calls add(l, E) per unshadowed punctual light: unit direction to it and its irradiance.
-    template <class Add>
-    void visit_punctual(const Vec3& p, const Vec3& n, Add add) const;
     /// Lambert's polygon irradiance of each emitter times its visible fraction, estimated at the
     /// points `points(emitter, visit)` yields (unit-square coordinates, `points.count()` per
     /// emitter), each point's radiance scaled by response(l), l the unit direction to it;
@@ -89,21 +86,7 @@ class DirectLighting {
     template <class Points, class Response, class PerPoint>
     Color area_light(const Vec3& p, const Vec3& n, Points points, Response response,
                      PerPoint per_point) const;
-    struct Emitter {
-        uint32_t triangle;
-        Vec3 v0, v1, v2;
-        Vec3 normal;  ///< unit front normal
-        float area;
-        bool double_sided;
-        bool textured;
-        Color radiance;  ///< constant part (emissive factor x strength)
-    };
-    const Scene& scene_;
-    const RayTracer& tracer_;
-    std::vector<Emitter> emitters_;  ///< sorted by triangle
+    const LightSet& lights_;
 };
-
-/// glTF KHR_lights_punctual spot falloff for the angle whose cosine is `cos_angle`.
-float spot_falloff(const PunctualLight& light, float cos_angle);
 
 }  // namespace pbgi

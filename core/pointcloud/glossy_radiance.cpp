@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "lighting/direct.h"
+#include "lighting/light_set.h"
 #include "material/bsdf.h"
 #include "util/parallel.h"
 
@@ -48,93 +48,42 @@ SurfaceSample surfel_material(const Scene& scene, const PointCloud& cloud, uint3
     return evaluate_material(scene, t, uv_at(scene, t, cloud.positions[i]));
 }
 
-// Emissive triangles with a power CDF, for the area samples.
-struct Emitters {
-    std::vector<uint32_t> tri;
-    std::vector<double> cdf;
-    double total = 0;
-    explicit Emitters(const Scene& scene) {
-        for (uint32_t t : scene.emissive_triangle_indices()) {
-            const Material& m = scene.materials[scene.triangle_material[t]];
-            const double power = double(scene.triangle_area(t)) * double(luminance(m.emissive));
-            if (!(power > 0.0)) continue;
-            total += power;
-            tri.push_back(t);
-            cdf.push_back(total);
-        }
-        if (!(total > 0.0) || !std::isfinite(total)) {
-            tri.clear();
-            cdf.clear();
-        }
-    }
-};
-
 // The light arriving at surfel i (world directions): punctual lights exactly, emitters as
 // shadow-tested point samples, each with its irradiance on a surface facing it.
-void incident_light(const Scene& scene, const RayTracer& tracer, const Emitters& emitters,
-                    int area_samples, uint32_t stream, const Vec3& p, const Vec3& n,
-                    std::vector<IncidentLight>& out) {
+void incident_light(const LightSet& lights, int area_samples, uint32_t stream, const Vec3& p,
+                    const Vec3& n, std::vector<IncidentLight>& out) {
     out.clear();
-    for (const PunctualLight& light : scene.lights) {
-        if (light.type == LightType::Directional) {
-            const Vec3 l = -light.direction;
-            if (glm::dot(n, l) <= 0.0f) continue;
-            const float far =
-                2.0f * scene.bounds.diagonal() + glm::length(p - scene.bounds.center());
-            if (tracer.occluded(p, n, p + far * l)) continue;
-            out.push_back({l, light.intensity});
-            continue;
-        }
-        const Vec3 d = light.position - p;
-        const float dist2 = glm::dot(d, d);
-        if (!(dist2 > 0.0f)) continue;
-        const float dist = std::sqrt(dist2);
-        const Vec3 l = d / dist;
-        if (glm::dot(n, l) <= 0.0f) continue;
-        float att = 1.0f / dist2;
-        if (light.range > 0.0f) {
-            const float r = dist / light.range;
-            att *= std::clamp(1.0f - r * r * r * r, 0.0f, 1.0f);
-        }
-        if (light.type == LightType::Spot)
-            att *= spot_falloff(light, glm::dot(light.direction, -l));
-        if (att <= 0.0f || tracer.occluded(p, n, light.position)) continue;
-        out.push_back({l, light.intensity * att});
-    }
-    if (emitters.tri.empty() || area_samples <= 0) return;
-    const int count = std::min(GlossyOptions::kMaxAreaSamples,
-                               area_samples * int(std::min<size_t>(emitters.tri.size(), 1024)));
+    lights.visit_punctual(p, n, [&](const PunctualArrival& a) {
+        out.push_back({a.l, a.normal_irradiance()});
+    });
+    if (!lights.can_pick_emitter() || area_samples <= 0) return;
+    const int count =
+        std::min(GlossyOptions::kMaxAreaSamples,
+                 area_samples * int(std::min<size_t>(lights.pickable_emitters(), 1024)));
     uint32_t seed = hash_u32(stream ^ 0x68E31DA4u);
     for (int s = 0; s < count; ++s) {
         // Stratified over the power CDF, then a uniform point on the picked triangle.
         seed = hash_u32(seed + 0x9E3779B9u);
-        const double target =
-            (double(s) + double(u32_to_unit(seed))) / double(count) * emitters.total;
-        size_t k = size_t(std::upper_bound(emitters.cdf.begin(), emitters.cdf.end(), target) -
-                          emitters.cdf.begin());
-        k = std::min(k, emitters.tri.size() - 1);
-        const uint32_t t = emitters.tri[k];
-        const Material& m = scene.materials[scene.triangle_material[t]];
-        const glm::uvec3& tri = scene.triangles[t];
+        const Emitter& em =
+            lights.pick_emitter((double(s) + double(u32_to_unit(seed))) / double(count));
         const float u1 = u32_to_unit(hash_u32(seed ^ 0xB5297A4Du)),
                     u2 = u32_to_unit(hash_u32(seed ^ 0x1B56C4E9u));
         const float su = std::sqrt(u1);
-        const Vec3 x = (1.0f - su) * scene.positions[tri.x] + u2 * su * scene.positions[tri.y] +
-                       (1.0f - u2) * su * scene.positions[tri.z];
-        const Vec3 en = glm::normalize(scene.triangle_cross(t));
+        const Vec3 x = LightSet::point_on(em, 1.0f - su, u2 * su, (1.0f - u2) * su);
         const Vec3 d = x - p;
         const float dist2 = glm::dot(d, d);
         if (!(dist2 > 0.0f)) continue;
         const Vec3 l = d / std::sqrt(dist2);
-        const float cos_e = -glm::dot(en, l);
-        if (glm::dot(n, l) <= 0.0f || (!m.double_sided && cos_e <= 0.0f)) continue;
+        const float cos_e = -glm::dot(em.normal, l);
+        if (glm::dot(n, l) <= 0.0f || (!em.double_sided && cos_e <= 0.0f)) continue;
         // Irradiance of this sample's share: Le cos_e / (pdf_area d^2 count), pdf_area =
         // luminance(Le) / total power.
-        const float lum = luminance(m.emissive);
-        if (!(lum > 0.0f) || tracer.occluded(p, n, x)) continue;
+        const float lum = em.luminance;
+        if (!(lum > 0.0f) || lights.tracer().occluded(p, n, x)) continue;
         const float weight =
-            float(emitters.total / (double(lum) * double(dist2) * double(count))) * std::abs(cos_e);
-        out.push_back({l, m.emissive * weight});
+            float(lights.total_power() / (double(lum) * double(dist2) * double(count))) *
+            std::abs(cos_e);
+        out.push_back({l, em.radiance * weight});
     }
 }
 
@@ -212,11 +161,11 @@ void add_glossy_counts(const GlossyStats& stats, const PointCloud& cloud,
     counts["bytes_per_glossy_surfel"] = double(cloud.glossy_bytes()) / double(stats.surfels);
 }
 
-void fit_glossy_lobes(const Scene& scene, const RayTracer& tracer, const GlossyOptions& options,
-                      bool sample_area_lights, PointCloud& cloud, GlossyStats& stats) {
+void fit_glossy_lobes(const LightSet& lights, const GlossyOptions& options, bool sample_area_lights,
+                      PointCloud& cloud, GlossyStats& stats) {
     const size_t ng = cloud.glossy.size();
     if (ng == 0) return;
-    const Emitters emitters(scene);
+    const Scene& scene = lights.scene();
     const int area = sample_area_lights ? options.area_samples : 0;
     const size_t k = size_t(std::max(1, options.max_lobes));
     // Fixed K slots per surfel while fitting (written by index), compacted afterwards.
@@ -235,8 +184,7 @@ void fit_glossy_lobes(const Scene& scene, const RayTracer& tracer, const GlossyO
             const uint32_t i = cloud.glossy[g];
             const Vec3 p = cloud.positions[i], n = cloud.normals[i];
             const SurfelBrdf brdf = surfel_brdf(surfel_material(scene, cloud, i));
-            incident_light(scene, tracer, emitters, area, i ^ options.seed * 0x9E3779B9u, p, n,
-                           world);
+            incident_light(lights, area, i ^ options.seed * 0x9E3779B9u, p, n, world);
             incident[g] = int64_t(world.size());
             const Frame frame = Frame::from_normal(n);
             local.clear();

@@ -6,6 +6,7 @@
 #include <map>
 #include <string>
 
+#include "lighting/light_set.h"
 #include "pointcloud/point_cloud.h"
 #include "raytrace/raytracer.h"
 #include "scene/scene.h"
@@ -44,12 +45,12 @@ bool scene_has_nondiffuse(const Scene& scene);
 GlossyStats mark_glossy_surfels(const Scene& scene, const GlossyOptions& options,
                                 PointCloud& cloud);
 
-/// Fits each glossy surfel's lobes to its direct light: one lobe per visible punctual light
-/// around its mirror direction, and one per shadow-tested point sampled on the emissive triangles
-/// (with `sample_area_lights`), merged to K by moment matching. Measures the HRA error on up to
-/// kErrorSurfels surfels against the exact GGX reflection of the same incident light.
-void fit_glossy_lobes(const Scene& scene, const RayTracer& tracer, const GlossyOptions& options,
-                      bool sample_area_lights, PointCloud& cloud, GlossyStats& stats);
+/// Fits each glossy surfel's lobes to the direct light of `lights`: one lobe per visible punctual
+/// light around its mirror direction, and one per shadow-tested point sampled on the emissive
+/// triangles (with `sample_area_lights`), merged to K by moment matching. Measures the HRA error on
+/// up to kErrorSurfels surfels against the exact GGX reflection of the same incident light.
+void fit_glossy_lobes(const LightSet& lights, const GlossyOptions& options, bool sample_area_lights,
+                      PointCloud& cloud, GlossyStats& stats);
 
 /// The GGX lobe of glossy surfel i's BRDF (at its shading point).
 GgxLobe glossy_specular(const Scene& scene, const PointCloud& cloud, uint32_t i);

@@ -181,7 +181,7 @@ std::shared_ptr<const BakedCloud> light_point_cloud(const PreparedScene& prepare
     cloud.reflected = direct_reflected;
     GlossyStats glossy = geometry.glossy;
     t = Timer();
-    fit_glossy_lobes(scene, prepared.tracer(), glossy_options(settings), !area_as_surfels, cloud,
+    fit_glossy_lobes(prepared.light_set(), glossy_options(settings), !area_as_surfels, cloud,
                      glossy);
     if (glossy.surfels > 0) stats.timings_ms["glossy_fit"] = t.ms();
 

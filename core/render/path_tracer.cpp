@@ -1,13 +1,12 @@
 // The reference path tracer: unidirectional paths from the camera with next-event estimation of
 // punctual lights (exact) and emissive triangles (sampled by power), the glTF BRDF
-// (material/bsdf) at every vertex, emitters hit by BSDF rays
-// weighted by multiple importance sampling (Veach 1997, ch. 9, power heuristic), unbiased Russian
-// roulette after a few bounces, no clamping. Structure, AOVs and sample streams mirror
-// render/renderer.cpp, so a pixel depends only on (seed, pixel, sample), never on threads.
+// (material/bsdf) at every vertex, both kinds of light from the scene's LightSet, emitters hit
+// by BSDF rays weighted by multiple importance sampling (Veach 1997, ch. 9, power heuristic),
+// unbiased Russian roulette after a few bounces, no clamping. Structure, AOVs and sample streams
+// mirror render/renderer.cpp, so a pixel depends only on (seed, pixel, sample), never on threads.
 #include "render/path_tracer.h"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <vector>
 
@@ -15,8 +14,8 @@
 #include "render/camera.h"
 #include "render/pixel_output.h"
 #include "render/sampling.h"
+#include "render/tile_driver.h"
 #include "util/error.h"
-#include "util/parallel.h"
 #include "util/timer.h"
 
 namespace pbgi {
@@ -26,89 +25,6 @@ constexpr int kTile = 16;
 // Bounces taken before Russian roulette may end a path: short paths stay roulette-free, so the
 // common bounces <= 3 renders carry no roulette noise.
 constexpr int kRouletteAfter = 3;
-
-// Emissive triangles picked with probability proportional to power (area x luminance of the
-// emissive factor), then a uniform point on the picked one. The density of a point on triangle t
-// is therefore luminance(emissive_t) / total power, whatever t's area.
-class EmitterSampler {
-  public:
-    explicit EmitterSampler(const Scene& scene) : scene_(scene) {
-        for (uint32_t tri : scene.emissive_triangle_indices()) {
-            const Material& m = scene.materials[scene.triangle_material[tri]];
-            const glm::uvec3& t = scene.triangles[tri];
-            Emitter e;
-            e.triangle = tri;
-            e.v0 = scene.positions[t.x];
-            e.v1 = scene.positions[t.y];
-            e.v2 = scene.positions[t.z];
-            const Vec3 cross = scene.triangle_cross(tri);
-            e.normal = glm::normalize(cross);
-            e.double_sided = m.double_sided;
-            e.textured = m.emissive_texture >= 0;
-            e.radiance = m.emissive;
-            const double power = 0.5 * double(glm::length(cross)) * double(luminance(m.emissive));
-            if (!(power > 0.0)) continue;
-            total_ += power;
-            emitters_.push_back(e);
-            cdf_.push_back(total_);
-        }
-        if (!(total_ > 0.0) || !std::isfinite(total_)) {
-            emitters_.clear();
-            cdf_.clear();
-        }
-    }
-
-    bool empty() const { return emitters_.empty(); }
-
-    // A point on an emitter: where, its front normal, its radiance, and its area density.
-    struct Sample {
-        Vec3 position, normal;
-        Color radiance;
-        bool double_sided = false;
-        float pdf_area = 0.0f;
-    };
-
-    Sample sample(float u_pick, Vec2 u) const {
-        const double target = double(u_pick) * total_;
-        size_t i = size_t(std::upper_bound(cdf_.begin(), cdf_.end(), target) - cdf_.begin());
-        i = std::min(i, emitters_.size() - 1);
-        const Emitter& e = emitters_[i];
-        const Vec2 b = uniform_triangle(u);
-        const float b0 = 1.0f - b.x - b.y;
-        Sample s;
-        s.position = b0 * e.v0 + b.x * e.v1 + b.y * e.v2;
-        s.normal = e.normal;
-        s.double_sided = e.double_sided;
-        s.radiance = e.radiance;
-        if (e.textured) {
-            const glm::uvec3& t = scene_.triangles[e.triangle];
-            const Vec2 uv = b0 * scene_.uvs[t.x] + b.x * scene_.uvs[t.y] + b.y * scene_.uvs[t.z];
-            s.radiance = evaluate_material(scene_, e.triangle, uv).emission;
-        }
-        s.pdf_area = pdf_area(e.triangle);
-        return s;
-    }
-
-    // Area density with which sample() picks a point on emissive triangle `tri`.
-    float pdf_area(uint32_t tri) const {
-        const Material& m = scene_.materials[scene_.triangle_material[tri]];
-        return float(double(luminance(m.emissive)) / total_);
-    }
-
-  private:
-    struct Emitter {
-        uint32_t triangle;
-        Vec3 v0, v1, v2;
-        Vec3 normal;  // unit front normal
-        bool double_sided;
-        bool textured;
-        Color radiance;  // the emissive factor
-    };
-    const Scene& scene_;
-    std::vector<Emitter> emitters_;
-    std::vector<double> cdf_;  // running power, for the pick
-    double total_ = 0.0;
-};
 
 // What one camera path found; beauty = emitted + direct + indirect.
 struct PathValue {
@@ -121,7 +37,7 @@ struct PathTracer {
     const Scene& scene;
     const RayTracer& tracer;
     const DirectLighting& lights;
-    const EmitterSampler& emitters;
+    const LightSet& light_set;
     int bounces;
     int64_t* rays;  // this tile's ray count
 
@@ -160,37 +76,43 @@ struct PathTracer {
                     target += beta * lights.punctual_reflected(p, n, toward_viewer, bsdf);
             }
 
-            // Emissive triangles: one point by power, MIS-weighted against the cosine lobe.
-            if (!emitters.empty()) {
+            // Emissive triangles: one picked by power (LightSet::pick_emitter), a uniform point
+            // on it, MIS-weighted against the BSDF's lobe.
+            if (light_set.can_pick_emitter()) {
                 const float u_pick = rng.next_float();
                 const Vec2 u = rng.next_2d();
-                const EmitterSampler::Sample ls = emitters.sample(u_pick, u);
-                const Vec3 d = ls.position - p;
+                const Emitter& em = light_set.pick_emitter(double(u_pick));
+                const Vec2 b = uniform_triangle(u);
+                const float b0 = 1.0f - b.x - b.y;
+                const Vec3 position = LightSet::point_on(em, b0, b.x, b.y);
+                const Color radiance = light_set.emission_at(em, b0, b.x, b.y);
+                const Vec3 d = position - p;
                 const float dist2 = glm::dot(d, d);
                 if (dist2 > 0.0f) {
                     const Vec3 wi = d / std::sqrt(dist2);
                     const float cos_r = glm::dot(n, wi);
-                    float cos_e = -glm::dot(ls.normal, wi);  // > 0 on the emitter's front
-                    if (ls.double_sided) cos_e = std::abs(cos_e);
+                    float cos_e = -glm::dot(em.normal, wi);  // > 0 on the emitter's front
+                    if (em.double_sided) cos_e = std::abs(cos_e);
                     if (cos_r > 0.0f && glm::dot(ng, wi) > 0.0f && cos_e > 0.0f &&
-                        max_component(ls.radiance) > 0.0f) {
+                        max_component(radiance) > 0.0f) {
                         ++*rays;
-                        if (!tracer.occluded(p, ng, ls.position)) {
-                            const float pdf_light = ls.pdf_area * dist2 / cos_e;  // per sr
+                        if (!tracer.occluded(p, ng, position)) {
+                            const float pdf_light =
+                                light_set.pick_pdf_area(em.triangle) * dist2 / cos_e;  // per sr
                             // Lambert: eval = albedo / pi and pdf = cos / pi exactly.
                             const Vec3 wi_local = frame.to_local(wi);
                             const float pdf_bsdf = bsdf.pdf(wo, wi_local);
                             const Color brdf = bsdf.eval(wo, wi_local);
                             const float w = power_heuristic(pdf_light, pdf_bsdf);
                             if (pdf_light > 0.0f && std::isfinite(pdf_light))
-                                target += beta * brdf * ls.radiance * (cos_r * w / pdf_light);
+                                target += beta * brdf * radiance * (cos_r * w / pdf_light);
                         }
                     }
                 }
             }
 
             // The last vertex's BSDF ray is traced only to find emitters for MIS.
-            if (depth == bounces && emitters.empty()) break;
+            if (depth == bounces && !light_set.can_pick_emitter()) break;
             // Lambert draws no lobe choice, so diffuse scenes keep their random streams.
             const float u_lobe = bsdf.lambert_only() ? 0.0f : rng.next_float();
             const BsdfSample bs = bsdf.sample(wo, u_lobe, rng.next_2d());
@@ -215,10 +137,10 @@ struct PathTracer {
             const SurfaceSample nm = evaluate_material(scene, next.triangle, next.uv);
             if ((next.front_face || nm.double_sided) && max_component(nm.emission) > 0.0f) {
                 float w = 1.0f;
-                if (!emitters.empty()) {
+                if (light_set.can_pick_emitter()) {
                     const float cos_e = std::abs(glm::dot(wi, next.geometric_normal));
                     const float pdf_light =
-                        emitters.pdf_area(next.triangle) * next.t * next.t / cos_e;
+                        light_set.pick_pdf_area(next.triangle) * next.t * next.t / cos_e;
                     w = power_heuristic(pdf_bsdf, pdf_light);
                 }
                 target += beta * nm.emission * w;
@@ -242,7 +164,6 @@ RenderResult render_path_traced(const PreparedScene& prepared, const RenderJob& 
     if (progress) progress->phase("path tracing");
 
     const Scene& scene = prepared.scene();
-    const EmitterSampler emitters(scene);
     const CameraRays camera(job.camera, job.width, job.height);
 
     RenderResult result;
@@ -250,20 +171,20 @@ RenderResult render_path_traced(const PreparedScene& prepared, const RenderJob& 
     image = Image(job.width, job.height);
     PixelOutput output(image, settings.aovs);
 
-    const int tiles_x = (job.width + kTile - 1) / kTile;
-    const int tiles_y = (job.height + kTile - 1) / kTile;
-    const int64_t tiles = int64_t(tiles_x) * tiles_y;
-    std::vector<int64_t> tile_rays(static_cast<size_t>(tiles), 0);
-    std::atomic<int64_t> done{0};
+    const TileGrid grid{job.width, job.height, kTile};
+    std::vector<int64_t> tile_rays(static_cast<size_t>(grid.count()), 0);
     Timer t;
-    parallel_for(tiles, 1, [&](int64_t tb, int64_t te) {
-        for (int64_t tile = tb; tile < te; ++tile) {
-            const PathTracer pt{scene,    prepared.tracer(), prepared.lights(),
-                                emitters, settings.bounces,  &tile_rays[size_t(tile)]};
-            const int x0 = int(tile % tiles_x) * kTile, y0 = int(tile / tiles_x) * kTile;
-            for (int y = y0; y < std::min(y0 + kTile, job.height); ++y) {
+    for_each_tile(grid, progress, [&](const TileRange& range) {
+        for (const Tile tile : range) {
+            const PathTracer pt{scene,
+                                prepared.tracer(),
+                                prepared.lights(),
+                                prepared.light_set(),
+                                settings.bounces,
+                                &tile_rays[size_t(tile.index)]};
+            for (int y = tile.y0; y < tile.y1; ++y) {
                 check_canceled(progress);  // per row: a tile at high spp can take seconds
-                for (int x = x0; x < std::min(x0 + kTile, job.width); ++x) {
+                for (int x = tile.x0; x < tile.x1; ++x) {
                     const uint32_t pixel_id = uint32_t(y) * uint32_t(job.width) + uint32_t(x);
                     PixelSum sum;
                     for (int s = 0; s < settings.spp; ++s) {
@@ -277,7 +198,6 @@ RenderResult render_path_traced(const PreparedScene& prepared, const RenderJob& 
                     output.store(size_t(pixel_id), sum, settings.spp);
                 }
             }
-            if (progress) progress->fraction(double(++done) / double(tiles));
         }
     });
     result.stats.timings_ms["pathtrace"] = t.ms();

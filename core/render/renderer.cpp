@@ -1,6 +1,5 @@
 #include "render/renderer.h"
 
-#include <atomic>
 #include <cmath>
 
 #include "gather/gather.h"
@@ -13,8 +12,8 @@
 #include "render/pixel_output.h"
 #include "render/sampling.h"
 #include "render/screen_irradiance.h"
+#include "render/tile_driver.h"
 #include "util/error.h"
-#include "util/parallel.h"
 #include "util/timer.h"
 
 namespace pbgi {
@@ -70,17 +69,15 @@ RenderResult render(const PreparedScene& prepared, const RenderJob& job,
     image = Image(job.width, job.height);
     PixelOutput output(image, settings.aovs);
 
-    const int tiles_x = (job.width + kTile - 1) / kTile;
-    const int tiles_y = (job.height + kTile - 1) / kTile;
-    const int64_t tiles = int64_t(tiles_x) * tiles_y;
+    const TileGrid grid{job.width, job.height, kTile};
+    const int64_t tiles = grid.count();
     std::vector<GatherStats> tile_stats(static_cast<size_t>(tiles));
     std::vector<AnchorStats> tile_anchor_stats(static_cast<size_t>(tiles));
     std::vector<int64_t> tile_direct_gathers(static_cast<size_t>(tiles), 0);
     std::vector<int64_t> tile_samples(static_cast<size_t>(tiles), 0);
     const AdaptiveSchedule schedule{settings.spp, settings.noise_threshold};
-    std::atomic<int64_t> done{0};
     Timer t;
-    parallel_for(tiles, 1, [&](int64_t tb, int64_t te) {
+    for_each_tile(grid, progress, [&](const TileRange& range) {
         std::unique_ptr<Gatherer> gatherer;
         if (gather) gatherer = std::make_unique<Gatherer>(baked->octree, baked->cloud, gopt);
         const GlossyShading glossy{
@@ -97,12 +94,11 @@ RenderResult render(const PreparedScene& prepared, const RenderJob& job,
         };
         std::vector<PixelState> pixels;
         std::vector<uint8_t> unconverged, active;
-        for (int64_t tile = tb; tile < te; ++tile) {
-            check_canceled(progress);
-            GatherStats* gstats = &tile_stats[size_t(tile)];
-            AnchorStats* astats = &tile_anchor_stats[size_t(tile)];
-            const int x0 = int(tile % tiles_x) * kTile, y0 = int(tile / tiles_x) * kTile;
-            const int x1 = std::min(x0 + kTile, job.width), y1 = std::min(y0 + kTile, job.height);
+        for (const Tile tile_at : range) {
+            const size_t tile = size_t(tile_at.index);
+            GatherStats* gstats = &tile_stats[tile];
+            AnchorStats* astats = &tile_anchor_stats[tile];
+            const int x0 = tile_at.x0, y0 = tile_at.y0, x1 = tile_at.x1, y1 = tile_at.y1;
             const int tw = x1 - x0, th = y1 - y0;
             if (cached) cache.begin_tile(x0, y0, x1, y1, job.width, job.height);
             pixels.assign(size_t(tw) * size_t(th), PixelState{});
@@ -130,7 +126,7 @@ RenderResult render(const PreparedScene& prepared, const RenderJob& job,
                     Color l_direct, l_indirect;
                     const int64_t before = gstats->gathers;
                     glossy.shade(hit, -ray.direction, bsdf, stream, gstats, l_direct, l_indirect);
-                    if (gstats->gathers > before) ++tile_direct_gathers[size_t(tile)];
+                    if (gstats->gathers > before) ++tile_direct_gathers[tile];
                     px.sum.add(emitted, l_direct, l_indirect, m.albedo, n, hit.t);
                     px.variance.add(luminance(emitted + l_direct + l_indirect));
                     return;
@@ -146,7 +142,7 @@ RenderResult render(const PreparedScene& prepared, const RenderJob& job,
                     const float reach = PixelGathers::reach(camera.footprint(hit.t), view_cos);
                     if (!(cached && px.own.find(hit.position, n, reach, e_indirect))) {
                         e_indirect = gatherer->irradiance(hit.position, n, gstats);
-                        ++tile_direct_gathers[size_t(tile)];
+                        ++tile_direct_gathers[tile];
                         if (cached) px.own.add(hit.position, n, e_indirect);
                     }
                 }
@@ -178,10 +174,9 @@ RenderResult render(const PreparedScene& prepared, const RenderJob& job,
             for (int y = y0; y < y1; ++y)
                 for (int x = x0; x < x1; ++x) {
                     const PixelState& px = pixels[size_t(y - y0) * size_t(tw) + size_t(x - x0)];
-                    tile_samples[size_t(tile)] += px.variance.n;
+                    tile_samples[tile] += px.variance.n;
                     output.store(size_t(y) * size_t(job.width) + size_t(x), px.sum, px.variance.n);
                 }
-            if (progress) progress->fraction(double(++done) / double(tiles));
         }
     });
     result.stats.timings_ms["gather"] = t.ms();
