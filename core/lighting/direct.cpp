@@ -3,9 +3,9 @@
 #include <algorithm>
 #include <cmath>
 
+#include "lighting/triangle_irradiance.h"
 #include "math/mis.h"
 #include "math/sobol.h"
-#include "math/spherical_polygon.h"
 
 namespace pbgi {
 namespace {
@@ -54,8 +54,7 @@ Color DirectLighting::area_light(const Vec3& p, const Vec3& n, Points points, Re
         // One-sided emitters light only the half-space in front of them.
         float side = glm::dot(em.normal, p - em.v0);
         if (!em.double_sided && side <= 0.0f) continue;
-        Vec3 verts[3] = {em.v0, em.v1, em.v2};
-        float geometric = polygon_irradiance(p, n, verts, 3);
+        const float geometric = triangle_irradiance(p, n, em.v0, em.v1, em.v2);
         if (!(geometric > 0.0f)) continue;
         // Visible fraction, weighted by the geometry term: exact when unoccluded and untextured.
         double weight_sum = 0.0;

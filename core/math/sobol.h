@@ -34,6 +34,22 @@ inline uint32_t reverse_bits(uint32_t x) {
     return (x >> 16) | (x << 16);
 }
 
+/// Sobol's second dimension of the index whose bit-reversal is `x`: the XOR of kSecond.v[k] over
+/// the set bits k of the index, in five word steps instead of a loop over (scrambled, so about 32
+/// unpredictable) bits. v_k's bit 31 - j is C(k, j) mod 2, which by Lucas' theorem is 1 iff j's
+/// bits lie within k's; so output bit q is the XOR of x's bits p whose bits lie within q's, a
+/// subset-sum transform over the 5-bit positions, one step per position bit. Equal to the loop
+/// for every input (both are linear over GF(2); tests/unit/test_sampling.cpp checks every basis
+/// vector).
+inline uint32_t second_dimension(uint32_t x) {
+    x ^= (x << 1) & 0xAAAAAAAAu;
+    x ^= (x << 2) & 0xCCCCCCCCu;
+    x ^= (x << 4) & 0xF0F0F0F0u;
+    x ^= (x << 8) & 0xFF00FF00u;
+    x ^= (x << 16) & 0xFFFF0000u;
+    return x;
+}
+
 /// Laine-Karras style permutation: an Owen scramble of the bit-reversed value (Burley 2020, fig. 5,
 /// with the improved constants of Vegdahl's hash).
 inline uint32_t laine_karras(uint32_t x, uint32_t seed) {
@@ -67,9 +83,8 @@ inline Vec2 sobol_2d(uint32_t index, uint32_t seed, uint32_t dimension) {
     using namespace sobol_detail;
     const uint32_t s = hash_u32(hash_combine(seed, dimension * 0x632BE5ABu + 1u));
     const uint32_t i = owen_scramble(index, s);  // shuffles the order; prefixes stay nets
-    uint32_t x = reverse_bits(i), y = 0;
-    for (uint32_t bits = i, k = 0; bits; bits >>= 1, ++k)
-        if (bits & 1u) y ^= kSecond.v[k];
+    const uint32_t x = reverse_bits(i);
+    const uint32_t y = second_dimension(x);
     return Vec2(to_unit(owen_scramble(x, hash_u32(s ^ 0xA511E9B3u))),
                 to_unit(owen_scramble(y, hash_u32(s ^ 0x63D83595u))));
 }

@@ -2,8 +2,10 @@
 // and the view factor of a square area light. Metric: relative error per pixel.
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <random>
 
 #include "lighting/direct.h"
+#include "lighting/triangle_irradiance.h"
 #include "math/spherical_polygon.h"
 #include "support/scenes.h"
 #include "util/parallel.h"
@@ -149,6 +151,56 @@ TEST_CASE("Lambert polygon formula: known view factors", "[direct]") {
     Vec3 top[4] = {{-1, 1, 0}, {1, 1, 0}, {1, 1, 1}, {-1, 1, 1}};
     REQUIRE(polygon_irradiance(Vec3(0), Vec3(0, 0, 1), wall, 4) ==
             Approx(polygon_irradiance(Vec3(0), Vec3(0, 0, 1), top, 4)).epsilon(1e-5));
+}
+
+TEST_CASE("atan2_upper: within 2e-15 relative of std::atan2 over the upper half-plane",
+          "[direct]") {
+    std::mt19937_64 rng(5);
+    std::uniform_real_distribution<double> unit(0.0, 1.0);
+    double worst = 0.0;
+    for (int i = 0; i < 200000; ++i) {
+        // Angles over (0, pi], a third of them tiny (down to 1e-9 rad, the far-emitter edges).
+        const double theta = i % 3 == 0 ? std::pow(10.0, -9.0 * unit(rng)) : kPi * unit(rng);
+        const double scale = std::pow(10.0, 6.0 * unit(rng) - 3.0);  // any length, not just unit
+        const double y = scale * std::sin(theta), x = scale * std::cos(theta);
+        if (!(y > 0.0)) continue;
+        const double exact = std::atan2(y, x);
+        worst = std::max(worst, std::abs(atan2_upper(y, x) - exact) / exact);
+    }
+    REQUIRE(worst < 2e-15);
+    const double pi = std::acos(-1.0);
+    REQUIRE(atan2_upper(1.0, 0.0) == Approx(pi / 2).epsilon(1e-15));
+    REQUIRE(atan2_upper(0.0, -1.0) == Approx(pi).epsilon(1e-15));
+    REQUIRE(atan2_upper(0.0, 1.0) == 0.0);
+}
+
+TEST_CASE("triangle_irradiance: within 1e-6 relative of polygon_irradiance, clipped or not",
+          "[direct]") {
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+    auto point = [&] { return Vec3(u(rng), u(rng), u(rng)); };
+    int compared = 0, clipped = 0;
+    for (int i = 0; i < 20000; ++i) {
+        // Triangles of every size, from 2 m across to 2 mm seen from about 1 m.
+        const float size = std::pow(10.0f, -3.0f * (0.5f + 0.5f * u(rng)));
+        const Vec3 centre = point(), p = point();
+        const Vec3 n = glm::normalize(point() + Vec3(0.0f, 0.0f, 1e-3f));
+        const Vec3 v[3] = {centre + size * point(), centre + size * point(),
+                           centre + size * point()};
+        const float exact = polygon_irradiance(p, n, v, 3);
+        const float fast = triangle_irradiance(p, n, v[0], v[1], v[2]);
+        if (!(exact > 0.0f)) {
+            REQUIRE(!(fast > 1e-12f));
+            continue;
+        }
+        ++compared;
+        if (glm::dot(n, v[0] - p) < 0 || glm::dot(n, v[1] - p) < 0 || glm::dot(n, v[2] - p) < 0)
+            ++clipped;
+        REQUIRE(std::abs(fast - exact) <= 1e-6f * exact + 1e-12f);
+    }
+    // Both branches were exercised.
+    REQUIRE(compared > 5000);
+    REQUIRE(clipped > 1000);
 }
 
 TEST_CASE("renders are deterministic and identical for 1 and 2 threads", "[direct][determinism]") {

@@ -133,3 +133,24 @@ TEST_CASE("camera sampling is deterministic for any thread count", "[sampling][p
     }
     REQUIRE(one.image.pixels == two.image.pixels);
 }
+
+TEST_CASE("sobol: the five-step second dimension equals the generator-matrix loop", "[sampling]") {
+    using namespace sobol_detail;
+    // The loop over the index's set bits, as the generator matrix defines the dimension.
+    auto by_loop = [](uint32_t i) {
+        uint32_t y = 0;
+        for (uint32_t bits = i, k = 0; bits; bits >>= 1, ++k)
+            if (bits & 1u) y ^= kSecond.v[k];
+        return y;
+    };
+    // Both are linear over GF(2), so agreeing on every basis vector means agreeing everywhere.
+    for (int k = 0; k < 32; ++k) {
+        const uint32_t i = 1u << k;
+        REQUIRE(second_dimension(reverse_bits(i)) == by_loop(i));
+    }
+    uint32_t i = 12345u;
+    for (int n = 0; n < 10000; ++n) {
+        i = hash_u32(i + 1u);
+        REQUIRE(second_dimension(reverse_bits(i)) == by_loop(i));
+    }
+}
