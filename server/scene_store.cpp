@@ -4,23 +4,18 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <filesystem>
 
 #include "api_error.h"
+#include "scene/gltf_container.h"
 #include "scene/scene_digest.h"
+#include "util/error.h"
 #include "util/timer.h"
 
 namespace pbgi::server {
 namespace fs = std::filesystem;
 
 namespace {
-
-uint32_t read_u32(const std::string& s, size_t at) {
-    uint32_t v;
-    std::memcpy(&v, s.data() + at, 4);
-    return v;
-}
 
 Json vec_json(const Vec3& v) {
     if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z)) return nullptr;
@@ -30,7 +25,7 @@ Json vec_json(const Vec3& v) {
 }  // namespace
 
 void precheck_scene_body(const std::string& body, const std::string& format, int max_json_depth) {
-    const bool magic = body.size() >= 4 && std::memcmp(body.data(), "glTF", 4) == 0;
+    const bool magic = has_glb_magic(reinterpret_cast<const uint8_t*>(body.data()), body.size());
     if (format == "gltf") {
         if (magic)
             throw ApiError(415, "unsupported_media_type",
@@ -40,39 +35,19 @@ void precheck_scene_body(const std::string& body, const std::string& format, int
                            "JSON nested deeper than " + std::to_string(max_json_depth) + " levels");
         return;
     }
-    if (body.size() < 12) throw ApiError(400, "invalid_glb", "GLB shorter than its 12-byte header");
-    if (!magic)
-        throw ApiError(400, "invalid_glb", "bad GLB magic (expected 'glTF')", "header.magic");
-    const uint32_t version = read_u32(body, 4), length = read_u32(body, 8);
-    if (version != 2)
+    // The loader's own container checks (scene/gltf_container.h), so both refuse alike.
+    GlbLayout glb;
+    try {
+        glb = check_glb(reinterpret_cast<const uint8_t*>(body.data()), body.size());
+    } catch (const InvalidScene& e) {
+        throw ApiError(400, "invalid_glb", e.message(), e.where());
+    }
+    if (glb.length != body.size())
         throw ApiError(400, "invalid_glb",
-                       "GLB version " + std::to_string(version) + ", expected 2", "header.version");
-    if (length != body.size())
-        throw ApiError(400, "invalid_glb",
-                       "header length " + std::to_string(length) + " but the body has " +
+                       "header length " + std::to_string(glb.length) + " but the body has " +
                            std::to_string(body.size()) + " bytes",
                        "header.length");
-    if (body.size() < 20) throw ApiError(400, "invalid_glb", "GLB has no JSON chunk", "chunks[0]");
-    const uint64_t json_len = read_u32(body, 12);
-    if (read_u32(body, 16) != 0x4E4F534Au)
-        throw ApiError(400, "invalid_glb", "first chunk is not JSON", "chunks[0].chunkType");
-    if (json_len > body.size() - 20)
-        throw ApiError(400, "invalid_glb",
-                       "JSON chunk length " + std::to_string(json_len) + " runs past the file",
-                       "chunks[0].chunkLength");
-    uint64_t at = 20 + ((json_len + 3) & ~uint64_t(3));
-    for (int chunk = 1; at < body.size(); ++chunk) {
-        if (body.size() - at < 8)
-            throw ApiError(400, "invalid_glb", "truncated chunk header",
-                           "chunks[" + std::to_string(chunk) + "]");
-        const uint64_t len = read_u32(body, size_t(at));
-        if (len > body.size() - at - 8)
-            throw ApiError(400, "invalid_glb",
-                           "chunk length " + std::to_string(len) + " runs past the file",
-                           "chunks[" + std::to_string(chunk) + "].chunkLength");
-        at += 8 + ((len + 3) & ~uint64_t(3));
-    }
-    std::string_view json(body.data() + 20, size_t(json_len));
+    std::string_view json(body.data() + glb.json_offset, glb.json_length);
     if (json_depth(json, max_json_depth) > max_json_depth)
         throw ApiError(400, "invalid_json",
                        "JSON nested deeper than " + std::to_string(max_json_depth) + " levels",
