@@ -11,7 +11,14 @@ namespace {
 constexpr float kMinNormalDot = 0.9f;
 constexpr float kMaxPlaneOffset = 0.1f;  ///< x the distance between sample and anchor
 constexpr float kMaxFootprints = 1.5f;   ///< x spacing, in pixel footprints
-constexpr float kMinWeight = 0.3f;       ///< of the bilinear weight, else gather
+// The bilinear weight a level's usable anchors must hold, else the sample refines (coarse levels)
+// or gathers itself (spacing 2). A partial cell extrapolates its anchors' irradiance towards the
+// surface it lost them to, which is how contacts and creases darken: coarse levels must be almost
+// whole (0.3 there left a 17.6% block at the Cornell short block's base; 0.8 gives 5.6% and
+// relMSE 3.7e-4 -> 1.3e-4 at preview for 2.2x the anchors), while spacing 2 extrapolates at
+// most a pixel or two.
+constexpr float kCoarseMinWeight = 0.8f;
+constexpr float kFineMinWeight = 0.3f;
 // True when q (with normal nq) lies on the surface of (p, n) within `reach`.
 bool same_surface(const Vec3& p, const Vec3& n, const Vec3& q, const Vec3& nq, float reach) {
     if (glm::dot(nq, n) < kMinNormalDot) return false;
@@ -105,7 +112,7 @@ bool ScreenIrradiance::lookup(Vec2 film, const Vec3& p, const Vec3& n, float dis
                 sum += w * an->irradiance;
             }
         }
-        if (weight < kMinWeight) {
+        if (weight < (s > 2 ? kCoarseMinWeight : kFineMinWeight)) {
             if (anchor_stats) ++anchor_stats->refined;
             continue;
         }
