@@ -147,8 +147,19 @@ Color DirectLighting::area_light(const Vec3& p, const Vec3& n, Points points, Re
         if (weight_sum > 0.0) {
             total += geometric * Color(visible_sum / weight_sum);
         } else {
-            // Only a sliver is above the horizon: judge its visibility by the centroid.
+            // Every point fell below the horizon (the emitter straddles it, so with one point
+            // per emitter this is common): judge visibility by the centroid of the part above
+            // it. The whole triangle's centroid may lie below, where the shadow ray meets the
+            // receiver's own surface: that read 8.6% dark on the Cornell tall block's face at
+            // direct_samples 1, against the path tracer.
+            Vec3 above[4];
+            const int m = clip_to_hemisphere(p, n, verts, 3, above);
             Vec3 c = (em.v0 + em.v1 + em.v2) / 3.0f;
+            if (m >= 3) {
+                c = Vec3(0.0f);
+                for (int k = 0; k < m; ++k) c += above[k];
+                c /= float(m);
+            }
             if (!tracer_.occluded(p, n, c))
                 total += geometric * (em.radiance * response(glm::normalize(c - p)));
         }

@@ -4,9 +4,7 @@
 #include <cmath>
 
 namespace pbgi {
-namespace {
 
-// Clips a convex polygon to the half-space dot(n, x - p) >= 0. Returns the new vertex count.
 int clip_to_hemisphere(const Vec3& p, const Vec3& n, const Vec3* in, int count, Vec3* out) {
     int m = 0;
     for (int i = 0; i < count; ++i) {
@@ -21,8 +19,6 @@ int clip_to_hemisphere(const Vec3& p, const Vec3& n, const Vec3* in, int count, 
     }
     return m;
 }
-
-}  // namespace
 
 float polygon_irradiance(const Vec3& p, const Vec3& n, const Vec3* vertices, int count) {
     Vec3 clipped[16];

@@ -10,6 +10,10 @@ namespace pbgi {
 /// clipped to n's hemisphere. Exact (Lambert 1760, vector irradiance form).
 float polygon_irradiance(const Vec3& p, const Vec3& n, const Vec3* vertices, int count);
 
+/// Clips a convex polygon (`count` vertices) to the half-space dot(n, x - p) >= 0 into `out`
+/// (room for count + 1 vertices); returns the clipped vertex count (under 3: nothing is left).
+int clip_to_hemisphere(const Vec3& p, const Vec3& n, const Vec3* in, int count, Vec3* out);
+
 /// Solid angle of the rectangle [u0,u1] x [v0,v1] on the plane z = 1 seen from the origin.
 double rectangle_solid_angle(double u0, double v0, double u1, double v1);
 

@@ -138,6 +138,39 @@ TEST_CASE("square area light over a point: rho Le F within 1%", "[direct]") {
     }
 }
 
+TEST_CASE("an emitter across the receiver's horizon, one point: the clipped irradiance",
+          "[direct]") {
+    // The emitter square (side 1, radiance 5, facing -z) at height 1 spans x in [-0.5, 0.5];
+    // the receiver at the origin faces +x, so its horizon (x = 0) halves the emitter. Nothing
+    // occludes, so every estimate must be the analytic irradiance of the half with x > 0, even
+    // with one point per triangle, most of which land below the horizon (they once read 0).
+    const float le = 5.0f;
+    Scene scene = parallel_squares(1.0f, 1.0f, 0.8f, le);
+    // The receiver lies on the face (x = 0) of a block under the emitter, as in the Cornell box:
+    // a shadow ray to a point below the horizon meets the block's top from inside.
+    Material wall;
+    wall.base_color = Color(0.5f);
+    wall.metallic = 0.0f;
+    const uint32_t w = scene.add_material(wall);
+    scene.add_quad({0, -1, 0}, {0, 1, 0}, {0, 1, 0.9f}, {0, -1, 0.9f}, w);                // face
+    scene.add_quad({0, -1, 0.9f}, {0, 1, 0.9f}, {-0.3f, 1, 0.9f}, {-0.3f, -1, 0.9f}, w);  // top
+    scene.finalize();
+    PreparedScene prepared(scene);
+    DirectOptions opt;
+    opt.samples = 1;
+    Vec3 half[4] = {{0, -0.5f, 1}, {0.5f, -0.5f, 1}, {0.5f, 0.5f, 1}, {0, 0.5f, 1}};
+    const Vec3 p(0.0f, 0.0f, 0.5f), n(1.0f, 0.0f, 0.0f);
+    const float expected = le * polygon_irradiance(p, n, half, 4);
+    REQUIRE(expected > 0.1f);
+    for (uint32_t stream = 0; stream < 64; ++stream) {
+        CAPTURE(stream);
+        REQUIRE(prepared.lights().irradiance(p, n, opt, stream).x ==
+                Approx(expected).epsilon(1e-4));
+        REQUIRE(prepared.lights().irradiance(p, n, opt, SequenceSample{7u, stream}).x ==
+                Approx(expected).epsilon(1e-4));
+    }
+}
+
 TEST_CASE("Lambert polygon formula: known view factors", "[direct]") {
     // Howell: point under the centre of a unit square at height 1 -> F = 0.2395 (4 x 0.05987).
     Vec3 quad[4] = {{-0.5f, -0.5f, 1}, {0.5f, -0.5f, 1}, {0.5f, 0.5f, 1}, {-0.5f, 0.5f, 1}};
