@@ -43,6 +43,10 @@ class Gatherer {
     void rasterize(const Vec3& p, const Vec3& n, GatherStats* stats = nullptr);
     /// Irradiance at p from the cloud, over the hemisphere of unit normal n.
     Color irradiance(const Vec3& p, const Vec3& n, GatherStats* stats = nullptr);
+    /// The last irradiance() gather's Schlick moment (Microbuffer::schlick_moment).
+    Color schlick_moment() const {
+        return octree_.empty() ? Color(0.0f) : buffer_.schlick_moment();
+    }
     /// Radiance reflected towards unit world direction wo by a glossy receiver with `bsdf`: the
     /// microbuffer's per-pixel radiance convolved with f(wo, w) cos over each pixel (gather/
     /// reflect.cpp). `diffuse_only` keeps only the BRDF's diffuse part (smooth receivers trace

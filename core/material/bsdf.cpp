@@ -123,6 +123,13 @@ Color Bsdf::eval_diffuse(const Vec3& wo_in, const Vec3& wi) const {
     return diffuse_weight(above_surface(wo_in).z, wi.z) * c_diff_ * kInvPi;
 }
 
+Color Bsdf::diffuse_reflected(const Vec3& wo_in, const Color& e, const Color& e5) const {
+    if (lambert_only_) return base_ * kInvPi * e;
+    // 1 - F(n.l) = (1 - f0)(1 - (1 - n.l)^5), and diffuse_weight divides by 1 - f0.
+    const Color one(1.0f);
+    return (one - schlick(f0_, above_surface(wo_in).z)) * c_diff_ * kInvPi * (e - e5);
+}
+
 Color Bsdf::eval_specular(const Vec3& wo_in, const Vec3& wi) const {
     if (!(wi.z > 0.0f) || lambert_only_) return Color(0.0f);
     const Vec3 wo = above_surface(wo_in);

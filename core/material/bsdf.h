@@ -55,6 +55,10 @@ class Bsdf {
     /// The diffuse and the specular (GGX) parts of eval(): eval = eval_diffuse + eval_specular.
     Color eval_diffuse(const Vec3& wo, const Vec3& wi) const;
     Color eval_specular(const Vec3& wo, const Vec3& wi) const;
+    /// The diffuse part's reflected radiance towards wo (local frame) under incident light of
+    /// irradiance `e` and Schlick moment `e5` (Microbuffer::schlick_moment): the integral of
+    /// eval_diffuse x L cos, which diffuse_weight makes (1 - F(n.v)) c_diff / pi (e - e5).
+    Color diffuse_reflected(const Vec3& wo, const Color& e, const Color& e5) const;
     /// Samples the GGX lobe alone by visible normals: weight = eval_specular cos / pdf.
     BsdfSample sample_specular(const Vec3& wo, Vec2 u2) const;
     /// Picks the GGX lobe (visible normals, Heitz 2018) or the cosine lobe with u_lobe, by an

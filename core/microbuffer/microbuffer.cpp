@@ -20,6 +20,7 @@ std::unique_ptr<MicrobufferLayout> make_layout(int res) {
     L->direction.resize(n);
     L->solid_angle.resize(n);
     L->cos_weight.resize(n);
+    L->schlick_weight.resize(n);
     L->radius.resize(n);
     L->subsamples.resize(size_t(n) * s * s);
     const double step = 2.0 / res;
@@ -39,6 +40,23 @@ std::unique_ptr<MicrobufferLayout> make_layout(int res) {
                                    microbuffer_face_point(f, float(u0), float(v1))};
                 L->cos_weight[px] = polygon_irradiance(Vec3(0.0f), Vec3(0, 0, 1), corners, 4);
                 L->radius[px] = std::sqrt(L->solid_angle[px] / kPi);
+                // (1 - cos)^5 cos over the pixel: the cos-weighted midpoint mean of (1 - cos)^5
+                // (each midpoint's solid angle as 1 / |p|^3) times the exact cos_weight.
+                const int q = MicrobufferLayout::kSchlickSubsamples;
+                double cos_sum = 0.0, schlick_sum = 0.0;
+                for (int b = 0; b < q; ++b)
+                    for (int a = 0; a < q; ++a) {
+                        const Vec3 d = microbuffer_face_point(f, float(u0 + (a + 0.5) * step / q),
+                                                              float(v0 + (b + 0.5) * step / q));
+                        const double len = glm::length(glm::dvec3(d));
+                        const double c = double(d.z) / len;
+                        if (c <= 0.0) continue;
+                        const double w = c / (len * len * len);
+                        cos_sum += w;
+                        schlick_sum += w * std::pow(1.0 - c, 5.0);
+                    }
+                L->schlick_weight[px] =
+                    cos_sum > 0.0 ? float(double(L->cos_weight[px]) * schlick_sum / cos_sum) : 0.0f;
                 for (int b = 0; b < s; ++b)
                     for (int a = 0; a < s; ++a)
                         L->subsamples[size_t(px) * s * s + size_t(b * s + a)] = glm::normalize(
@@ -376,6 +394,15 @@ void Microbuffer::splat_triangle(const Vec3& a, const Vec3& b, const Vec3& c,
         }
         composite(px, float(hits) / float(s2), radiance, depth, SplatDepth::kSameSurface * depth);
     }
+}
+
+Color Microbuffer::schlick_moment() const {
+    const MicrobufferLayout& L = *layout_;
+    glm::dvec3 e(0.0);
+    for (int px = 0; px < L.pixel_count; ++px)
+        if (L.schlick_weight[size_t(px)] > 0.0f)
+            e += double(L.schlick_weight[size_t(px)]) * glm::dvec3(resolve(px));
+    return Color(e);
 }
 
 Color Microbuffer::irradiance() const {

@@ -35,11 +35,15 @@ struct MicrobufferLayout {
     std::vector<Vec3> direction;     ///< unit centre direction per pixel (local frame)
     std::vector<float> solid_angle;  ///< exact solid angle of the whole pixel
     std::vector<float> cos_weight;   ///< exact integral of max(0, cos) over the pixel
-    std::vector<float> radius;       ///< angular radius of a disk of the pixel's solid angle
-    std::vector<Vec3> subsamples;    ///< kSubsamples^2 unit directions per pixel (disk raster)
-    float max_radius = 0;            ///< largest `radius`
+    /// Integral of (1 - cos)^5 max(0, cos) over the pixel (kSchlickSubsamples^2 midpoints, scaled
+    /// to cos_weight): with cos_weight, what Schlick's Fresnel at the light does to a diffuse lobe.
+    std::vector<float> schlick_weight;
+    std::vector<float> radius;     ///< angular radius of a disk of the pixel's solid angle
+    std::vector<Vec3> subsamples;  ///< kSubsamples^2 unit directions per pixel (disk raster)
+    float max_radius = 0;          ///< largest `radius`
 
     static constexpr int kSubsamples = 3;
+    static constexpr int kSchlickSubsamples = 16;
     /// A pixel whose four neighbours are each covered at least this much by their nearest surface
     /// is inside that surface: any gap in it is a quantisation hole, not a silhouette.
     static constexpr float kSolidCoverage = 0.5f;
@@ -118,6 +122,10 @@ class Microbuffer {
 
     /// Irradiance: sum over pixels of radiance x cos x solid angle (exact per-pixel weights).
     Color irradiance() const;
+    /// The Schlick moment of the incident light, the integral of L (1 - cos)^5 cos: a BRDF whose
+    /// diffuse part is weighted by 1 - F(n.l) (Bsdf::diffuse_weight) reflects a view-independent
+    /// (1 - f0)(irradiance - schlick_moment) of it, so it can be interpolated like irradiance.
+    Color schlick_moment() const;
 
     const MicrobufferLayout& layout() const { return *layout_; }
     /// Covered fraction of a pixel, in [0, 1].

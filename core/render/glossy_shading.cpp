@@ -45,7 +45,8 @@ Color GlossyShading::glossy_direct(const SurfaceHit& hit, const Vec3& wo, const 
 }
 
 void GlossyShading::shade(const SurfaceHit& hit, const Vec3& wo, const Bsdf& bsdf, uint32_t stream,
-                          GatherStats* stats, Color& l_direct, Color& l_indirect) const {
+                          GatherStats* stats, Color& l_direct, Color& l_indirect,
+                          const Color* diffuse_indirect) const {
     const Vec3 p = hit.position, n = hit.shading_normal;
     l_indirect = Color(0.0f);
     if (!smooth(bsdf)) {
@@ -61,7 +62,9 @@ void GlossyShading::shade(const SurfaceHit& hit, const Vec3& wo, const Bsdf& bsd
     l_direct = direct.punctual ? lights.punctual_reflected(p, n, wo, bsdf) : Color(0.0f);
     if (mis) l_direct += lights.area_reflected_mis(p, n, wo, bsdf, direct.samples, stream, rays);
     const float light_points = float(DirectLighting::points_per_emitter(direct.samples));
-    if (max_component(bsdf.diffuse_color()) > 0.0f)
+    if (diffuse_indirect)
+        l_indirect = *diffuse_indirect;
+    else if (max_component(bsdf.diffuse_color()) > 0.0f)
         l_indirect = gatherer->reflected(p, n, wo, bsdf, stats, /*diffuse_only=*/true);
 
     const Frame frame = Frame::from_normal(n);

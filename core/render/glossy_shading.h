@@ -48,8 +48,11 @@ struct GlossyShading {
     /// combined by MIS (DirectLighting::area_reflected_mis). At bounces >= 2 the gather there
     /// sees the cloud's B - 1 bounces, one more than the receiver's own gather would (the cloud
     /// holds no B - 2 level), a slight excess that vanishes as B grows.
+    /// `diffuse_indirect`: a smooth receiver's diffuse indirect part when the caller has it (the
+    /// screen cache); otherwise it is gathered here.
     void shade(const SurfaceHit& hit, const Vec3& wo, const Bsdf& bsdf, uint32_t stream,
-               GatherStats* stats, Color& l_direct, Color& l_indirect) const;
+               GatherStats* stats, Color& l_direct, Color& l_indirect,
+               const Color* diffuse_indirect = nullptr) const;
 
     /// Direct light reflected towards wo by a glossy surface that a traced ray met: emitters by
     /// light sampling and one GGX ray, MIS-weighted, since light points alone find a narrow

@@ -121,12 +121,41 @@ RenderResult render(const PreparedScene& prepared, const RenderJob& job,
                 const Vec3 n = hit.shading_normal;
                 const Color emitted = (hit.front_face || m.double_sided) ? m.emission : Color(0);
                 const Bsdf bsdf(m);
+                const Vec2 film(float(x) + off.x, float(y) + off.y);
+                const float view_cos = glm::dot(n, ray.direction);
+                // Indirect irradiance at the hit (and, with e5, its Schlick moment): from the
+                // anchors where they serve it, else the pixel's own gathers, else a new gather.
+                auto indirect = [&](Color& e, Color* e5) {
+                    if (cached && cache.lookup(film, hit.position, n, hit.t, camera, tracer,
+                                               *gatherer, gstats, astats, e, e5))
+                        return;
+                    const float reach = PixelGathers::reach(camera.footprint(hit.t), view_cos);
+                    if (cached && px.own.find(hit.position, n, reach, e, e5)) return;
+                    e = gatherer->irradiance(hit.position, n, gstats);
+                    const Color moment = gatherer->schlick_moment();
+                    if (e5) *e5 = moment;
+                    ++tile_direct_gathers[tile];
+                    if (cached) px.own.add(hit.position, n, e, moment);
+                };
                 if (!bsdf.lambert_only()) {
-                    // Glossy: view-dependent, so gathered here, never interpolated.
-                    Color l_direct, l_indirect;
+                    // Glossy: the view-dependent parts are gathered or traced here. A smooth
+                    // receiver's diffuse part depends on the view only through 1 - F(n.v)
+                    // (Bsdf::diffuse_reflected), so it comes from the anchors like Lambert's.
+                    Color l_direct, l_indirect, diffuse(0.0f);
                     const int64_t before = gstats->gathers;
-                    glossy.shade(hit, -ray.direction, bsdf, stream, gstats, l_direct, l_indirect);
-                    if (gstats->gathers > before) ++tile_direct_gathers[tile];
+                    const bool anchored_diffuse = gatherer && glossy.smooth(bsdf) &&
+                                                  max_component(bsdf.diffuse_color()) > 0.0f;
+                    if (anchored_diffuse) {
+                        Color e, e5;
+                        indirect(e, &e5);
+                        diffuse = bsdf.diffuse_reflected(
+                            Frame::from_normal(n).to_local(-ray.direction), e, e5);
+                    }
+                    const int64_t after_diffuse = gstats->gathers;
+                    glossy.shade(hit, -ray.direction, bsdf, stream, gstats, l_direct, l_indirect,
+                                 anchored_diffuse ? &diffuse : nullptr);
+                    if (gstats->gathers > after_diffuse && after_diffuse == before)
+                        ++tile_direct_gathers[tile];
                     px.sum.add(emitted, l_direct, l_indirect, m.albedo, n, hit.t);
                     px.variance.add(luminance(emitted + l_direct + l_indirect));
                     return;
@@ -134,18 +163,7 @@ RenderResult render(const PreparedScene& prepared, const RenderJob& job,
                 const Color e_direct = lights.irradiance(hit.position, n, direct,
                                                          SequenceSample{sequence, uint32_t(s)});
                 Color e_indirect(0.0f);
-                const Vec2 film(float(x) + off.x, float(y) + off.y);
-                const float view_cos = glm::dot(n, ray.direction);
-                if (gatherer &&
-                    !(cached && cache.lookup(film, hit.position, n, hit.t, camera, tracer,
-                                             *gatherer, gstats, astats, e_indirect))) {
-                    const float reach = PixelGathers::reach(camera.footprint(hit.t), view_cos);
-                    if (!(cached && px.own.find(hit.position, n, reach, e_indirect))) {
-                        e_indirect = gatherer->irradiance(hit.position, n, gstats);
-                        ++tile_direct_gathers[tile];
-                        if (cached) px.own.add(hit.position, n, e_indirect);
-                    }
-                }
+                if (gatherer) indirect(e_indirect, nullptr);
                 const Color l_direct = m.albedo * kInvPi * e_direct;
                 const Color l_indirect = m.albedo * kInvPi * e_indirect;
                 px.sum.add(emitted, l_direct, l_indirect, m.albedo, n, hit.t);

@@ -75,6 +75,7 @@ const ScreenIrradiance::Anchor* ScreenIrradiance::anchor(int px, int py, const C
             a.position = hit.position;
             a.normal = hit.shading_normal;
             a.irradiance = gatherer.irradiance(hit.position, hit.shading_normal, stats);
+            a.schlick = gatherer.schlick_moment();
             a.valid_radius = tolerance_ * harmonic_mean_distance(gatherer.microbuffer());
             if (anchor_stats) ++anchor_stats->anchors;
         }
@@ -84,7 +85,8 @@ const ScreenIrradiance::Anchor* ScreenIrradiance::anchor(int px, int py, const C
 
 bool ScreenIrradiance::lookup(Vec2 film, const Vec3& p, const Vec3& n, float distance,
                               const CameraRays& camera, const RayTracer& tracer, Gatherer& gatherer,
-                              GatherStats* stats, AnchorStats* anchor_stats, Color& irradiance) {
+                              GatherStats* stats, AnchorStats* anchor_stats, Color& irradiance,
+                              Color* schlick) {
     const float footprint = camera.footprint(distance);
     // Levels stop at spacing 2: pixel-centre anchors would extrapolate into creases from one
     // pixel away (+0.5% mean indirect in the Cornell box, measured); the pixel's own gather
@@ -98,7 +100,7 @@ bool ScreenIrradiance::lookup(Vec2 film, const Vec3& p, const Vec3& n, float dis
         // gathers, and the mean indirect by 0.5% at spacing 2.
         const float reach = kMaxFootprints * float(s) * footprint;
         float weight = 0.0f;
-        Color sum(0.0f);
+        Color sum(0.0f), schlick_sum(0.0f);
         for (int b = 0; b < 2; ++b) {
             for (int a = 0; a < 2; ++a) {
                 const float w = (a ? tx : 1.0f - tx) * (b ? ty : 1.0f - ty);
@@ -110,6 +112,7 @@ bool ScreenIrradiance::lookup(Vec2 film, const Vec3& p, const Vec3& n, float dis
                 if (glm::length(p - an->position) > an->valid_radius) continue;
                 weight += w;
                 sum += w * an->irradiance;
+                schlick_sum += w * an->schlick;
             }
         }
         if (weight < (s > 2 ? kCoarseMinWeight : kFineMinWeight)) {
@@ -117,25 +120,29 @@ bool ScreenIrradiance::lookup(Vec2 film, const Vec3& p, const Vec3& n, float dis
             continue;
         }
         irradiance = sum / weight;
+        if (schlick) *schlick = schlick_sum / weight;
         return true;
     }
     return false;
 }
 
-bool PixelGathers::find(const Vec3& p, const Vec3& n, float reach, Color& irradiance) const {
+bool PixelGathers::find(const Vec3& p, const Vec3& n, float reach, Color& irradiance,
+                        Color* schlick) const {
     for (int i = 0; i < count_; ++i) {
         const Entry& e = entries_[i];
         if (same_surface(p, n, e.position, e.normal, reach)) {
             irradiance = e.irradiance;
+            if (schlick) *schlick = e.schlick;
             return true;
         }
     }
     return false;
 }
 
-void PixelGathers::add(const Vec3& p, const Vec3& n, const Color& irradiance) {
+void PixelGathers::add(const Vec3& p, const Vec3& n, const Color& irradiance,
+                       const Color& schlick) {
     Entry& e = entries_[count_ < kMax ? count_++ : next_++ % kMax];
-    e = {p, n, irradiance};
+    e = {p, n, irradiance, schlick};
 }
 
 }  // namespace pbgi

@@ -42,16 +42,18 @@ class ScreenIrradiance {
 
     /// Interpolated irradiance for a sample at film position `film` whose hit is (p, n, distance),
     /// gathering the anchors it needs; false when no level has enough anchors on its surface.
+    /// With `schlick`, also the interpolated Schlick moment (Gatherer::schlick_moment), for glossy
+    /// receivers' diffuse part.
     bool lookup(Vec2 film, const Vec3& p, const Vec3& n, float distance, const CameraRays& camera,
                 const RayTracer& tracer, Gatherer& gatherer, GatherStats* stats,
-                AnchorStats* anchor_stats, Color& irradiance);
+                AnchorStats* anchor_stats, Color& irradiance, Color* schlick = nullptr);
 
   private:
     enum class State : uint8_t { Unknown, Valid, Missed };
     struct Anchor {
         State state = State::Unknown;
         Vec3 position, normal;
-        Color irradiance;
+        Color irradiance, schlick;
         float valid_radius;  ///< tolerance x harmonic mean distance of what the gather saw
     };
     /// The anchor at pixel (px, py), gathered on first use; null when its ray misses or it lies
@@ -75,9 +77,10 @@ class PixelGathers {
     void clear() { count_ = 0; }
     /// A stored gather on the surface of (p, n) within `reach` world units, if any. Samples of
     /// one pixel on a surface seen at angle theta lie up to about footprint / cos(theta) apart.
-    bool find(const Vec3& p, const Vec3& n, float reach, Color& irradiance) const;
+    bool find(const Vec3& p, const Vec3& n, float reach, Color& irradiance,
+              Color* schlick = nullptr) const;
     /// Stores a gather (the oldest is replaced once kMax are held).
-    void add(const Vec3& p, const Vec3& n, const Color& irradiance);
+    void add(const Vec3& p, const Vec3& n, const Color& irradiance, const Color& schlick);
 
     /// How far apart one pixel's samples on a surface can be: `footprint` (world width of a
     /// pixel at the hit) over the cosine between normal and view, capped at grazing angles.
@@ -92,7 +95,7 @@ class PixelGathers {
   private:
     struct Entry {
         Vec3 position, normal;
-        Color irradiance;
+        Color irradiance, schlick;
     };
     Entry entries_[kMax];
     int count_ = 0, next_ = 0;

@@ -281,3 +281,30 @@ TEST_CASE("bsdf: sample_specular() matches eval_specular, eval = diffuse + specu
         }
     }
 }
+
+TEST_CASE("bsdf: the diffuse part from irradiance and Schlick moment matches its integral",
+          "[bsdf]") {
+    // Under light L(wi) = 1 + 2 wi.x (a gradient, not only a uniform sky) the diffuse part's
+    // reflected radiance, integrated directly, equals diffuse_reflected() of the light's two
+    // moments: the view-independent form the screen cache interpolates for glossy receivers.
+    auto light = [](const Vec3& wi) { return 1.0 + 2.0 * double(wi.x); };
+    for (float metallic : {0.0f, 0.5f}) {
+        for (float roughness : {0.2f, 0.6f}) {
+            const Bsdf bsdf(Color(0.8f, 0.6f, 0.3f), metallic, roughness);
+            for (float nv : {1.0f, 0.5f, 0.15f}) {
+                const Vec3 wo = hemisphere_direction(nv, 0.7f);
+                glm::dvec3 direct(0.0);
+                double e = 0.0, e5 = 0.0;
+                hemisphere_quadrature(bsdf.alpha(), wo, [&](const Vec3& wi, double w) {
+                    const double l = light(wi) * w * double(wi.z);
+                    direct += glm::dvec3(bsdf.eval_diffuse(wo, wi)) * l;
+                    e += l;
+                    e5 += l * std::pow(1.0 - double(wi.z), 5.0);
+                });
+                const Color got = bsdf.diffuse_reflected(wo, Color(float(e)), Color(float(e5)));
+                CAPTURE(metallic, roughness, nv);
+                for (int c = 0; c < 3; ++c) REQUIRE(got[c] == Approx(direct[c]).epsilon(1e-4));
+            }
+        }
+    }
+}

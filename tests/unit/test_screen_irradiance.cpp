@@ -15,7 +15,7 @@ using namespace pbgi::test;
 TEST_CASE("pixel gathers: reused only on the same surface and within reach", "[irradiance_cache]") {
     PixelGathers own;
     const Vec3 n(0.0f, 0.0f, 1.0f);
-    own.add(Vec3(0.0f), n, Color(1.0f, 2.0f, 3.0f));
+    own.add(Vec3(0.0f), n, Color(1.0f, 2.0f, 3.0f), Color(0.0f));
     Color e(0.0f);
     REQUIRE(own.find(Vec3(0.05f, 0.0f, 0.0f), n, 0.1f, e));
     REQUIRE(e.y == 2.0f);
@@ -26,7 +26,7 @@ TEST_CASE("pixel gathers: reused only on the same surface and within reach", "[i
     REQUIRE_FALSE(own.find(Vec3(0.0f), n, 0.1f, e));
     // The oldest entry gives way once kMax are held.
     for (int i = 0; i <= PixelGathers::kMax; ++i)
-        own.add(Vec3(float(i), 0.0f, 0.0f), n, Color(float(i)));
+        own.add(Vec3(float(i), 0.0f, 0.0f), n, Color(float(i)), Color(0.0f));
     REQUIRE_FALSE(own.find(Vec3(0.0f), n, 0.1f, e));
     REQUIRE(own.find(Vec3(float(PixelGathers::kMax), 0.0f, 0.0f), n, 0.1f, e));
     // Oblique views spread a pixel over more surface, up to the grazing cap.
@@ -76,4 +76,15 @@ TEST_CASE("irradiance cache: Cornell box at 9 spp gathers per pixel surface, not
     CAPTURE(rel_rms, ind_every, ind_cached);
     REQUIRE(ind_cached == Approx(ind_every).epsilon(0.01));
     REQUIRE(rel_rms < 0.045);
+}
+
+TEST_CASE("microbuffer: the Schlick moment of a uniform sky is pi / 21", "[microbuffer]") {
+    // The integral of (1 - cos)^5 cos over the hemisphere is 2 pi B(2, 6) = pi / 21.
+    for (int res : {4, 6, 8, 16}) {
+        Microbuffer buffer(res);
+        buffer.fill(Color(1.0f));
+        CAPTURE(res);
+        REQUIRE(buffer.irradiance().x == Approx(kPi).epsilon(1e-4));
+        REQUIRE(buffer.schlick_moment().x == Approx(kPi / 21.0f).epsilon(2e-3));
+    }
 }
