@@ -15,7 +15,7 @@ Json error_json(const std::string& code, const std::string& message, const std::
 }
 
 int status_for_code(const std::string& code) {
-    if (code == "invalid_scene" || code == "limit_exceeded") return 422;
+    if (code == "invalid_scene" || code == "limit_exceeded" || code == "job_timeout") return 422;
     if (code == "invalid_settings" || code == "invalid_request" || code == "invalid_json")
         return 400;
     if (code == "canceled") return 409;

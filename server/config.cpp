@@ -1,11 +1,15 @@
 #include "config.h"
 
+#include <sys/stat.h>
+
 #include <CLI/CLI.hpp>
+#include <cstdio>
 #include <fstream>
 #include <iostream>
 #include <sstream>
 #include <thread>
 
+#include "host_check.h"
 #include "util.h"
 
 namespace pbgi::server {
@@ -66,7 +70,7 @@ bool parse_retention(const std::string& text, int64_t& count, int64_t& age_ms) {
 }  // namespace
 
 bool is_loopback_host(const std::string& host) {
-    return host == "localhost" || host == "::1" || host.rfind("127.", 0) == 0;
+    return host == "localhost" || is_loopback_address(host);
 }
 
 bool parse_config(int argc, char** argv, Config& c, int& exit_code) {
@@ -74,6 +78,7 @@ bool parse_config(int argc, char** argv, Config& c, int& exit_code) {
     app.set_version_flag("--version", PBGI_VERSION);
     std::string cache_bytes = "2G", cache_disk_bytes = "8G", max_upload = "256M", min_free = "64M";
     std::string prepared_bytes = "2G", scene_store_bytes = "16G", job_retention = "10000";
+    std::string max_job_work = "10G", max_job_memory = "8G";
     app.add_option("--listen", c.listen, "host:port to listen on (port 0: any free port)")
         ->envname("PBGID_LISTEN")
         ->capture_default_str();
@@ -137,6 +142,22 @@ bool parse_config(int argc, char** argv, Config& c, int& exit_code) {
         ->envname("PBGID_MAX_SAMPLES")
         ->check(CLI::Range(int64_t(1), int64_t(1) << 40))
         ->capture_default_str();
+    app.add_option("--max-job-work", max_job_work,
+                   "largest estimated work of one job, bake plus gather (about one ray or one "
+                   "microbuffer texel per unit; K/M/G/T = 1e3..1e12); over it a job gets 422 "
+                   "naming the setting to lower (0 = any)")
+        ->envname("PBGID_MAX_JOB_WORK")
+        ->capture_default_str();
+    app.add_option("--max-job-memory", max_job_memory,
+                   "largest estimated memory of one job (scene, point cloud, image); over it a "
+                   "job gets 422 naming the setting to lower (0 = any)")
+        ->envname("PBGID_MAX_JOB_MEMORY")
+        ->capture_default_str();
+    app.add_option("--max-job-seconds", c.max_job_seconds,
+                   "wall-clock limit of one run; a job over it fails job_timeout (0 = none)")
+        ->envname("PBGID_MAX_JOB_SECONDS")
+        ->check(CLI::Range(0, 31 * 86400))
+        ->capture_default_str();
     app.add_option("--sync-timeout", c.sync_timeout_s,
                    "seconds POST /v1/render waits before answering 202 with the job")
         ->envname("PBGID_SYNC_TIMEOUT")
@@ -171,15 +192,32 @@ bool parse_config(int argc, char** argv, Config& c, int& exit_code) {
         exit_code = 2;
         return false;
     };
+    // Each size names its flag when it is refused (a negative one would wrap to 2^64-1).
+    const std::pair<const char*, std::pair<std::string*, uint64_t*>> sizes[] = {
+        {"--cache-bytes", {&cache_bytes, &c.cache_bytes}},
+        {"--cache-disk-bytes", {&cache_disk_bytes, &c.cache_disk_bytes}},
+        {"--max-upload-bytes", {&max_upload, &c.max_upload_bytes}},
+        {"--min-free-disk", {&min_free, &c.min_free_disk}},
+        {"--prepared-bytes", {&prepared_bytes, &c.prepared_bytes}},
+        {"--scene-store-bytes", {&scene_store_bytes, &c.scene_store_bytes}},
+        {"--max-job-memory", {&max_job_memory, &c.max_job_memory}}};
+    for (const auto& [flag, io] : sizes) {
+        try {
+            *io.second = parse_bytes(*io.first);
+        } catch (const std::exception& e) {
+            return fail(std::string(flag) +
+                        " takes a size in bytes with an optional K/M/G/T "
+                        "suffix, not '" +
+                        *io.first + "' (" + e.what() + ")");
+        }
+    }
     try {
-        c.cache_bytes = parse_bytes(cache_bytes);
-        c.cache_disk_bytes = parse_bytes(cache_disk_bytes);
-        c.max_upload_bytes = parse_bytes(max_upload);
-        c.min_free_disk = parse_bytes(min_free);
-        c.prepared_bytes = parse_bytes(prepared_bytes);
-        c.scene_store_bytes = parse_bytes(scene_store_bytes);
+        c.max_job_work = parse_count(max_job_work);
     } catch (const std::exception& e) {
-        return fail(std::string("bad size: ") + e.what());
+        return fail(
+            "--max-job-work takes a count with an optional K/M/G/T suffix (1e3..1e12), "
+            "not '" +
+            max_job_work + "' (" + e.what() + ")");
     }
     if (!parse_retention(job_retention, c.job_retention_count, c.job_retention_ms))
         return fail("--job-retention takes a count (1000) or an age (90s, 30m, 12h, 7d), not '" +
@@ -198,6 +236,15 @@ bool parse_config(int argc, char** argv, Config& c, int& exit_code) {
         while (!c.token.empty() && std::isspace(static_cast<unsigned char>(c.token.back())))
             c.token.pop_back();
         if (c.token.size() < 16) return fail("the token in --token-file must be 16+ characters");
+        struct stat st {};
+        if (::stat(c.token_file.c_str(), &st) == 0 && (st.st_mode & 077) != 0) {
+            char mode[8];
+            std::snprintf(mode, sizeof mode, "%03o", unsigned(st.st_mode & 0777));
+            c.warnings.push_back("the token file " + c.token_file +
+                                 " is readable by group or "
+                                 "others (mode " +
+                                 mode + "); chmod 600 it");
+        }
         for (char ch : c.token)
             if (ch <= 0x20 || ch >= 0x7f) return fail("the token must be printable ASCII");
     }

@@ -25,6 +25,9 @@ struct Config {
     int max_attempts = 3;                   ///< runs a job gets before it ends failed
     int max_dimension = 8192;
     int64_t max_samples = 16ll << 20;  ///< width x height x spp
+    double max_job_work = 1e10;        ///< estimated work units of one job (job_budget.h); 0 = any
+    uint64_t max_job_memory = 8ull << 30;  ///< estimated peak bytes of one job; 0 = any
+    int max_job_seconds = 14400;           ///< wall-clock limit of one run; 0 = none
     int max_path_bytes = 256;
     int max_target_bytes = 2048;  ///< path plus query string
     int max_headers = 64;
@@ -41,13 +44,15 @@ struct Config {
     std::string log_format = "text";       ///< text | json
     std::string log_level = "info";
     std::string port_file;  ///< where to write the bound port (for tests and supervisors)
+    std::vector<std::string> warnings;  ///< found while parsing, logged once logging is set up
 };
 
 /// Parses argv and the environment. Returns false and sets `exit_code` when the process should
 /// exit (help, bad flags).
 bool parse_config(int argc, char** argv, Config& config, int& exit_code);
 
-/// True for 127.0.0.0/8, ::1 and "localhost".
+/// True for "localhost" and the IP literals of loopback (is_loopback_address): a name that
+/// merely starts with 127. can resolve anywhere.
 bool is_loopback_host(const std::string& host);
 
 }  // namespace pbgi::server

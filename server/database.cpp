@@ -5,10 +5,22 @@
 #include <algorithm>
 #include <stdexcept>
 
+#include "util/error.h"
+
 namespace pbgi::server {
 namespace {
 
 constexpr int kSchemaVersion = 1;
+
+// A full disk is a condition the daemon waits out (503 insufficient_storage to clients, jobs kept
+// in memory until they can be recorded); any other database error is internal.
+[[noreturn]] void throw_sqlite(sqlite3* db, int rc, const char* what) {
+    const std::string msg = std::string("sqlite ") + what + ": " + sqlite3_errmsg(db);
+    if ((rc & 0xff) == SQLITE_FULL)
+        throw pbgi::Error("insufficient_storage", "database",
+                          "the data folder is full (" + msg + "); retry later");
+    throw std::runtime_error(msg);
+}
 
 // A prepared statement that finalizes itself.
 class Stmt {
@@ -35,7 +47,7 @@ class Stmt {
         int rc = sqlite3_step(s_);
         if (rc == SQLITE_ROW) return true;
         if (rc == SQLITE_DONE) return false;
-        throw std::runtime_error(std::string("sqlite step: ") + sqlite3_errmsg(db_));
+        throw_sqlite(db_, rc, "step");
     }
     std::string text(int col) const {
         const unsigned char* p = sqlite3_column_text(s_, col);
@@ -129,10 +141,10 @@ Database::~Database() { sqlite3_close(db_); }
 
 void Database::exec(const char* sql) {
     char* err = nullptr;
-    if (sqlite3_exec(db_, sql, nullptr, nullptr, &err) != SQLITE_OK) {
-        std::string msg = err ? err : "unknown";
+    const int rc = sqlite3_exec(db_, sql, nullptr, nullptr, &err);
+    if (rc != SQLITE_OK) {
         sqlite3_free(err);
-        throw std::runtime_error(std::string("sqlite: ") + msg + " in " + sql);
+        throw_sqlite(db_, rc, sql);
     }
 }
 
@@ -184,6 +196,12 @@ JobRow Database::insert_job(JobRow row, bool* replayed) {
                 return existing;
             }
         }
+        // Checked in the insert's transaction: a scene delete (delete_scene_if_unused) either
+        // commits first, and this job is refused, or sees this job and refuses the delete.
+        Stmt scene(db_, "SELECT 1 FROM scenes WHERE id = ?");
+        scene.bind(1, row.scene);
+        if (!scene.step())
+            throw pbgi::Error("not_found", "scene", "scene " + row.scene + " not found");
         Stmt m(db_, "SELECT COALESCE(MAX(seq), 0) + 1 FROM jobs");
         m.step();
         row.seq = m.integer(0);
@@ -301,6 +319,32 @@ void Database::delete_job(const std::string& id) {
     std::lock_guard<std::mutex> lock(mutex_);
     Stmt s(db_, "DELETE FROM jobs WHERE id = ?");
     s.bind(1, id).step();
+}
+
+int64_t Database::delete_scene_if_unused(const std::string& id) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    exec("BEGIN IMMEDIATE");
+    try {
+        Stmt exists(db_, "SELECT 1 FROM scenes WHERE id = ?");
+        exists.bind(1, id);
+        if (!exists.step()) {
+            exec("COMMIT");
+            return -1;
+        }
+        Stmt active(db_,
+                    "SELECT COUNT(*) FROM jobs WHERE scene = ? AND state IN ('queued', 'running')");
+        active.bind(1, id).step();
+        const int64_t n = active.integer(0);
+        if (n == 0) {
+            Stmt s(db_, "DELETE FROM scenes WHERE id = ?");
+            s.bind(1, id).step();
+        }
+        exec("COMMIT");
+        return n;
+    } catch (...) {
+        sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
+        throw;
+    }
 }
 
 int64_t Database::active_jobs_for_scene(const std::string& scene) {

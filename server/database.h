@@ -56,8 +56,9 @@ class Database {
     std::vector<SceneRow> list_scenes();
     void delete_scene(const std::string& id);
 
-    /// Inserts a job and assigns its seq. When the idempotency key is already taken, inserts
-    /// nothing and returns the existing job with `*replayed = true`.
+    /// Inserts a job and assigns its seq, in one transaction with the check that its scene is
+    /// stored (else throws pbgi::Error not_found). When the idempotency key is already taken,
+    /// inserts nothing and returns the existing job with `*replayed = true`.
     JobRow insert_job(JobRow row, bool* replayed);
     std::optional<JobRow> get_job(const std::string& id);
     std::optional<JobRow> find_job_by_key(const std::string& idempotency_key);
@@ -72,6 +73,10 @@ class Database {
     std::vector<std::string> prunable_jobs(int64_t keep, int64_t before_ms);
     /// Deletes a job's row.
     void delete_job(const std::string& id);
+    /// Deletes a scene's record unless a queued or running job uses it, in one transaction (so a
+    /// concurrent insert_job cannot slip between the check and the delete). Returns 0 when
+    /// deleted, the number of such jobs when not, -1 when there is no such scene.
+    int64_t delete_scene_if_unused(const std::string& id);
     /// Queued or running jobs of a scene.
     int64_t active_jobs_for_scene(const std::string& scene);
 

@@ -18,9 +18,14 @@
 #include <thread>
 
 #include "api_error.h"
+#include "auth.h"
 #include "cloud_file.h"
+#include "host_check.h"
 #include "http_pool.h"
+#include "job_budget.h"
 #include "job_request.h"
+#include "settings_json.h"
+#include "strict_json.h"
 #include "util/timer.h"
 
 #ifndef PBGI_VERSION
@@ -96,18 +101,6 @@ std::string path_id(const Request& req, size_t len, const char* what) {
     return id;
 }
 
-Json parse_json_body(const std::string& body, int max_depth) {
-    if (body.empty()) throw ApiError(400, "invalid_json", "empty body; expected a JSON object");
-    if (json_depth(body, max_depth) > max_depth)
-        throw ApiError(400, "invalid_json",
-                       "JSON nested deeper than " + std::to_string(max_depth) + " levels");
-    try {
-        return Json::parse(body);
-    } catch (const Json::parse_error& e) {
-        throw ApiError(400, "invalid_json", e.what());
-    }
-}
-
 enum class BodyKind { None, Upload, Json };
 
 // Which body a route takes, decided from the method and path alone (before routing).
@@ -154,17 +147,11 @@ std::string read_upload(const Request& req, const httplib::ContentReader& reader
     return body;
 }
 
-// Constant-time comparison for the bearer token.
-bool same_secret(const std::string& given, const std::string& token) {
-    if (token.empty() || given.size() != token.size()) return false;
-    unsigned char diff = 0;
-    for (size_t i = 0; i < token.size(); ++i) diff |= uint8_t(given[i] ^ token[i]);
-    return diff == 0;
-}
-
-// Streams a finished output file without loading it into memory.
+// Streams a finished output file without loading it into memory, after checking it against the
+// size and SHA-256 its job recorded (`result.outputs.<format>`; rows from before the digest are
+// served unchecked).
 void send_file(Response& res, const std::string& path, const std::string& content_type,
-               const std::string& filename) {
+               const std::string& filename, const Json& recorded) {
     int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NOFOLLOW);
     struct stat st {};
     if (fd < 0 || ::fstat(fd, &st) != 0) {
@@ -175,6 +162,31 @@ void send_file(Response& res, const std::string& path, const std::string& conten
         ::close(*p);
         delete p;
     });
+    if (recorded.is_object() && recorded.contains("sha256")) {
+        // Hashing reads the file once more (about 1 GB/s); the page cache then serves the send.
+        bool same = recorded.value("bytes", int64_t(-1)) == int64_t(st.st_size);
+        if (same) {
+            Sha256 sha;
+            std::vector<char> buf(1 << 20);
+            off_t at = 0;
+            for (;;) {
+                const ssize_t r = ::pread(fd, buf.data(), buf.size(), at);
+                if (r < 0 && errno == EINTR) continue;
+                if (r <= 0) break;
+                sha.update(buf.data(), size_t(r));
+                at += r;
+            }
+            same = at == st.st_size && sha.hex() == recorded.value("sha256", "");
+        }
+        if (!same) {
+            spdlog::error("output {} does not match the size and SHA-256 its job recorded", path);
+            throw ApiError(500, "output_corrupt",
+                           "the stored " + filename +
+                               " no longer matches the checksum recorded when it was rendered; "
+                               "submit the job again",
+                           "output");
+        }
+    }
     res.status = 200;
     res.set_header("Content-Disposition", "attachment; filename=\"" + filename + "\"");
     res.set_content_provider(size_t(st.st_size), content_type,
@@ -185,6 +197,12 @@ void send_file(Response& res, const std::string& path, const std::string& conten
                                  if (r <= 0) return false;
                                  return sink.write(buf, size_t(r));
                              });
+}
+
+// What a job recorded about one of its outputs (bytes, sha256), or null.
+Json recorded_output(const JobRow& row, const std::string& format) {
+    const Json outputs = row.result.value("outputs", Json::object());
+    return outputs.is_object() && outputs.contains(format) ? outputs[format] : Json();
 }
 
 // New work is refused while the data folder is nearly full, rather than failing half-written.
@@ -221,25 +239,8 @@ HttpApi::HttpApi(const Config& config, Database& db, SceneStore& scenes, CloudCa
 HttpApi::~HttpApi() = default;
 
 bool HttpApi::host_allowed(const std::string& host_header) const {
-    if (host_header.empty()) return false;
-    for (const std::string& a : config_.allow_hosts)
-        if (a == "*" || lower(a) == lower(host_header)) return true;
-    std::string host = lower(host_header), port;
-    if (!host.empty() && host[0] == '[') {
-        auto close = host.find(']');
-        if (close == std::string::npos) return false;
-        port = host.substr(close + 1);
-        host = host.substr(1, close - 1);
-    } else if (auto colon = host.rfind(':'); colon != std::string::npos) {
-        port = host.substr(colon);
-        host = host.substr(0, colon);
-    }
-    if (!port.empty() && port != ":" + std::to_string(port_)) return false;
-    const std::string listen = lower(config_.host);
-    // A wildcard bind answers on every address; the token guards it.
-    if (listen == "0.0.0.0" || listen == "::") return true;
-    if (host == listen) return true;
-    return is_loopback_host(listen) && is_loopback_host(host);
+    return pbgi::server::host_allowed(HostPolicy{config_.host, port_, config_.allow_hosts},
+                                      host_header);
 }
 
 void HttpApi::routes() {
@@ -263,6 +264,10 @@ void HttpApi::routes() {
     auto precheck = [this](const Request& req, Response& res) -> HandlerResponse {
         auto fail = [&](ApiError e) {
             send_error(res, e);
+            // The body is never read: it must not be parsed as the next request.
+            if (req.has_header("Content-Length") && req.get_header_value("Content-Length") != "0" &&
+                !res.has_header("Connection"))
+                res.set_header("Connection", "close");
             return HandlerResponse::Handled;
         };
         if (int(req.path.size()) > config_.max_path_bytes ||
@@ -281,10 +286,7 @@ void HttpApi::routes() {
         if (!host_allowed(req.get_header_value("Host")))
             return fail(ApiError(400, "invalid_host", "Host is not this server's address", "Host"));
         if (!config_.token.empty() && req.path != "/livez" && req.path != "/readyz") {
-            const std::string auth = req.get_header_value("Authorization");
-            const std::string prefix = "Bearer ";
-            if (auth.compare(0, prefix.size(), prefix) != 0 ||
-                !same_secret(auth.substr(prefix.size()), config_.token))
+            if (!bearer_matches(req.get_header_value("Authorization"), config_.token))
                 return fail(ApiError(401, "unauthorized", "missing or wrong bearer token",
                                      "Authorization"));
         }
@@ -298,6 +300,11 @@ void HttpApi::routes() {
                                  "compressed bodies are not accepted", "Content-Encoding"));
         const BodyKind kind = body_kind(req);
         uint64_t length = 0;
+        // Two lengths are a request-smuggling attempt (RFC 9112 6.3): a proxy may frame the
+        // body by one, we by the other. Refused before any body byte is read.
+        if (req.get_header_value_count("Content-Length") > 1)
+            return fail(ApiError(400, "invalid_request", "Content-Length given more than once",
+                                 "Content-Length"));
         if (req.has_header("Content-Length")) {
             const std::string v = req.get_header_value("Content-Length");
             if (v.empty() || v.size() > 19 ||
@@ -467,22 +474,32 @@ void HttpApi::routes() {
     svr.Delete(R"(/v1/scenes/([^/]+))", [this](const Request& req, Response& res) {
         guarded(res, [&] {
             const std::string id = path_id(req, kScene, "scene");
-            if (!db_.get_scene(id))
-                throw ApiError(404, "not_found", "scene " + id + " not found", "id");
-            if (int64_t n = db_.active_jobs_for_scene(id); n > 0)
+            // One transaction checks for jobs and deletes (a submit racing us either lands
+            // first and gets its job run, or after and gets 404).
+            const int64_t n = scenes_.remove_if_unused(id);
+            if (n < 0) throw ApiError(404, "not_found", "scene " + id + " not found", "id");
+            if (n > 0)
                 throw ApiError(409, "conflict",
                                std::to_string(n) + " queued or running jobs use this scene", "id");
-            scenes_.remove(id);
             cache_.erase_scene(id);
             res.status = 204;
         });
     });
 
     // Jobs.
-    auto scene_cameras = [this](const std::string& id) {
+    auto scene_info = [this](const std::string& id) {
         auto row = db_.get_scene(id);
         if (!row) throw ApiError(404, "not_found", "scene " + id + " not found", "scene");
-        return row->info.value("cameras", 0);
+        return row->info;
+    };
+    // The job's estimated cost against --max-job-work / --max-job-memory (422 naming the
+    // setting to lower); the estimate is kept with the request and shown in the job's view.
+    auto check_budget = [this](Json& request, const Json& info) {
+        const RenderSettings s = apply_settings(settings_from_json(request.at("settings")));
+        const JobEstimate e = check_job_budget(
+            s, request.at("width").get<int>(), request.at("height").get<int>(), scene_size(info),
+            JobBudget{config_.max_job_work, double(config_.max_job_memory)});
+        request["estimate"] = estimate_json(e);
     };
     auto idempotency_key = [](const Request& req) {
         std::string key = req.get_header_value("Idempotency-Key");
@@ -492,7 +509,8 @@ void HttpApi::routes() {
                            "Idempotency-Key");
         return key;
     };
-    svr.Post("/v1/jobs", [this, scene_cameras, idempotency_key](const Request& req, Response& res) {
+    svr.Post("/v1/jobs", [this, scene_info, check_budget, idempotency_key](const Request& req,
+                                                                           Response& res) {
         guarded(res, [&] {
             const std::string key = idempotency_key(req);
             Json body = parse_json_body(req.body, config_.max_json_depth);
@@ -502,7 +520,9 @@ void HttpApi::routes() {
             if (!is_hex_id(scene, kScene))
                 throw ApiError(400, "invalid_id", "scene ids are 64 lowercase hex digits", "scene");
             RequestLimits limits{config_.max_dimension, config_.max_samples};
-            Json request = normalize_job_request(body, scene_cameras(scene), limits);
+            const Json info = scene_info(scene);
+            Json request = normalize_job_request(body, info.value("cameras", 0), limits);
+            check_budget(request, info);
             check_free_disk(config_, 0);
             bool replayed = false;
             JobRow row = scheduler_.submit(scene, request, key, &replayed);
@@ -614,13 +634,13 @@ void HttpApi::routes() {
                 throw ApiError(409, "not_completed", "job is " + row->state + "; no output yet",
                                "state");
             send_file(res, config_.data_dir + "/outputs/" + id + "." + format,
-                      content_type_for(format), id + "." + format);
+                      content_type_for(format), id + "." + format, recorded_output(*row, format));
         });
     });
 
     // The one-call path: scene in the body, job in the query string, image in the answer.
-    auto render_once = [this, upload_scene, idempotency_key](const Request& req, Response& res,
-                                                             const std::string& body) {
+    auto render_once = [this, upload_scene, check_budget, idempotency_key](
+                           const Request& req, Response& res, const std::string& body) {
         const std::string key = idempotency_key(req);
         bool created = false;
         SceneRow scene = upload_scene(req, body, &created);
@@ -629,6 +649,7 @@ void HttpApi::routes() {
         Json job_body = job_body_from_query(params, scene.id);
         RequestLimits limits{config_.max_dimension, config_.max_samples};
         Json request = normalize_job_request(job_body, scene.info.value("cameras", 0), limits);
+        check_budget(request, scene.info);
         bool replayed = false;
         JobRow row = scheduler_.submit(scene.id, request, key, &replayed);
         res.set_header("X-Pbgi-Scene", scene.id);
@@ -651,7 +672,7 @@ void HttpApi::routes() {
             "X-Pbgi-Cache",
             row.result.value("cache", Json::object()).value("point_cloud", "not_needed"));
         send_file(res, config_.data_dir + "/outputs/" + row.id + "." + format,
-                  content_type_for(format), row.id + "." + format);
+                  content_type_for(format), row.id + "." + format, recorded_output(row, format));
     };
     svr.Post("/v1/render", [this, render_once](const Request& req, Response& res,
                                                const httplib::ContentReader& reader) {

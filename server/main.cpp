@@ -6,6 +6,7 @@
 #include <spdlog/sinks/stdout_sinks.h>
 #include <spdlog/spdlog.h>
 #include <sys/file.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <filesystem>
@@ -69,6 +70,10 @@ int main(int argc, char** argv) {
     int exit_code = 0;
     if (!parse_config(argc, argv, config, exit_code)) return exit_code;
     setup_logging(config);
+    for (const std::string& w : config.warnings) spdlog::warn("{}", w);
+    // The data folder holds the scenes, the images and the database of other people's jobs:
+    // everything we create is ours alone (folders 0700, files 0600), whatever umask we got.
+    ::umask(077);
 
     // Signals are taken by one thread with sigwait; every other thread inherits the block.
     sigset_t signals;
@@ -96,7 +101,15 @@ int main(int argc, char** argv) {
     }
 
     try {
-        Database db(config.data_dir + "/pbgid.sqlite");
+        const std::string db_path = config.data_dir + "/pbgid.sqlite";
+        Database db(db_path);
+        // A database created by an older pbgid under a laxer umask is tightened too.
+        for (const char* suffix : {"", "-wal", "-shm"}) {
+            std::error_code ec;
+            if (fs::exists(db_path + suffix, ec))
+                fs::permissions(db_path + suffix, fs::perms::owner_read | fs::perms::owner_write,
+                                ec);
+        }
         Metrics metrics;
         CloudCache cache(config.data_dir + "/cache", config.cache_bytes, config.cache_disk_bytes);
         pbgi::LoadLimits limits;

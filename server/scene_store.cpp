@@ -9,6 +9,7 @@
 
 #include "api_error.h"
 #include "scene/scene_digest.h"
+#include "util/error.h"
 #include "util/timer.h"
 
 namespace pbgi::server {
@@ -20,6 +21,19 @@ uint32_t read_u32(const std::string& s, size_t at) {
     uint32_t v;
     std::memcpy(&v, s.data() + at, 4);
     return v;
+}
+
+// True when the stored file holds exactly the uploaded bytes (an upload of a known scene repairs
+// a file that was damaged on disk instead of trusting it).
+bool stored_intact(const std::string& path, const std::string& body) {
+    std::error_code ec;
+    if (fs::file_size(path, ec) != body.size() || ec) return false;
+    try {
+        const std::vector<uint8_t> bytes = read_file(path);
+        return std::memcmp(bytes.data(), body.data(), body.size()) == 0;
+    } catch (const std::exception&) {
+        return false;
+    }
 }
 
 Json vec_json(const Vec3& v) {
@@ -145,11 +159,12 @@ void SceneStore::make_room(const std::string& id, uint64_t bytes) {
               [](const auto& a, const auto& b) { return a.first < b.first; });
     for (const auto& [used, r] : order) {
         if (total + bytes <= store_budget_) break;
-        // A scene a queued or running job needs is never evicted.
-        if (db_.active_jobs_for_scene(r.id) > 0) continue;
-        spdlog::info("scene store over --scene-store-bytes: evicting scene {} ({} bytes)", r.id,
+        // A scene a queued or running job needs is never evicted; the check and the delete are
+        // one transaction, so a job submitted meanwhile either keeps the scene or gets 404.
+        if (db_.delete_scene_if_unused(r.id) != 0) continue;
+        spdlog::info("scene store over --scene-store-bytes: evicted scene {} ({} bytes)", r.id,
                      r.bytes);
-        remove(r.id);
+        drop_files(r.id);
         total -= uint64_t(r.bytes);
         std::lock_guard<std::mutex> lock(mutex_);
         ++evictions_;
@@ -189,7 +204,7 @@ SceneRow SceneStore::store(const std::string& body, const std::string& format, b
     const std::string id = sha256_hex(body);
     *created = false;
     if (auto row = db_.get_scene(id)) {
-        if (fs::exists(path_for(id, row->format))) {
+        if (stored_intact(path_for(id, row->format), body)) {
             touch(id);
             return *row;
         }
@@ -206,7 +221,7 @@ SceneRow SceneStore::store(const std::string& body, const std::string& format, b
     // complete one.
     std::lock_guard<std::mutex> lock(store_mutex_);
     if (auto existing = db_.get_scene(id)) {
-        if (fs::exists(path_for(id, existing->format))) return *existing;
+        if (stored_intact(path_for(id, existing->format), body)) return *existing;
     }
     make_room(id, body.size());
     touch(id);
@@ -238,7 +253,19 @@ std::shared_ptr<const PreparedEntry> SceneStore::prepared(const std::string& id)
     try {
         auto row = db_.get_scene(id);
         if (!row) throw ApiError(404, "not_found", "scene " + id + " not found", "scene");
-        std::vector<uint8_t> bytes = read_file(path_for(id, row->format));
+        const std::string path = path_for(id, row->format);
+        std::vector<uint8_t> bytes = read_file(path);
+        if (sha256_hex(bytes.data(), bytes.size()) != id) {
+            // The id is the upload's SHA-256: these bytes are not what was uploaded (a disk or
+            // a hand changed them). Set the file aside, so the next upload stores it afresh.
+            std::error_code ec;
+            fs::rename(path, path + ".corrupt", ec);
+            spdlog::error("scene {}: the stored file no longer hashes to its id; set aside as {}",
+                          id, path + ".corrupt");
+            throw pbgi::Error("scene_corrupt", "scene",
+                              "the stored file of scene " + id +
+                                  " no longer matches its SHA-256; upload the scene again");
+        }
         Timer t;
         Scene scene = load_gltf_memory(bytes.data(), bytes.size(), limits_);
         auto entry = std::make_shared<PreparedEntry>();
@@ -272,7 +299,16 @@ std::shared_ptr<const PreparedEntry> SceneStore::prepared(const std::string& id)
     }
 }
 
-void SceneStore::remove(const std::string& id) {
+int64_t SceneStore::remove_if_unused(const std::string& id) {
+    // Under store_mutex_, so an upload of the same bytes cannot write its file between our
+    // record delete and our file delete (a record without a file).
+    std::lock_guard<std::mutex> store_lock(store_mutex_);
+    const int64_t n = db_.delete_scene_if_unused(id);
+    if (n == 0) drop_files(id);
+    return n;
+}
+
+void SceneStore::drop_files(const std::string& id) {
     {
         std::lock_guard<std::mutex> lock(mutex_);
         for (auto it = lru_.begin(); it != lru_.end();) {
@@ -286,9 +322,10 @@ void SceneStore::remove(const std::string& id) {
         last_used_ms_.erase(id);
     }
     std::error_code ec;
-    fs::remove(path_for(id, "glb"), ec);
-    fs::remove(path_for(id, "gltf"), ec);
-    db_.delete_scene(id);
+    for (const char* format : {"glb", "gltf"}) {
+        fs::remove(path_for(id, format), ec);
+        fs::remove(path_for(id, format) + ".corrupt", ec);
+    }
 }
 
 }  // namespace pbgi::server

@@ -53,8 +53,10 @@ class SceneStore {
     /// Scenes evicted to make room for uploads since the start.
     int64_t evictions();
 
-    /// Removes the file and record; the caller checks no job still needs it.
-    void remove(const std::string& id);
+    /// Removes the record and file unless a queued or running job uses the scene (checked in
+    /// the same transaction as the delete). Returns 0 when removed, the number of such jobs
+    /// when not, -1 when there is no such scene.
+    int64_t remove_if_unused(const std::string& id);
 
     /// The summary JSON the API returns for a loaded scene.
     static Json describe(const std::string& id, const Scene& scene, int64_t bytes,
@@ -64,6 +66,8 @@ class SceneStore {
     std::string path_for(const std::string& id, const std::string& format) const;
     void make_room(const std::string& id, uint64_t bytes);
     void touch(const std::string& id);
+    /// Drops a scene's files and prepared entry (its record is already gone).
+    void drop_files(const std::string& id);
 
     std::string dir_;
     Database& db_;

@@ -101,6 +101,7 @@ void Scheduler::start() {
     stopping_ = false;
     for (int i = 0; i < std::max(1, config_.workers); ++i)
         workers_.emplace_back([this, i] { worker_loop(i); });
+    if (config_.max_job_seconds > 0) watchdog_ = std::thread([this] { watchdog_loop(); });
 }
 
 void Scheduler::stop() {
@@ -118,18 +119,30 @@ void Scheduler::stop() {
     }
     work_cv_.notify_all();
     done_cv_.notify_all();
+    watchdog_cv_.notify_all();
     for (std::thread& t : workers_) t.join();
     workers_.clear();
+    if (watchdog_.joinable()) watchdog_.join();
 }
 
 JobRow Scheduler::submit(const std::string& scene, const Json& request, const std::string& idem_key,
                          bool* replayed) {
+    // A key names one request: the same key with another scene or body is the client's
+    // mistake, refused rather than answered with a job it did not ask for.
+    auto same_request = [&](const JobRow& existing) {
+        if (existing.scene != scene || existing.request != request)
+            throw ApiError(422, "idempotency_mismatch",
+                           "Idempotency-Key '" + idem_key + "' was used for job " + existing.id +
+                               " with another scene or request; use a new key for a new job",
+                           "Idempotency-Key");
+        return existing;
+    };
     std::lock_guard<std::mutex> submit_lock(submit_mutex_);
     if (!idem_key.empty()) {
         // A replay is answered even when the queue is full.
         if (auto existing = db_.find_job_by_key(idem_key)) {
             *replayed = true;
-            return *existing;
+            return same_request(*existing);
         }
     }
     {
@@ -150,7 +163,7 @@ JobRow Scheduler::submit(const std::string& scene, const Json& request, const st
     row.idempotency_key = idem_key;
     row.created_ms = now_ms();
     row = db_.insert_job(row, replayed);
-    if (*replayed) return row;
+    if (*replayed) return same_request(row);
     auto a = std::make_shared<Active>();
     a->row = row;
     {
@@ -164,34 +177,122 @@ JobRow Scheduler::submit(const std::string& scene, const Json& request, const st
 }
 
 void Scheduler::worker_loop(int index) {
+    std::unique_lock<std::mutex> lock(mutex_);
     for (;;) {
-        std::shared_ptr<Active> job;
-        {
-            std::unique_lock<std::mutex> lock(mutex_);
-            work_cv_.wait(lock, [&] { return stopping_ || !queue_.empty(); });
-            if (stopping_) return;
-            auto top = queue_.begin();
-            job = active_[std::get<2>(*top)];
-            queue_.erase(top);
-            job->running = true;
+        if (stopping_) return;
+        if (std::chrono::steady_clock::now() < retry_at_) {
+            work_cv_.wait_until(lock, retry_at_);
+            continue;
         }
+        if (!unrecorded_.empty()) {
+            record_pending(lock);
+            continue;
+        }
+        if (queue_.empty()) {
+            work_cv_.wait(lock);
+            continue;
+        }
+        auto top = queue_.begin();
+        std::shared_ptr<Active> job = active_[std::get<2>(*top)];
+        queue_.erase(top);
+        job->running = true;
+        if (config_.max_job_seconds > 0)
+            job->deadline_ms = now_ms() + int64_t(config_.max_job_seconds) * 1000;
+        const JobRow before = job->row;
+        lock.unlock();
+        Outcome outcome = Outcome::StartNotRecorded;
         try {
-            run(job);
+            outcome = run(job);
         } catch (const std::exception& e) {
-            // Only the database writes around a run can get here (disk full, I/O error): the job
-            // stays as the database last saw it and runs again after a restart.
-            spdlog::error("worker {}: job {} could not be recorded: {}", index, job->row.id,
-                          e.what());
+            spdlog::error("worker {}: job {}: {}", index, job->row.id, e.what());
         }
-        {
-            std::lock_guard<std::mutex> lock(mutex_);
-            active_.erase(job->row.id);
+        lock.lock();
+        const std::string& id = before.id;
+        switch (outcome) {
+            case Outcome::Recorded:
+                active_.erase(id);
+                storage_ok_locked();
+                break;
+            case Outcome::StartNotRecorded: {
+                // Nothing of this run is on record: the job goes back to the queue as it was,
+                // and runs once the database can be written again.
+                auto fresh = std::make_shared<Active>();
+                fresh->row = before;
+                active_[id] = fresh;
+                queue_.emplace(-before.priority, before.seq, id);
+                storage_failed_locked();
+                spdlog::warn("job {} back in the queue: its start could not be recorded", id);
+                break;
+            }
+            case Outcome::EndNotRecorded:
+                job->running = false;
+                unrecorded_.insert(id);
+                storage_failed_locked();
+                break;
         }
         done_cv_.notify_all();
     }
 }
 
-void Scheduler::run(const std::shared_ptr<Active>& a) {
+void Scheduler::storage_failed_locked() {
+    retry_at_ = std::chrono::steady_clock::now() + backoff_;
+    backoff_ = std::min<std::chrono::milliseconds>(backoff_ * 2, std::chrono::seconds(5));
+}
+
+void Scheduler::storage_ok_locked() {
+    retry_at_ = {};
+    backoff_ = std::chrono::milliseconds(250);
+}
+
+void Scheduler::record_pending(std::unique_lock<std::mutex>& lock) {
+    std::vector<JobRow> rows;
+    for (const std::string& id : unrecorded_) rows.push_back(active_.at(id)->row);
+    lock.unlock();
+    std::vector<std::string> recorded;
+    bool failed = false;
+    for (const JobRow& row : rows) {
+        try {
+            db_.update_job(row);
+            recorded.push_back(row.id);
+        } catch (const std::exception& e) {
+            spdlog::warn("job {} still not recorded as {}: {}", row.id, row.state, e.what());
+            failed = true;
+            break;
+        }
+    }
+    if (!recorded.empty()) {
+        spdlog::info("{} jobs recorded once the database could be written again", recorded.size());
+        prune_jobs();
+    }
+    lock.lock();
+    for (const std::string& id : recorded) {
+        unrecorded_.erase(id);
+        active_.erase(id);
+    }
+    if (failed)
+        storage_failed_locked();
+    else
+        storage_ok_locked();
+    if (!recorded.empty()) done_cv_.notify_all();
+}
+
+void Scheduler::watchdog_loop() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    while (!stopping_) {
+        watchdog_cv_.wait_for(lock, std::chrono::milliseconds(250));
+        const int64_t now = now_ms();
+        for (auto& [id, a] : active_) {
+            if (a->running && !a->timed_out && a->deadline_ms > 0 && now >= a->deadline_ms) {
+                a->timed_out = true;
+                a->progress.cancel();
+                spdlog::warn("job {} ran over --max-job-seconds {}: canceled", id,
+                             config_.max_job_seconds);
+            }
+        }
+    }
+}
+
+Scheduler::Outcome Scheduler::run(const std::shared_ptr<Active>& a) {
     JobRow row;
     {
         std::lock_guard<std::mutex> lock(mutex_);
@@ -202,7 +303,12 @@ void Scheduler::run(const std::shared_ptr<Active>& a) {
         row = a->row;
     }
     // Written before any work, so a crash during this run counts as an attempt.
-    db_.update_job(row);
+    try {
+        db_.update_job(row);
+    } catch (const std::exception& e) {
+        spdlog::error("job {} could not be recorded as running: {}", row.id, e.what());
+        return Outcome::StartNotRecorded;
+    }
     spdlog::info("job {} running (attempt {})", row.id, row.attempt);
 
     Timer total;
@@ -272,7 +378,10 @@ void Scheduler::run(const std::shared_ptr<Active>& a) {
             const std::string path =
                 config_.data_dir + "/outputs/" + row.id + "." + o.get<std::string>();
             write_file_atomic(path, bytes.data(), bytes.size());
+            // The digest is checked on every download, so a file changed on disk is never
+            // served as this job's image.
             outputs[o.get<std::string>()] = {{"bytes", bytes.size()},
+                                             {"sha256", sha256_hex(bytes.data(), bytes.size())},
                                              {"nonfinite_replaced", report.nonfinite_replaced},
                                              {"saturated", report.saturated}};
         }
@@ -285,13 +394,21 @@ void Scheduler::run(const std::shared_ptr<Active>& a) {
         row.state = "completed";
         metrics_.observe_render(total.ms() / 1000.0);
     } catch (const Canceled&) {
-        bool shutdown;
+        bool shutdown, timed_out;
         {
             std::lock_guard<std::mutex> lock(mutex_);
             shutdown = a->shutdown;
+            timed_out = a->timed_out;
             if (a->live.contains("cache")) result["cache"] = a->live["cache"];
         }
-        if (shutdown) {
+        if (timed_out && !shutdown) {
+            row.state = "failed";
+            row.error = error_json("job_timeout",
+                                   "the run took over --max-job-seconds (" +
+                                       std::to_string(config_.max_job_seconds) +
+                                       " s); lower its settings or size",
+                                   "")["error"];
+        } else if (shutdown) {
             // A clean stop is not the job's fault: give the attempt back and leave it queued.
             row.state = "queued";
             row.attempt -= 1;
@@ -312,21 +429,25 @@ void Scheduler::run(const std::shared_ptr<Active>& a) {
     result["phases"] = progress.phases();
     row.result = result;
     if (row.state != "queued") row.finished_ms = now_ms();
+    bool recorded = true;
     try {
         db_.update_job(row);
     } catch (const std::exception& e) {
-        spdlog::error("cannot record job {} as {}: {}", row.id, row.state, e.what());
+        // Kept in memory (the API shows the final state) and written by record_pending.
+        spdlog::error("cannot record job {} as {} yet: {}", row.id, row.state, e.what());
+        recorded = false;
     }
     {
         std::lock_guard<std::mutex> lock(mutex_);
         a->row = row;
     }
-    if (row.state != "queued") prune_jobs();
+    if (recorded && row.state != "queued") prune_jobs();
     if (row.state == "failed")
         spdlog::warn("job {} failed: {}", row.id, row.error.value("message", ""));
     else
         spdlog::info("job {} {} in {:.0f} ms (cache {})", row.id, row.state, total.ms(),
                      result.value("cache", Json::object()).value("point_cloud", "-"));
+    return recorded ? Outcome::Recorded : Outcome::EndNotRecorded;
 }
 
 void Scheduler::prune_jobs() {
@@ -353,7 +474,7 @@ Json Scheduler::view_locked(const JobRow& row, const Active* active) {
     j["state"] = row.state;
     j["priority"] = row.priority;
     j["attempt"] = row.attempt;
-    for (const char* k : {"width", "height", "camera", "settings", "outputs"})
+    for (const char* k : {"width", "height", "camera", "settings", "outputs", "estimate"})
         j[k] = row.request.contains(k) ? row.request[k] : Json(nullptr);
     Json result = row.result;
     std::string phase;
@@ -425,15 +546,25 @@ Json Scheduler::cancel(const std::string& id) {
         auto it = active_.find(id);
         if (it != active_.end()) {
             std::shared_ptr<Active> a = it->second;
+            if (a->row.terminal()) {
+                // Finished, its record still waiting for disk space (unrecorded_).
+                const JobRow row = a->row;
+                lock.unlock();
+                if (row.state != "canceled")
+                    throw ApiError(409, "conflict", "job " + id + " already " + row.state, "state");
+                return view_of(row);
+            }
             if (!a->running) {
-                queue_.erase({-a->row.priority, a->row.seq, id});
-                a->row.state = "canceled";
-                a->row.finished_ms = now_ms();
-                a->row.error = error_json("canceled", "canceled by request", "")["error"];
                 JobRow row = a->row;
+                row.state = "canceled";
+                row.finished_ms = now_ms();
+                row.error = error_json("canceled", "canceled by request", "")["error"];
+                // Recorded first (under the lock, so no worker takes it meanwhile): a failed
+                // write leaves the job queued, not lost from memory.
+                db_.update_job(row);
+                queue_.erase({-a->row.priority, a->row.seq, id});
                 active_.erase(it);
                 lock.unlock();
-                db_.update_job(row);
                 done_cv_.notify_all();
                 spdlog::info("job {} canceled while queued", id);
                 return view_of(row);
@@ -453,7 +584,7 @@ Json Scheduler::cancel(const std::string& id) {
 Json Scheduler::set_priority(const std::string& id, int priority) {
     std::unique_lock<std::mutex> lock(mutex_);
     auto it = active_.find(id);
-    if (it == active_.end() || it->second->running) {
+    if (it == active_.end() || it->second->running || it->second->row.state != "queued") {
         lock.unlock();
         auto row = db_.get_job(id);
         if (!row) throw ApiError(404, "not_found", "job " + id + " not found", "id");
@@ -462,11 +593,12 @@ Json Scheduler::set_priority(const std::string& id, int priority) {
                        "state");
     }
     Active& a = *it->second;
+    JobRow row = a.row;
+    row.priority = priority;
+    db_.update_job(row);  // first: a failed write changes nothing
     queue_.erase({-a.row.priority, a.row.seq, id});
     a.row.priority = priority;
     queue_.emplace(-priority, a.row.seq, id);
-    JobRow row = a.row;
-    db_.update_job(row);
     return view_locked(row, &a);
 }
 
@@ -488,7 +620,7 @@ size_t Scheduler::queue_length() {
 
 size_t Scheduler::running() {
     std::lock_guard<std::mutex> lock(mutex_);
-    return active_.size() - queue_.size();
+    return active_.size() - queue_.size() - unrecorded_.size();
 }
 
 }  // namespace pbgi::server

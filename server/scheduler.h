@@ -2,6 +2,7 @@
 /// The job queue and its render workers. Jobs run in priority order (then submission order) on
 /// `--workers` threads of their own, never on the HTTP threads. Every state change is written to
 /// the database before it is visible, so a restart picks up exactly where the process died.
+#include <chrono>
 #include <condition_variable>
 #include <map>
 #include <memory>
@@ -52,7 +53,9 @@ class Scheduler {
     void stop();
 
     /// Accepts a normalized request. A known idempotency key returns the first job with
-    /// `*replayed`. Throws ApiError 429 when the queue is full.
+    /// `*replayed` when the scene and request are the same, else throws ApiError 422
+    /// idempotency_mismatch. Throws ApiError 429 when the queue is full, pbgi::Error not_found
+    /// when the scene is gone (checked in the insert's transaction).
     JobRow submit(const std::string& scene, const Json& request, const std::string& idem_key,
                   bool* replayed);
     /// The API view of a job (live phase and progress while it runs), or nullopt.
@@ -81,14 +84,26 @@ class Scheduler {
         JobProgress progress;
         bool running = false;
         bool shutdown = false;       ///< interrupted by stop(): requeue, do not count the attempt
+        bool timed_out = false;      ///< canceled by the watchdog (--max-job-seconds)
+        int64_t deadline_ms = 0;     ///< when the watchdog cancels this run; 0 = never
         Json live = Json::object();  ///< cache status etc. known so far
     };
     using QueueKey = std::tuple<int, int64_t, std::string>;  // (-priority, seq, id)
+    /// How a run ended for the database: recorded, or a write that failed (a full disk).
+    enum class Outcome { Recorded, StartNotRecorded, EndNotRecorded };
 
     void worker_loop(int index);
     /// Deletes finished jobs beyond --job-retention, with their outputs.
     void prune_jobs();
-    void run(const std::shared_ptr<Active>& job);
+    Outcome run(const std::shared_ptr<Active>& job);
+    /// Writes the final rows that could not be recorded; unlocks `lock` meanwhile.
+    void record_pending(std::unique_lock<std::mutex>& lock);
+    /// Workers pause after a failed database write (doubling up to 5 s), and resume at once
+    /// after one that succeeds.
+    void storage_failed_locked();
+    void storage_ok_locked();
+    /// Cancels runs past their deadline (--max-job-seconds), polled 4 times a second.
+    void watchdog_loop();
     Json view_locked(const JobRow& row, const Active* active);
 
     const Config& config_;
@@ -102,8 +117,15 @@ class Scheduler {
     std::condition_variable work_cv_, done_cv_;
     std::map<std::string, std::shared_ptr<Active>> active_;
     std::set<QueueKey> queue_;
+    /// Jobs that ran to an end their database write could not record (a full disk): kept in
+    /// active_ with their final row until a later write succeeds.
+    std::set<std::string> unrecorded_;
+    std::chrono::steady_clock::time_point retry_at_{};
+    std::chrono::milliseconds backoff_{250};
     bool stopping_ = false;
     std::vector<std::thread> workers_;
+    std::thread watchdog_;
+    std::condition_variable watchdog_cv_;
     std::mutex submit_mutex_;
     std::mutex stop_mutex_;  ///< stop() runs from the signal thread and from main
 };

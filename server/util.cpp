@@ -7,6 +7,7 @@
 
 #include <cerrno>
 #include <chrono>
+#include <cmath>
 #include <cstring>
 #include <ctime>
 #include <filesystem>
@@ -207,6 +208,8 @@ std::string dump_json(const Json& j, int indent) {
 
 uint64_t parse_bytes(const std::string& text) {
     if (text.empty()) throw std::invalid_argument("empty size");
+    // stoull reads "-1" (and " -1") as 2^64-1: only digits may start a size.
+    if (text[0] < '0' || text[0] > '9') throw std::invalid_argument("not a non-negative size");
     size_t pos = 0;
     unsigned long long v = std::stoull(text, &pos);
     std::string suffix = text.substr(pos);
@@ -228,6 +231,23 @@ uint64_t parse_bytes(const std::string& text) {
         throw std::invalid_argument("unknown size suffix '" + text.substr(pos) + "'");
     if (shift > 0 && v > (~0ull >> shift)) throw std::invalid_argument("size too large");
     return uint64_t(v) << shift;
+}
+
+double parse_count(const std::string& text) {
+    if (text.empty() || text[0] < '0' || text[0] > '9')
+        throw std::invalid_argument("not a non-negative count");
+    size_t pos = 0;
+    double v = std::stod(text, &pos);
+    const std::string suffix = text.substr(pos);
+    static const std::pair<const char*, double> units[] = {
+        {"", 1.0}, {"K", 1e3}, {"M", 1e6}, {"G", 1e9}, {"T", 1e12}};
+    for (const auto& [name, scale] : units)
+        if (suffix == name) {
+            v *= scale;
+            if (!std::isfinite(v)) throw std::invalid_argument("count too large");
+            return v;
+        }
+    throw std::invalid_argument("unknown count suffix '" + suffix + "'");
 }
 
 }  // namespace pbgi::server

@@ -64,4 +64,8 @@ std::string dump_json(const Json& j, int indent = -1);
 /// std::invalid_argument.
 uint64_t parse_bytes(const std::string& text);
 
+/// Parses a count with an optional K/M/G/T suffix (powers of 1000) or an exponent (`1e11`);
+/// throws std::invalid_argument (a sign, an unknown suffix).
+double parse_count(const std::string& text);
+
 }  // namespace pbgi::server

@@ -47,3 +47,19 @@ endforeach()
 # disk_full mounts over its own data folder; run it alone so no other test sees the full disk's
 # slowdowns (it is also the only test that needs root).
 set_tests_properties(server.reliability_disk_full PROPERTIES RUN_SERIAL ON)
+
+# Issue 18 (tests/server/test_attack.py): the Host check against DNS rebinding, the bearer scheme
+# and file modes, strict JSON and framing, output and scene checksums, size flags, idempotency
+# keys reused with another request, submit racing scene delete and eviction, jobs recorded after
+# a full disk (a tmpfs, root only), and the per-job work, memory and time limits.
+set(PBGID_ATTACK_TESTS host_check auth strict_json output_checksum scene_rehash bad_sizes
+    idempotency_mismatch submit_delete_race disk_full_requeue job_budget)
+foreach(name ${PBGID_ATTACK_TESTS})
+    add_test(NAME server.attack_${name}
+             COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_attack.py
+                     --pbgid $<TARGET_FILE:pbgid> --source ${PROJECT_SOURCE_DIR}
+                     --client $<TARGET_FILE:pbgi> ${name})
+    set_tests_properties(server.attack_${name} PROPERTIES TIMEOUT 300 LABELS server
+                         SKIP_RETURN_CODE 77)
+endforeach()
+set_tests_properties(server.attack_disk_full_requeue PROPERTIES RUN_SERIAL ON)

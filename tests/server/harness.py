@@ -69,6 +69,7 @@ class Daemon:
         self.proc = None
         self.port = None
         self.starts = 0
+        self.log_path = ""  # set by start()
 
     def start(self, extra=()):
         port_file = os.path.join(self.dir, "port")
