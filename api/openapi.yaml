@@ -216,7 +216,9 @@ paths:
       parameters:
         - name: Idempotency-Key
           in: header
-          description: A replay with the same key returns the first job (200) instead of a new one.
+          description: >-
+            A replay with the same key and the same request returns the first job (200) instead
+            of a new one; the same key with another scene or body is 422 idempotency_mismatch.
           schema: {type: string, maxLength: 128}
           example: shot-0042
       requestBody:
@@ -375,6 +377,16 @@ paths:
                 event: completed
                 data: {"id":"4be1...","state":"completed", ...}
         "404": {$ref: "#/components/responses/NotFound"}
+        "429":
+          description: >-
+            Too many event streams open, in all (--max-event-streams) or from this client
+            address (--max-streams-per-client); each holds a server thread.
+          headers:
+            Retry-After: {schema: {type: integer}, example: 5}
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Error"}
+              example: {error: {code: too_many_streams, message: "this client has 16 event streams open (--max-streams-per-client)", where: events}}
   /v1/jobs/{job_id}/output.exr:
     parameters:
       - $ref: "#/components/parameters/JobId"
@@ -390,6 +402,7 @@ paths:
               example: "(binary EXR)"
         "404": {$ref: "#/components/responses/NotFound"}
         "409": {$ref: "#/components/responses/NotCompleted"}
+        "500": {$ref: "#/components/responses/OutputCorrupt"}
   /v1/jobs/{job_id}/output.png:
     parameters:
       - $ref: "#/components/parameters/JobId"
@@ -405,6 +418,7 @@ paths:
               example: "(binary PNG)"
         "404": {$ref: "#/components/responses/NotFound"}
         "409": {$ref: "#/components/responses/NotCompleted"}
+        "500": {$ref: "#/components/responses/OutputCorrupt"}
 
   /v1/render:
     post:
@@ -520,8 +534,11 @@ components:
                 invalid_json, invalid_request, invalid_id, invalid_settings, invalid_glb,
                 invalid_path, invalid_host, unauthorized, not_found, conflict, not_completed,
                 request_timeout, length_required, payload_too_large, uri_too_long,
-                unsupported_media_type, invalid_scene, limit_exceeded, queue_full,
-                headers_too_large, insufficient_storage, not_ready, shutting_down, internal
+                unsupported_media_type, invalid_scene, limit_exceeded, idempotency_mismatch,
+                queue_full, too_many_streams, headers_too_large, insufficient_storage, not_ready,
+                shutting_down,
+                output_corrupt, internal; a failed job's error also: scene_corrupt (upload the
+                scene again), job_timeout (--max-job-seconds), canceled, crash_loop
             message: {type: string}
             where: {type: string, description: "glTF path, setting key or request field"}
       example: {error: {code: invalid_scene, message: "reads 48 bytes past the end of bufferViews[3]", where: "accessors[7]"}}
@@ -751,6 +768,19 @@ components:
         camera: {$ref: "#/components/schemas/Camera"}
         settings: {$ref: "#/components/schemas/Settings"}
         outputs: {type: array, items: {type: string}}
+        estimate:
+          type: object
+          nullable: true
+          description: >-
+            the cost estimated at submission (README, Per-job limits), checked against
+            --max-job-work and --max-job-memory; work in units of about one ray or one
+            microbuffer texel
+          properties:
+            work: {type: integer}
+            bake_work: {type: integer}
+            camera_work: {type: integer}
+            memory_bytes: {type: integer}
+            surfels: {type: integer}
         cache:
           type: object
           properties:
@@ -873,11 +903,26 @@ components:
           schema: {$ref: "#/components/schemas/Error"}
           example: {error: {code: invalid_scene, message: "reads past the end of bufferViews[0]", where: "accessors[0]"}}
     LimitExceeded:
-      description: The job exceeds a configured limit (width x height x spp).
+      description: >-
+        The job exceeds a configured limit: width x height x spp (--max-samples), its estimated
+        work (--max-job-work) or memory (--max-job-memory), with `where` naming the setting to
+        lower; or an Idempotency-Key reused with another request (idempotency_mismatch).
       content:
         application/json:
           schema: {$ref: "#/components/schemas/Error"}
-          example: {error: {code: limit_exceeded, message: "width x height x spp = 1000000 exceeds the limit of 100000 samples", where: width}}
+          examples:
+            samples:
+              value: {error: {code: limit_exceeded, message: "width x height x spp = 1000000 exceeds the limit of 100000 samples", where: width}}
+            work:
+              value: {error: {code: limit_exceeded, message: "estimated work of 3.4e+09 units (bake 3.4e+09, camera 3.59e+07) exceeds --max-job-work 1e+10; lower bounces (now 100)", where: bounces}}
+            idempotency:
+              value: {error: {code: idempotency_mismatch, message: "Idempotency-Key 'shot-0042' was used for job 4be1f0c2a9d84e7f9b1c3d5e7f9a1b3c with another scene or request; use a new key for a new job", where: Idempotency-Key}}
+    OutputCorrupt:
+      description: The output file no longer matches the SHA-256 recorded when it was written.
+      content:
+        application/json:
+          schema: {$ref: "#/components/schemas/Error"}
+          example: {error: {code: output_corrupt, message: "the stored 4be1f0c2a9d84e7f9b1c3d5e7f9a1b3c.png no longer matches the checksum recorded when it was rendered; submit the job again", where: output}}
     QueueFull:
       description: The queue is at --max-queue.
       headers:

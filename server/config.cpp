@@ -158,6 +158,16 @@ bool parse_config(int argc, char** argv, Config& c, int& exit_code) {
         ->envname("PBGID_MAX_JOB_SECONDS")
         ->check(CLI::Range(0, 31 * 86400))
         ->capture_default_str();
+    app.add_option("--max-event-streams", c.max_event_streams,
+                   "event streams open at once (each holds an HTTP thread); more get 429")
+        ->envname("PBGID_MAX_EVENT_STREAMS")
+        ->check(CLI::Range(1, 100000))
+        ->capture_default_str();
+    app.add_option("--max-streams-per-client", c.max_streams_per_client,
+                   "event streams one client address may hold open; more get 429")
+        ->envname("PBGID_MAX_STREAMS_PER_CLIENT")
+        ->check(CLI::Range(1, 100000))
+        ->capture_default_str();
     app.add_option("--sync-timeout", c.sync_timeout_s,
                    "seconds POST /v1/render waits before answering 202 with the job")
         ->envname("PBGID_SYNC_TIMEOUT")

@@ -28,6 +28,8 @@ struct Config {
     double max_job_work = 1e10;        ///< estimated work units of one job (job_budget.h); 0 = any
     uint64_t max_job_memory = 8ull << 30;  ///< estimated peak bytes of one job; 0 = any
     int max_job_seconds = 14400;           ///< wall-clock limit of one run; 0 = none
+    int max_event_streams = 64;            ///< /events streams open at once (a thread each)
+    int max_streams_per_client = 16;       ///< of those, from one client address
     int max_path_bytes = 256;
     int max_target_bytes = 2048;  ///< path plus query string
     int max_headers = 64;

@@ -232,6 +232,7 @@ HttpApi::HttpApi(const Config& config, Database& db, SceneStore& scenes, CloudCa
       scheduler_(scheduler),
       metrics_(metrics),
       server_(std::make_unique<httplib::Server>()),
+      streams_(config.max_event_streams, config.max_streams_per_client),
       started_ms_(now_ms()) {
     routes();
 }
@@ -582,11 +583,22 @@ void HttpApi::routes() {
             const std::string id = path_id(req, kJob, "job");
             if (!scheduler_.view(id))
                 throw ApiError(404, "not_found", "job " + id + " not found", "id");
+            bool per_client = false;
+            std::shared_ptr<void> ticket = streams_.acquire(req.remote_addr, &per_client);
+            if (!ticket)
+                throw ApiError(429, "too_many_streams",
+                               per_client ? "this client has " +
+                                                std::to_string(config_.max_streams_per_client) +
+                                                " event streams open (--max-streams-per-client)"
+                                          : std::to_string(config_.max_event_streams) +
+                                                " event streams are open (--max-event-streams)",
+                               "events", 5);
             res.set_header("Cache-Control", "no-cache");
             auto last = std::make_shared<std::string>();
             auto idle = std::make_shared<int>(0);
             res.set_chunked_content_provider(
-                "text/event-stream", [this, id, last, idle](size_t, httplib::DataSink& sink) {
+                "text/event-stream",
+                [this, id, last, idle, ticket](size_t, httplib::DataSink& sink) {
                     // Called in a loop by the library: wait a little, send what changed.
                     std::this_thread::sleep_for(std::chrono::milliseconds(last->empty() ? 0 : 200));
                     if (!sink.is_writable() || scheduler_.stopping()) return false;

@@ -11,6 +11,7 @@
 #include "metrics.h"
 #include "scene_store.h"
 #include "scheduler.h"
+#include "stream_limit.h"
 
 namespace httplib {
 class Server;
@@ -43,6 +44,7 @@ class HttpApi {
     Scheduler& scheduler_;
     Metrics& metrics_;
     std::unique_ptr<httplib::Server> server_;
+    StreamLimit streams_;  ///< open /events streams (--max-event-streams)
     std::atomic<bool> ready_{false};
     int64_t started_ms_ = 0;
     int port_ = 0;

@@ -53,7 +53,7 @@ set_tests_properties(server.reliability_disk_full PROPERTIES RUN_SERIAL ON)
 # keys reused with another request, submit racing scene delete and eviction, jobs recorded after
 # a full disk (a tmpfs, root only), and the per-job work, memory and time limits.
 set(PBGID_ATTACK_TESTS host_check auth strict_json output_checksum scene_rehash bad_sizes
-    idempotency_mismatch submit_delete_race disk_full_requeue job_budget)
+    idempotency_mismatch submit_delete_race disk_full_requeue job_budget event_streams)
 foreach(name ${PBGID_ATTACK_TESTS})
     add_test(NAME server.attack_${name}
              COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_attack.py

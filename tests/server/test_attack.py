@@ -473,5 +473,79 @@ def test_job_budget(make, source):
     check(quick["state"] == "completed", "a quick job under the limit: %s" % quick)
 
 
+def open_stream(port, job, source="127.0.0.1"):
+    """Opens /events for a job from a source address; returns (socket, status, first bytes)."""
+    s = socket.create_connection(("127.0.0.1", port), timeout=10, source_address=(source, 0))
+    s.sendall(b"GET /v1/jobs/%s/events HTTP/1.1\r\nHost: 127.0.0.1:%d\r\n\r\n" %
+              (job.encode(), port))
+    buf = b""
+    while b"\r\n\r\n" not in buf:
+        c = s.recv(65536)
+        if not c:
+            break
+        buf += c
+    status = int(buf.split(b" ", 2)[1]) if buf.startswith(b"HTTP/1.1 ") else 0
+    return s, status, buf
+
+
+@test
+def test_event_streams(make, source):
+    """Event streams hold an HTTP thread each: one client may hold --max-streams-per-client of
+    them and all clients --max-event-streams; more get 429 too_many_streams, /livez still
+    answers, and a closed stream frees its slot."""
+    d = make(["--workers", "1", "--threads", "1", "--max-event-streams", "12",
+              "--max-streams-per-client", "8"]).start()
+    sid = upload_box(d)
+    blocker = d.submit(sid, width=128, height=128, settings=SMALL, outputs=["png"])["id"]
+    waiting = d.submit(sid, width=8, height=8, settings=TINY, outputs=["png"])["id"]
+    mine = []
+    for _ in range(8):
+        s, status, head = open_stream(d.port, waiting)
+        check(status == 200 and b"text/event-stream" in head, "stream: %r" % head[:200])
+        mine.append(s)
+    s, status, head = open_stream(d.port, waiting)
+    rest = head
+    try:
+        rest += s.recv(4096)
+    except OSError:
+        pass
+    check(status == 429 and b"too_many_streams" in rest and b"--max-streams-per-client" in rest,
+          "a 9th stream from one client: %r" % rest[:300])
+    check(b"retry-after" in head.lower(), "429 without Retry-After: %r" % head[:300])
+    s.close()
+    check(d.get("/livez").status == 200, "/livez with 8 streams open")
+    # Another client address has its own share, up to the total of 12.
+    others = []
+    for _ in range(4):
+        s, status, head = open_stream(d.port, waiting, "127.0.0.2")
+        check(status == 200, "a stream from 127.0.0.2: %r" % head[:200])
+        others.append(s)
+    s, status, head = open_stream(d.port, waiting, "127.0.0.3")
+    rest = head
+    try:
+        rest += s.recv(4096)
+    except OSError:
+        pass
+    check(status == 429 and b"--max-event-streams" in rest, "a 13th stream: %r" % rest[:300])
+    s.close()
+    # Closing streams gives their slots back (the server notices at its next write, <= 0.2 s).
+    for s in mine[:2]:
+        s.close()
+    deadline = time.time() + 10
+    while True:
+        s, status, head = open_stream(d.port, waiting)
+        if status == 200:
+            mine.append(s)
+            break
+        s.close()
+        check(time.time() < deadline, "no slot freed by closing two streams")
+        time.sleep(0.2)
+    for s in mine[2:] + others:
+        s.close()
+    d.curl("/v1/jobs/%s/cancel" % blocker, method="POST")
+    j = d.wait_job(waiting)
+    check(j["state"] == "completed", "the streamed job: %s" % j)
+
+
 if __name__ == "__main__":
     main(TESTS)

@@ -1,0 +1,31 @@
+#pragma once
+/// Event streams (`/v1/jobs/{id}/events`) hold an HTTP thread each for as long as they are open
+/// (cpp-httplib 0.11 serves a connection on one thread): 500 of them took every thread and
+/// /livez with them. This counts open streams, in all and per client address, so they never
+/// take more than --max-event-streams threads, nor one client more than its share.
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+
+namespace pbgi::server {
+
+class StreamLimit {
+  public:
+    StreamLimit(int max_total, int max_per_client);
+
+    /// A ticket that holds one stream slot until it is destroyed, or null when a cap is reached
+    /// (`*per_client` then says whether it was the client's).
+    std::shared_ptr<void> acquire(const std::string& client, bool* per_client);
+    int open();  ///< streams open now
+
+  private:
+    void release(const std::string& client);
+
+    const int max_total_, max_per_client_;
+    std::mutex mutex_;
+    std::map<std::string, int> per_client_;
+    int total_ = 0;
+};
+
+}  // namespace pbgi::server
