@@ -41,6 +41,8 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang" AND NOT PBGI_SANITIZE)
     target_link_options(pbgid_server_tsan PUBLIC -fsanitize=thread)
 endif()
 
+include(dashboard/dashboard.cmake)  # the browser dashboard, embedded (issue 15)
+
 add_executable(pbgid main.cpp)
 target_link_libraries(pbgid PRIVATE pbgi::server pbgi_warnings)
 install(TARGETS pbgid RUNTIME DESTINATION bin)

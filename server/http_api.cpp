@@ -19,6 +19,7 @@
 
 #include "api_error.h"
 #include "cloud_file.h"
+#include "dashboard_routes.h"
 #include "http_pool.h"
 #include "job_request.h"
 #include "util/timer.h"
@@ -280,7 +281,8 @@ void HttpApi::routes() {
                                  "more than " + std::to_string(config_.max_headers) + " headers"));
         if (!host_allowed(req.get_header_value("Host")))
             return fail(ApiError(400, "invalid_host", "Host is not this server's address", "Host"));
-        if (!config_.token.empty() && req.path != "/livez" && req.path != "/readyz") {
+        if (!config_.token.empty() && req.path != "/livez" && req.path != "/readyz" &&
+            !is_dashboard_asset_path(req.path)) {
             const std::string auth = req.get_header_value("Authorization");
             const std::string prefix = "Bearer ";
             if (auth.compare(0, prefix.size(), prefix) != 0 ||
@@ -601,6 +603,7 @@ void HttpApi::routes() {
         guarded(res, [&] {
             const std::string id = path_id(req, kJob, "job");
             const std::string format = req.matches[2];
+            if (format == "png" && serve_output_preview(req, res, config_, scheduler_)) return;
             if (format != "exr" && format != "png")
                 throw ApiError(404, "not_found", "outputs are output.exr and output.png", "format");
             auto row = scheduler_.row(id);
@@ -702,6 +705,8 @@ void HttpApi::routes() {
             send_json(res, 200, cache_json());
         });
     });
+
+    register_dashboard_routes(svr, config_, db_, scheduler_);  // `/`, previews (issue 15)
 }
 
 int HttpApi::bind() {

@@ -1,0 +1,35 @@
+#pragma once
+/// The browser dashboard (issue 15) and the routes it needs beyond the job API: the static
+/// files at `/` and `/dashboard/`, `GET /v1/events` (every job's changes as one event stream),
+/// `GET /v1/settings` (the settings table, so forms build themselves), a job's AOV list and
+/// previews, and `GET /v1/compare` (two jobs' images compared). Registered by one call from
+/// HttpApi::routes().
+#include <string>
+
+#include "config.h"
+#include "database.h"
+#include "scheduler.h"
+
+namespace httplib {
+class Server;
+struct Request;
+struct Response;
+}  // namespace httplib
+
+namespace pbgi::server {
+
+/// True for the dashboard's static paths, which carry no data and are served without a token
+/// (the page asks for the token, then sends it with every API request).
+bool is_dashboard_asset_path(const std::string& path);
+
+/// Registers the dashboard's routes on `svr`.
+void register_dashboard_routes(httplib::Server& svr, const Config& config, Database& db,
+                               Scheduler& scheduler);
+
+/// Answers `GET /v1/jobs/{id}/output.png?aov=...&exposure=...` (a preview rendered from the
+/// job's EXR) and returns true when the request has either parameter; false leaves the request
+/// to the plain output route.
+bool serve_output_preview(const httplib::Request& req, httplib::Response& res,
+                          const Config& config, Scheduler& scheduler);
+
+}  // namespace pbgi::server
