@@ -25,8 +25,9 @@ info:
     Ids are checked against their exact format before any lookup: scenes `^[0-9a-f]{64}$`,
     jobs `^[0-9a-f]{32}$`.
 
-    With `--token-file`, every request except `/livez` and `/readyz` needs
-    `Authorization: Bearer <token>` (401 otherwise).
+    With `--token-file`, every request except `/livez`, `/readyz` and the dashboard's static
+    files (`/`, `/dashboard/...`, which hold no data) needs `Authorization: Bearer <token>` (401
+    otherwise).
 
     Every error is `{"error": {"code", "message", "where"}}` with its status.
 servers:
@@ -40,6 +41,7 @@ tags:
   - name: render
   - name: cache
   - name: health
+  - name: dashboard
 
 paths:
   /livez:
@@ -395,8 +397,24 @@ paths:
       - $ref: "#/components/parameters/JobId"
     get:
       tags: [jobs]
-      summary: The 8-bit sRGB PNG.
+      summary: The 8-bit sRGB PNG; with aov or exposure, a preview rendered from the job's EXR.
       operationId: outputPng
+      description: |
+        Without parameters, the job's own PNG. With `aov` and/or `exposure` the daemon renders a
+        preview PNG from the job's EXR (so a browser never decodes EXR): radiance layers (beauty,
+        direct, indirect, emission) are scaled by 2^exposure and sRGB-encoded exactly as the
+        job's PNG (beauty at exposure 0 is the same pixels); albedo as stored; normal as
+        (n + 1) / 2; depth as grey, near white, background black. 404 when the job has no EXR
+        or the EXR lacks the layer (`/aovs` lists them).
+      parameters:
+        - name: aov
+          in: query
+          schema: {type: string, enum: [beauty, direct, indirect, emission, albedo, normal, depth], default: beauty}
+          example: indirect
+        - name: exposure
+          in: query
+          schema: {type: number, minimum: -20, maximum: 20, default: 0}
+          example: 1.5
       responses:
         "200":
           description: PNG.
@@ -488,6 +506,121 @@ paths:
             application/json:
               schema: {$ref: "#/components/schemas/CacheStats"}
               example: {entries: 0, bytes: 0, disk_entries: 0}
+
+  /v1/jobs/{job_id}/aovs:
+    parameters:
+      - $ref: "#/components/parameters/JobId"
+    get:
+      tags: [dashboard]
+      summary: The layers a completed job's previews can show.
+      operationId: jobAovs
+      responses:
+        "200":
+          description: Layers in the job's EXR (only beauty when it asked for PNG alone).
+          content:
+            application/json:
+              example: {id: 4be1f0c2a9d84e7f9b1c3d5e7f9a1b3c, aovs: [beauty, direct, indirect, albedo, normal, depth]}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "409": {$ref: "#/components/responses/NotCompleted"}
+  /v1/events:
+    get:
+      tags: [dashboard]
+      summary: Server-sent changes of every job, one stream for a whole job list.
+      operationId: events
+      description: |
+        First `event: ready` (read the list now: every change after it is sent), then
+        `event: job` carrying a job's whole view whenever its state, phase, progress, attempt,
+        priority or cache status changes. Watched: the newest 50 jobs and every queued or
+        running one, checked every 300 ms; a `: keep-alive` comment every 15 s.
+      responses:
+        "200":
+          description: An event stream that stays open.
+          content:
+            text/event-stream:
+              example: |
+                event: ready
+                data: {}
+
+                event: job
+                data: {"id":"4be1...","state":"running","phase":"gathering","progress":0.52, ...}
+  /v1/settings:
+    get:
+      tags: [dashboard]
+      summary: Every render setting (key, type, stage, default, range or choices, doc), preset first.
+      operationId: listSettings
+      responses:
+        "200":
+          description: The settings table, from which forms are built.
+          content:
+            application/json:
+              example: {settings: [{key: preset, type: enum, stage: null, default: null, choices: [draft, preview, final], doc: "applied first; explicit keys override it"}, {key: bounces, type: int, stage: lighting, default: 1, minimum: 0, maximum: 100, doc: "indirect bounces; 0 = direct only"}]}
+  /v1/compare:
+    get:
+      tags: [dashboard]
+      summary: "`pbgi compare`'s figures of job a's image against job b's (the reference)."
+      operationId: compareJobs
+      description: Reads each job's EXR (its PNG when it has none). Pixel metrics over the beauty RGB values, 8x8 block metrics and fireflies, as in `pbgi compare`.
+      parameters:
+        - {name: a, in: query, required: true, schema: {type: string, pattern: "^[0-9a-f]{32}$"}, example: 4be1f0c2a9d84e7f9b1c3d5e7f9a1b3c}
+        - {name: b, in: query, required: true, schema: {type: string, pattern: "^[0-9a-f]{32}$"}, example: 9d0e1f2a3b4c5d6e7f8091a2b3c4d5e6}
+      responses:
+        "200":
+          description: The figures.
+          content:
+            application/json:
+              example: {a: 4be1f0c2a9d84e7f9b1c3d5e7f9a1b3c, b: 9d0e1f2a3b4c5d6e7f8091a2b3c4d5e6, width: 64, height: 64, values: 12288, rmse: 0.021, rel_mse: 0.0043, mean_abs_rel_error: 0.051, max_abs_error: 0.41, max_x: 30, max_y: 9, mean_a: 0.108, mean_b: 0.111, bias: -0.027, nonfinite: 0, fireflies: 0, blocks: {size: 8, count: 64, edge_blocks: 2, worst: 0.12, worst_x: 8, worst_y: 48, p90: 0.06}}
+        "400": {$ref: "#/components/responses/BadRequest"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "409": {$ref: "#/components/responses/NotCompleted"}
+        "422":
+          description: The two images differ in size.
+          content:
+            application/json:
+              example: {error: {code: invalid_request, message: "the images differ in size (64x64 vs 128x128)", where: b}}
+  /v1/compare/difference.png:
+    get:
+      tags: [dashboard]
+      summary: The false-colour relative-error image of job a against job b (`pbgi compare --diff`'s map).
+      operationId: compareDifference
+      parameters:
+        - {name: a, in: query, required: true, schema: {type: string}, example: 4be1f0c2a9d84e7f9b1c3d5e7f9a1b3c}
+        - {name: b, in: query, required: true, schema: {type: string}, example: 9d0e1f2a3b4c5d6e7f8091a2b3c4d5e6}
+      responses:
+        "200":
+          description: PNG, |a - b| / (|b| + 0.01) on a log scale from 0.001 (black) to 1 (pale yellow).
+          content:
+            image/png:
+              example: "(binary PNG)"
+        "400": {$ref: "#/components/responses/BadRequest"}
+        "422": {description: The two images differ in size., content: {application/json: {example: {error: {code: invalid_request, message: the images differ in size, where: b}}}}}
+  /:
+    get:
+      tags: [dashboard]
+      summary: The browser dashboard (static files under /dashboard/, served without a token).
+      operationId: dashboard
+      security: [{}]
+      description: |
+        HTML, CSS and JavaScript compiled into pbgid; no request leaves the machine. The page
+        uses only this API; where pbgid has a token it asks for it once and sends it with every
+        request, event streams included (read with fetch, since EventSource cannot send headers).
+      responses:
+        "200":
+          description: The page.
+          content:
+            text/html:
+              example: "<!doctype html>..."
+  /dashboard/session:
+    get:
+      tags: [dashboard]
+      summary: Does this daemon want a token, and is the one sent right? (200 either way, no token needed)
+      operationId: dashboardSession
+      security: [{}]
+      responses:
+        "200":
+          description: The login page's question, answered without a 401.
+          content:
+            application/json:
+              example: {token_required: true, authorized: false}
 
 components:
   securitySchemes:

@@ -10,6 +10,8 @@ packages=(
     libcpp-httplib-dev nlohmann-json3-dev libsqlite3-dev
     curl python3 python3-yaml systemd clang libclang-rt-14-dev wrk
 )
+# tests/browser: the dashboard in a real headless browser (CTest label browser).
+packages+=(chromium chromium-driver python3-selenium)
 
 if [ "$(id -u)" -eq 0 ]; then sudo=""; else sudo="sudo"; fi
 

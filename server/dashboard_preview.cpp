@@ -134,8 +134,7 @@ std::vector<unsigned char> preview_png(const std::string& exr_path, const Previe
     } else {
         // The job's PNG encoding (image_io.cpp): lround(linear_to_srgb(v) * 255), so beauty at
         // exposure 0 is the job's PNG byte for byte.
-        const float scale =
-            is_radiance(options.aov) ? float(std::exp2(options.exposure)) : 1.0f;
+        const float scale = is_radiance(options.aov) ? float(std::exp2(options.exposure)) : 1.0f;
         for (size_t i = 0; i < n * 3; ++i) {
             float v = l.values[i] * scale;
             if (!std::isfinite(v)) v = 0.0f;
@@ -170,10 +169,10 @@ Json compare_json(const std::string& a_path, const std::string& b_path) {
                 {"fireflies", count_fireflies(a, b)}};
     if (a.width >= kBlockSize && a.height >= kBlockSize) {
         const BlockMetrics bm = block_metrics(a, b, kBlockSize);
-        out["blocks"] = {{"size", bm.size},         {"count", bm.blocks},
-                         {"edge_blocks", bm.edge_blocks}, {"worst", bm.worst},
-                         {"worst_x", bm.worst_x},    {"worst_y", bm.worst_y},
-                         {"p90", bm.p90}};
+        out["blocks"] = {
+            {"size", bm.size},   {"count", bm.blocks},    {"edge_blocks", bm.edge_blocks},
+            {"worst", bm.worst}, {"worst_x", bm.worst_x}, {"worst_y", bm.worst_y},
+            {"p90", bm.p90}};
     }
     return out;
 }

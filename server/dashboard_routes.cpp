@@ -183,9 +183,9 @@ void register_dashboard_routes(httplib::Server& svr, const Config& config, Datab
         guarded(res, [&] {
             const std::string auth = req.get_header_value("Authorization");
             const std::string prefix = "Bearer ";
-            const bool ok = config.token.empty() ||
-                            (auth.compare(0, prefix.size(), prefix) == 0 &&
-                             same_secret(auth.substr(prefix.size()), config.token));
+            const bool ok =
+                config.token.empty() || (auth.compare(0, prefix.size(), prefix) == 0 &&
+                                         same_secret(auth.substr(prefix.size()), config.token));
             res.set_header("Cache-Control", "no-store");
             send_json(res, 200, {{"token_required", !config.token.empty()}, {"authorized", ok}});
         });
@@ -217,8 +217,7 @@ void register_dashboard_routes(httplib::Server& svr, const Config& config, Datab
             send_json(res, 200, out);
         });
     });
-    svr.Get("/v1/compare/difference.png", [&config, &scheduler](const Request& req,
-                                                                  Response& res) {
+    svr.Get("/v1/compare/difference.png", [&config, &scheduler](const Request& req, Response& res) {
         guarded(res, [&] {
             send_png(res, difference_png(compare_path(config, scheduler, req, "a"),
                                          compare_path(config, scheduler, req, "b")));
@@ -232,8 +231,10 @@ void register_dashboard_routes(httplib::Server& svr, const Config& config, Datab
             auto seen = std::make_shared<std::map<std::string, std::string>>();
             auto ticks = std::make_shared<int64_t>(0);
             res.set_chunked_content_provider(
-                "text/event-stream", [&db, &scheduler, seen, ticks](size_t, httplib::DataSink& sink) {
-                    if (*ticks > 0) std::this_thread::sleep_for(std::chrono::milliseconds(kEventTickMs));
+                "text/event-stream",
+                [&db, &scheduler, seen, ticks](size_t, httplib::DataSink& sink) {
+                    if (*ticks > 0)
+                        std::this_thread::sleep_for(std::chrono::milliseconds(kEventTickMs));
                     if (!sink.is_writable() || scheduler.stopping()) return false;
                     std::map<std::string, JobRow> rows;
                     for (const char* state : {"", "running", "queued"})
@@ -249,8 +250,10 @@ void register_dashboard_routes(httplib::Server& svr, const Config& config, Datab
                         if (*ticks > 0) msg += "event: job\ndata: " + dump_json(v) + "\n\n";
                         (*seen)[id] = std::move(digest);
                     }
-                    if (*ticks == 0) msg = "event: ready\ndata: {}\n\n";
-                    else if (msg.empty() && *ticks % 50 == 0) msg = ": keep-alive\n\n";
+                    if (*ticks == 0)
+                        msg = "event: ready\ndata: {}\n\n";
+                    else if (msg.empty() && *ticks % 50 == 0)
+                        msg = ": keep-alive\n\n";
                     ++*ticks;
                     return msg.empty() || sink.write(msg.data(), msg.size());
                 });

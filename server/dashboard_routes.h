@@ -29,7 +29,7 @@ void register_dashboard_routes(httplib::Server& svr, const Config& config, Datab
 /// Answers `GET /v1/jobs/{id}/output.png?aov=...&exposure=...` (a preview rendered from the
 /// job's EXR) and returns true when the request has either parameter; false leaves the request
 /// to the plain output route.
-bool serve_output_preview(const httplib::Request& req, httplib::Response& res,
-                          const Config& config, Scheduler& scheduler);
+bool serve_output_preview(const httplib::Request& req, httplib::Response& res, const Config& config,
+                          Scheduler& scheduler);
 
 }  // namespace pbgi::server

@@ -46,6 +46,9 @@ endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/server/CMakeLists.txt)
     add_subdirectory(server)
 endif()
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/browser/CMakeLists.txt)
+    add_subdirectory(browser)  # the dashboard in headless Chromium (label browser)
+endif()
 
 # libFuzzer smoke run: tests/fuzz is its own clang project, built by the script in the build
 # folder below; the script exits 0 with a message when clang or libclang-rt-14-dev is missing.
