@@ -136,6 +136,12 @@ bool is_dashboard_asset_path(const std::string& path) {
     return path == "/" || path.rfind("/dashboard/", 0) == 0;
 }
 
+bool is_token_free_dashboard_request(const Request& req) {
+    if (req.method != "GET" || !is_dashboard_asset_path(req.path)) return false;
+    if (req.has_header("Transfer-Encoding")) return false;
+    return !req.has_header("Content-Length") || req.get_header_value("Content-Length") == "0";
+}
+
 bool serve_output_preview(const Request& req, Response& res, const Config& config,
                           Scheduler& scheduler) {
     if (!req.has_param("aov") && !req.has_param("exposure")) return false;

@@ -22,6 +22,10 @@ namespace pbgi::server {
 /// (the page asks for the token, then sends it with every API request).
 bool is_dashboard_asset_path(const std::string& path);
 
+/// A bodiless GET of a dashboard path: HttpApi's precheck lets it through without the token
+/// (after its path, header and Host checks; the body checks have nothing to check).
+bool is_token_free_dashboard_request(const httplib::Request& req);
+
 /// Registers the dashboard's routes on `svr`.
 void register_dashboard_routes(httplib::Server& svr, const Config& config, Database& db,
                                Scheduler& scheduler);

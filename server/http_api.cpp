@@ -281,8 +281,9 @@ void HttpApi::routes() {
                                  "more than " + std::to_string(config_.max_headers) + " headers"));
         if (!host_allowed(req.get_header_value("Host")))
             return fail(ApiError(400, "invalid_host", "Host is not this server's address", "Host"));
-        if (!config_.token.empty() && req.path != "/livez" && req.path != "/readyz" &&
-            !is_dashboard_asset_path(req.path)) {
+        if (is_token_free_dashboard_request(req)) return HandlerResponse::Unhandled;  // issue 15
+
+        if (!config_.token.empty() && req.path != "/livez" && req.path != "/readyz") {
             const std::string auth = req.get_header_value("Authorization");
             const std::string prefix = "Bearer ";
             if (auth.compare(0, prefix.size(), prefix) != 0 ||

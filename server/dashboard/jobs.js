@@ -24,7 +24,8 @@ export function jobCells(job, actions) {
     el("td", { "data-label": "Attempt", class: "num", text: String(job.attempt ?? "–") }),
     el("td", { "data-label": "Priority", class: "num" }, actions.priority(job)),
     el("td", { "data-label": "Time", class: "num", title: `queued ${ms(t.queued)}` },
-       t.total !== undefined ? ms(t.total) : job.state === "queued" ? "queued" : "–"),
+       t.total !== undefined ? ms(t.total) : job.state === "running" && job.started_at
+         ? ms(Date.now() - Date.parse(job.started_at)) : "–"),
     el("td", { "data-label": "Cache", text: cacheText(job) }),
     el("td", { "data-label": "Created", text: when(job.created_at) }),
     el("td", { "data-label": "", class: "actions" }, actions.cancel(job)),

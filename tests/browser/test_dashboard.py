@@ -120,9 +120,9 @@ const done = arguments[arguments.length - 1];
     return g.getImageData(0, 0, c.width, c.height);
   };
   const a = read(img), b = read(api);
-  let diff = 0, lit = 0;
-  for (let i = 0; i < a.data.length; i++) { if (a.data[i] !== b.data[i]) diff++; if (a.data[i] > 8) lit++; }
-  done({w: a.width, h: a.height, bw: b.width, bh: b.height, diff, lit});
+  let diff = 0, lit = 0, sum = 0;
+  for (let i = 0; i < a.data.length; i++) { if (a.data[i] !== b.data[i]) diff++; if (a.data[i] > 8) lit++; if (i % 4 !== 3) sum += a.data[i]; }
+  done({w: a.width, h: a.height, bw: b.width, bh: b.height, diff, lit, sum});
 })().catch((e) => done({error: String(e)}));
 """
 
@@ -175,11 +175,22 @@ def job_flow(args, workdir, shots):
         check(same["diff"] == 0, "the shown image is the indirect preview: %r" % same)
         p.shot("job_indirect")
 
+        # Exposure from the keyboard: two steps of 0.5 EV, the daemon's preview at +1 EV.
+        from selenium.webdriver.common.keys import Keys
+        p.css("#exposure").send_keys(Keys.ARROW_RIGHT, Keys.ARROW_RIGHT)
+        p.wait("the +1 EV preview", lambda: "exposure=1" in p.css("#job-image").get_attribute("data-src"))
+        up = driver.execute_async_script(PIXELS_JS, "#job-image",
+                                         "/v1/jobs/%s/output.png?aov=indirect&exposure=1" % job_id, "")
+        check(up["diff"] == 0 and up["sum"] > 1.3 * same["sum"],
+              "+1 EV is the daemon's preview and brighter: %r vs %r" % (up, same))
+        for query, status in (("aov=bogus", 400), ("exposure=abc", 400), ("exposure=99", 400)):
+            r = daemon.get("/v1/jobs/%s/output.png?%s" % (job_id, query))
+            check(r.status == status, "output.png?%s: %r" % (query, r))
+
         # Keyboard: Tab reaches the nav, the layer choice and the downloads.
         reached = set()
         body = p.css("body")
         p.js("document.activeElement.blur(); window.scrollTo(0, 0)")
-        from selenium.webdriver.common.keys import Keys
         for _ in range(40):
             driver.switch_to.active_element.send_keys(Keys.TAB) if reached else body.send_keys(Keys.TAB)
             reached.add(p.js("const a = document.activeElement; return a.id || a.getAttribute('href') || a.tagName"))
