@@ -205,15 +205,27 @@ def job_flow(args, workdir, shots):
         check(p.css(row + " [role=progressbar]").get_attribute("aria-valuenow") == "100",
               "the progress bar reached done")
         scene = daemon.job(job_id)["scene"]
-        slow = daemon.submit(scene, width=192, height=192,
-                             settings={"preset": "preview", "bounces": 4})["id"]
+        # Slow enough to be canceled running on a fast machine too (bounces 6 bake ~10 s here).
+        slow = daemon.submit(scene, width=256, height=256,
+                             settings={"preset": "preview", "bounces": 6})["id"]
         srow = "#jobs-body tr[data-id='%s']" % slow
         p.wait("the new job, live", lambda: p.css(srow).get_attribute("data-state") == "running", 90)
         p.wait("its progress", lambda: float(p.css(srow + " [role=progressbar]").get_attribute("aria-valuenow")) > 0)
+        # A job queued behind it: raise its priority with the list's button.
+        waiting = daemon.submit(scene, width=48, height=48, settings={"preset": "draft"})["id"]
+        wrow = "#jobs-body tr[data-id='%s']" % waiting
+        p.wait("the queued job", lambda: p.css(wrow).get_attribute("data-state") == "queued")
+        p.css(wrow + " button[aria-label^='Raise priority']").click()
+        p.wait("priority 60", lambda: p.css(wrow).get_attribute("data-priority") == "60")
+        check(daemon.job(waiting)["priority"] == 60, "the priority was changed")
         p.shot("jobs_running")
         p.css(srow + " button.cancel").click()
         p.wait("the canceled state", lambda: p.css(srow).get_attribute("data-state") == "canceled")
         check(daemon.job(slow)["state"] == "canceled", "the job was canceled")
+        # The queued job runs next; its bar reaches done in the list, live.
+        p.wait("the queued job done", lambda: p.css(wrow).get_attribute("data-state") == "completed")
+        check(p.css(wrow + " [role=progressbar]").get_attribute("aria-valuenow") == "100",
+              "the progress bar reached done")
         p.shot("jobs")
         p.console_errors()
 
