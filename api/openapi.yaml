@@ -530,8 +530,8 @@ paths:
       description: |
         First `event: ready` (read the list now: every change after it is sent), then
         `event: job` carrying a job's whole view whenever its state, phase, progress, attempt,
-        priority or cache status changes. Watched: the newest 50 jobs and every queued or
-        running one, checked every 300 ms; a `: keep-alive` comment every 15 s.
+        priority or cache status changes. Watched: the newest 50 jobs and up to 200 queued
+        and 200 running ones, checked every 300 ms; a `: keep-alive` comment every 15 s.
       responses:
         "200":
           description: An event stream that stays open.

@@ -20,7 +20,8 @@ using httplib::Response;
 
 constexpr size_t kJobIdLength = 32;
 constexpr int kEventTickMs = 300;  // how often /v1/events looks for changes
-constexpr int kEventWindow = 50;   // newest jobs watched, besides every queued and running one
+constexpr int kEventWindow = 50;   // newest jobs watched
+constexpr int kEventActive = 200;  // and up to this many queued and running ones
 
 void send_json(Response& res, int status, const Json& body) {
     res.status = status;
@@ -236,33 +237,33 @@ void register_dashboard_routes(httplib::Server& svr, const Config& config, Datab
             res.set_header("Cache-Control", "no-cache");
             auto seen = std::make_shared<std::map<std::string, std::string>>();
             auto ticks = std::make_shared<int64_t>(0);
-            res.set_chunked_content_provider(
-                "text/event-stream",
-                [&db, &scheduler, seen, ticks](size_t, httplib::DataSink& sink) {
-                    if (*ticks > 0)
-                        std::this_thread::sleep_for(std::chrono::milliseconds(kEventTickMs));
-                    if (!sink.is_writable() || scheduler.stopping()) return false;
-                    std::map<std::string, JobRow> rows;
-                    for (const char* state : {"", "running", "queued"})
-                        for (JobRow& r : db.list_jobs(state, state[0] ? 1000 : kEventWindow))
-                            rows.emplace(r.id, std::move(r));
-                    std::string msg;
-                    for (const auto& [id, r] : rows) {
-                        const Json v = scheduler.view_of(r);
-                        std::string digest = event_digest(v);
-                        auto it = seen->find(id);
-                        if (it != seen->end() && it->second == digest) continue;
-                        // The first pass only records: the page lists the jobs after `ready`.
-                        if (*ticks > 0) msg += "event: job\ndata: " + dump_json(v) + "\n\n";
-                        (*seen)[id] = std::move(digest);
-                    }
-                    if (*ticks == 0)
-                        msg = "event: ready\ndata: {}\n\n";
-                    else if (msg.empty() && *ticks % 50 == 0)
-                        msg = ": keep-alive\n\n";
-                    ++*ticks;
-                    return msg.empty() || sink.write(msg.data(), msg.size());
-                });
+            res.set_chunked_content_provider("text/event-stream", [&db, &scheduler, seen, ticks](
+                                                                      size_t,
+                                                                      httplib::DataSink& sink) {
+                if (*ticks > 0)
+                    std::this_thread::sleep_for(std::chrono::milliseconds(kEventTickMs));
+                if (!sink.is_writable() || scheduler.stopping()) return false;
+                std::map<std::string, JobRow> rows;
+                for (const char* state : {"", "running", "queued"})
+                    for (JobRow& r : db.list_jobs(state, state[0] ? kEventActive : kEventWindow))
+                        rows.emplace(r.id, std::move(r));
+                std::string msg;
+                for (const auto& [id, r] : rows) {
+                    const Json v = scheduler.view_of(r);
+                    std::string digest = event_digest(v);
+                    auto it = seen->find(id);
+                    if (it != seen->end() && it->second == digest) continue;
+                    // The first pass only records: the page lists the jobs after `ready`.
+                    if (*ticks > 0) msg += "event: job\ndata: " + dump_json(v) + "\n\n";
+                    (*seen)[id] = std::move(digest);
+                }
+                if (*ticks == 0)
+                    msg = "event: ready\ndata: {}\n\n";
+                else if (msg.empty() && *ticks % 50 == 0)
+                    msg = ": keep-alive\n\n";
+                ++*ticks;
+                return msg.empty() || sink.write(msg.data(), msg.size());
+            });
         });
     });
 }

@@ -248,6 +248,21 @@ def job_flow(args, workdir, shots):
                 p.console_errors()
         figures = p.css("#compare-figures").text
         check("relMSE" in figures and "Worst 8×8 block" in figures, "compare numbers: " + figures)
+
+        # Scenes & cache: empty the cache, then drop the scene (two clicks each, no dialog).
+        p.open("#/scenes")
+        p.wait("the cache figures", lambda: p.css("#cache dl"))
+        check(daemon.get("/v1/cache").json()["entries"] > 0, "the cache holds clouds")
+        for _ in range(2):
+            p.css("#empty-cache").click()
+        p.wait("an empty cache", lambda: daemon.get("/v1/cache").json()["entries"] == 0)
+        p.wait("the figures after emptying", lambda: p.css("#cache dd").text == "0")
+        delete = "#scenes tr[data-id='%s'] button" % scene
+        for _ in range(2):
+            p.css(delete).click()
+        p.wait("the scene gone", lambda: daemon.get("/v1/scenes").json()["scenes"] == [])
+        p.wait("the scene off the page", lambda: not p.all("#scenes tr[data-id='%s']" % scene))
+        p.console_errors()
     finally:
         driver.quit()
         daemon.stop()
