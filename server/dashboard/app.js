@@ -32,7 +32,13 @@ function loginPage(message) {
     el("button", { type: "submit", class: "primary", text: "Log in" }));
   form.addEventListener("submit", async (ev) => {
     ev.preventDefault();
-    const s = await session(input.value);
+    let s;
+    try {
+      s = await session(input.value);
+    } catch (e) {  // a token with characters no header can carry, or the daemon gone
+      error.textContent = e.message;
+      return;
+    }
     if (!s.authorized) {
       error.textContent = "That token is not accepted.";
       input.select();
@@ -75,7 +81,13 @@ async function start() {
   mount();
 }
 
+function unreachable(e) {
+  clear(main, el("div", { class: "card narrow" }, el("h1", { text: "pbgid does not answer" }),
+                 el("p", { class: "error", role: "alert", text: e.message }),
+                 el("button", { type: "button", class: "primary", text: "Try again", onclick: () => start().catch(unreachable) })));
+}
+
 whenUnauthorized(() => { setToken(""); loginPage("The daemon refused the token; log in again."); });
 logout.addEventListener("click", () => { setToken(""); loginPage(""); });
 window.addEventListener("hashchange", () => { if (!nav.hidden) mount(); });
-start();
+start().catch(unreachable);
