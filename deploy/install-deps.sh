@@ -10,8 +10,9 @@ packages=(
     libcpp-httplib-dev nlohmann-json3-dev libsqlite3-dev
     curl python3 python3-yaml systemd clang libclang-rt-14-dev wrk
 )
-# tests/browser: the dashboard in a real headless browser (CTest label browser).
-packages+=(chromium chromium-driver python3-selenium)
+# tests/browser: the dashboard in a real headless browser (CTest label browser); a font, since
+# chromium only recommends one and its layout checks measure text.
+packages+=(chromium chromium-driver python3-selenium fonts-dejavu-core)
 
 if [ "$(id -u)" -eq 0 ]; then sudo=""; else sudo="sudo"; fi
 
