@@ -127,6 +127,37 @@ const done = arguments[arguments.length - 1];
 """
 
 
+# The +1 EV beauty preview against the job's PNG: each channel linearised, doubled and encoded
+# again; 8-bit input leaves up to 2 codes of rounding. Returns the worst difference, compared
+# pixels and the mean code of the preview over the mean of the PNG.
+EXPOSURE_JS = """
+const done = arguments[arguments.length - 1];
+(async () => {
+  const read = async (url) => {
+    const bmp = await createImageBitmap(await (await fetch(url)).blob());
+    const c = document.createElement('canvas');
+    c.width = bmp.width; c.height = bmp.height;
+    const g = c.getContext('2d');
+    g.drawImage(bmp, 0, 0);
+    return g.getImageData(0, 0, c.width, c.height).data;
+  };
+  const a = await read(arguments[0]), b = await read(arguments[1]);
+  const lin = (c) => { c /= 255; return c <= 0.04045 ? c / 12.92 : Math.pow((c + 0.055) / 1.055, 2.4); };
+  const srgb = (v) => 255 * (v <= 0.0031308 ? v * 12.92 : 1.055 * Math.pow(v, 1 / 2.4) - 0.055);
+  let worst = 0, n = 0, sa = 0, sb = 0;
+  for (let i = 0; i < a.length; i++) {
+    if (i % 4 === 3) continue;
+    sa += a[i]; sb += b[i];
+    const want = srgb(Math.min(1, 2 * lin(a[i])));
+    if (want > 250) continue;
+    worst = Math.max(worst, Math.abs(want - b[i]));
+    n++;
+  }
+  done({worst, n, ratio: sb / sa});
+})().catch((e) => done({error: String(e)}));
+"""
+
+
 def job_flow(args, workdir, shots):
     daemon = Daemon(args.pbgid, workdir, ["--threads", "2"], name="open").start()
     driver = browser(*SIZES["desktop"])
@@ -183,6 +214,11 @@ def job_flow(args, workdir, shots):
                                          "/v1/jobs/%s/output.png?aov=indirect&exposure=1" % job_id, "")
         check(up["diff"] == 0 and up["sum"] > 1.3 * same["sum"],
               "+1 EV is the daemon's preview and brighter: %r vs %r" % (up, same))
+        ev = driver.execute_async_script(EXPOSURE_JS, "/v1/jobs/%s/output.png" % job_id,
+                                         "/v1/jobs/%s/output.png?aov=beauty&exposure=1" % job_id)
+        log("exposure +1 against the PNG", ev)
+        check(ev.get("error") is None and ev["n"] > 10000 and ev["worst"] <= 2.5 and ev["ratio"] > 1.2,
+              "beauty at +1 EV is the PNG's linear values doubled: %r" % ev)
         for query, status in (("aov=bogus", 400), ("exposure=abc", 400), ("exposure=99", 400)):
             r = daemon.get("/v1/jobs/%s/output.png?%s" % (job_id, query))
             check(r.status == status, "output.png?%s: %r" % (query, r))
