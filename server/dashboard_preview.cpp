@@ -45,7 +45,7 @@ struct Layer {
 std::unique_ptr<Imf::InputFile> open_exr(const std::string& path) {
     try {
         return std::make_unique<Imf::InputFile>(path.c_str(), 0);
-    } catch (const std::exception& e) {
+    } catch (const std::exception&) {
         throw ApiError(404, "not_found", "output file is missing or unreadable", "output");
     }
 }
