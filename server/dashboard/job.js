@@ -13,9 +13,13 @@ export function previewUrl(id, aov, exposure, outputs = ["png"]) {
   return `/v1/jobs/${id}/output.png?` + new URLSearchParams({ aov, exposure: String(exposure) });
 }
 
-/// Shows the blob at `url` in `img` (revoking the previous one).
+/// Shows the blob at `url` in `img` (revoking the previous one). Only the latest request for
+/// an <img> is shown: a slower answer to an earlier one (exposure dragged fast) is dropped.
 export async function showImage(img, url, signal) {
+  const ticket = (img.ticket || 0) + 1;
+  img.ticket = ticket;
   const b = await blob(url, signal);
+  if (img.ticket !== ticket) return false;
   const old = img.src;
   await new Promise((resolve, reject) => {
     img.onload = resolve;
@@ -23,7 +27,8 @@ export async function showImage(img, url, signal) {
     img.src = URL.createObjectURL(b);
   });
   img.dataset.src = url;
-  if (old.startsWith("blob:")) URL.revokeObjectURL(old);
+  if (old.startsWith("blob:") && old !== img.src) URL.revokeObjectURL(old);
+  return true;
 }
 
 async function download(url, name) {
@@ -103,7 +108,10 @@ export async function jobPage(root, r, signal) {
     const refresh = async () => {
       expo.disabled = !RADIANCE.includes(aov);
       const e = RADIANCE.includes(aov) ? exposure : 0;
-      try { await showImage(img, previewUrl(id, aov, e, outputs), signal); img.dataset.aov = aov; }
+      try {
+        const shown = aov;
+        if (await showImage(img, previewUrl(id, shown, e, outputs), signal)) img.dataset.aov = shown;
+      }
       catch (err) { if (!signal.aborted) toast(err.message, "error"); }
     };
     for (const a of aovs) {

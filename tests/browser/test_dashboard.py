@@ -209,7 +209,8 @@ def job_flow(args, workdir, shots):
         # Exposure from the keyboard: two steps of 0.5 EV, the daemon's preview at +1 EV.
         from selenium.webdriver.common.keys import Keys
         p.css("#exposure").send_keys(Keys.ARROW_RIGHT, Keys.ARROW_RIGHT)
-        p.wait("the +1 EV preview", lambda: "exposure=1" in p.css("#job-image").get_attribute("data-src"))
+        p.wait("the +1 EV preview",
+               lambda: p.css("#job-image").get_attribute("data-src").endswith("aov=indirect&exposure=1"))
         up = driver.execute_async_script(PIXELS_JS, "#job-image",
                                          "/v1/jobs/%s/output.png?aov=indirect&exposure=1" % job_id, "")
         check(up["diff"] == 0 and up["sum"] > 1.3 * same["sum"],
