@@ -20,6 +20,7 @@
 #include "api_error.h"
 #include "auth.h"
 #include "cloud_file.h"
+#include "dashboard_routes.h"
 #include "host_check.h"
 #include "http_pool.h"
 #include "job_budget.h"
@@ -286,6 +287,8 @@ void HttpApi::routes() {
                                  "more than " + std::to_string(config_.max_headers) + " headers"));
         if (!host_allowed(req.get_header_value("Host")))
             return fail(ApiError(400, "invalid_host", "Host is not this server's address", "Host"));
+        if (is_token_free_dashboard_request(req)) return HandlerResponse::Unhandled;  // issue 15
+
         if (!config_.token.empty() && req.path != "/livez" && req.path != "/readyz") {
             if (!bearer_matches(req.get_header_value("Authorization"), config_.token))
                 return fail(ApiError(401, "unauthorized", "missing or wrong bearer token",
@@ -633,6 +636,7 @@ void HttpApi::routes() {
         guarded(res, [&] {
             const std::string id = path_id(req, kJob, "job");
             const std::string format = req.matches[2];
+            if (format == "png" && serve_output_preview(req, res, config_, scheduler_)) return;
             if (format != "exr" && format != "png")
                 throw ApiError(404, "not_found", "outputs are output.exr and output.png", "format");
             auto row = scheduler_.row(id);
@@ -735,6 +739,8 @@ void HttpApi::routes() {
             send_json(res, 200, cache_json());
         });
     });
+
+    register_dashboard_routes(svr, config_, db_, scheduler_);  // `/`, previews (issue 15)
 }
 
 int HttpApi::bind() {
