@@ -696,7 +696,7 @@ components:
           type: boolean
           default: true
           x-stage: output
-          description: "EXR carries direct, indirect, albedo, normal and depth layers"
+          description: "EXR carries direct, indirect, emission, albedo, normal and depth layers"
         half_float:
           type: boolean
           default: false

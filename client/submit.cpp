@@ -16,66 +16,14 @@
 #include <sstream>
 #include <thread>
 
+#include "settings_json.h"
+#include "sha256.h"
 #include "util/error.h"
 
 namespace pbgi {
 namespace {
 
 using Json = nlohmann::json;
-
-// SHA-256 (FIPS 180-4), so `submit` can ask whether the server already has the scene.
-std::string sha256_hex(const std::string& data) {
-    static const uint32_t k[64] = {
-        0x428a2f98, 0x71374491, 0xb5c0fbcf, 0xe9b5dba5, 0x3956c25b, 0x59f111f1, 0x923f82a4,
-        0xab1c5ed5, 0xd807aa98, 0x12835b01, 0x243185be, 0x550c7dc3, 0x72be5d74, 0x80deb1fe,
-        0x9bdc06a7, 0xc19bf174, 0xe49b69c1, 0xefbe4786, 0x0fc19dc6, 0x240ca1cc, 0x2de92c6f,
-        0x4a7484aa, 0x5cb0a9dc, 0x76f988da, 0x983e5152, 0xa831c66d, 0xb00327c8, 0xbf597fc7,
-        0xc6e00bf3, 0xd5a79147, 0x06ca6351, 0x14292967, 0x27b70a85, 0x2e1b2138, 0x4d2c6dfc,
-        0x53380d13, 0x650a7354, 0x766a0abb, 0x81c2c92e, 0x92722c85, 0xa2bfe8a1, 0xa81a664b,
-        0xc24b8b70, 0xc76c51a3, 0xd192e819, 0xd6990624, 0xf40e3585, 0x106aa070, 0x19a4c116,
-        0x1e376c08, 0x2748774c, 0x34b0bcb5, 0x391c0cb3, 0x4ed8aa4a, 0x5b9cca4f, 0x682e6ff3,
-        0x748f82ee, 0x78a5636f, 0x84c87814, 0x8cc70208, 0x90befffa, 0xa4506ceb, 0xbef9a3f7,
-        0xc67178f2};
-    uint32_t h[8] = {0x6a09e667, 0xbb67ae85, 0x3c6ef372, 0xa54ff53a,
-                     0x510e527f, 0x9b05688c, 0x1f83d9ab, 0x5be0cd19};
-    std::string m = data;
-    const uint64_t bits = uint64_t(data.size()) * 8;
-    m += char(0x80);
-    while (m.size() % 64 != 56) m += char(0);
-    for (int i = 7; i >= 0; --i) m += char((bits >> (8 * i)) & 0xff);
-    auto rotr = [](uint32_t x, int n) { return (x >> n) | (x << (32 - n)); };
-    for (size_t off = 0; off < m.size(); off += 64) {
-        uint32_t w[64];
-        for (int i = 0; i < 16; ++i)
-            w[i] = uint32_t(uint8_t(m[off + 4 * i])) << 24 |
-                   uint32_t(uint8_t(m[off + 4 * i + 1])) << 16 |
-                   uint32_t(uint8_t(m[off + 4 * i + 2])) << 8 |
-                   uint32_t(uint8_t(m[off + 4 * i + 3]));
-        for (int i = 16; i < 64; ++i) {
-            uint32_t s0 = rotr(w[i - 15], 7) ^ rotr(w[i - 15], 18) ^ (w[i - 15] >> 3);
-            uint32_t s1 = rotr(w[i - 2], 17) ^ rotr(w[i - 2], 19) ^ (w[i - 2] >> 10);
-            w[i] = w[i - 16] + s0 + w[i - 7] + s1;
-        }
-        uint32_t a = h[0], b = h[1], c = h[2], d = h[3], e = h[4], f = h[5], g = h[6], hh = h[7];
-        for (int i = 0; i < 64; ++i) {
-            uint32_t t1 =
-                hh + (rotr(e, 6) ^ rotr(e, 11) ^ rotr(e, 25)) + ((e & f) ^ (~e & g)) + k[i] + w[i];
-            uint32_t t2 = (rotr(a, 2) ^ rotr(a, 13) ^ rotr(a, 22)) + ((a & b) ^ (a & c) ^ (b & c));
-            hh = g;
-            g = f;
-            f = e;
-            e = d + t1;
-            d = c;
-            c = b;
-            b = a;
-            a = t1 + t2;
-        }
-        h[0] += a, h[1] += b, h[2] += c, h[3] += d, h[4] += e, h[5] += f, h[6] += g, h[7] += hh;
-    }
-    char out[65];
-    for (int i = 0; i < 8; ++i) std::snprintf(out + 8 * i, 9, "%08x", h[i]);
-    return std::string(out, 64);
-}
 
 struct HttpResponse {
     int status = 0;
@@ -232,9 +180,21 @@ void progress_bar(const Json& job) {
 }
 
 int run_submit(const ServerArgs& a) {
+    const RenderOptions& o = a.render;
+    // Everything that can be refused is refused before the upload.
+    const SettingList values = collect_settings(o);
+    apply_settings(values);
+    std::string output = o.output;
+    if (output.empty()) {
+        std::string stem = o.scene.substr(o.scene.find_last_of('/') + 1);
+        output = stem.substr(0, stem.find_last_of('.')) + ".png";
+    }
+    const std::string format = check_output_path(output) == ImageFormat::Exr ? "exr" : "png";
+    const bool quiet = o.progress_mode() == ProgressMode::Quiet;
+
     HttpClient http = make_client(a);
-    std::ifstream f(a.scene, std::ios::binary);
-    if (!f) throw InvalidSettings(a.scene, "cannot open scene file");
+    std::ifstream f(o.scene, std::ios::binary);
+    if (!f) throw InvalidSettings(o.scene, "cannot open scene file");
     std::string scene((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
     const std::string id = sha256_hex(scene);
     HttpResponse head = http.request("HEAD", "/v1/scenes/" + id);
@@ -243,42 +203,30 @@ int run_submit(const ServerArgs& a) {
         HttpResponse up = http.request("POST", "/v1/scenes", scene,
                                        glb ? "model/gltf-binary" : "model/gltf+json");
         if (up.status != 201 && up.status != 200) fail(up, "upload");
-        if (!a.quiet) std::fprintf(stderr, "uploaded %s (%zu bytes)\n", id.c_str(), scene.size());
+        if (!quiet) std::fprintf(stderr, "uploaded %s (%zu bytes)\n", id.c_str(), scene.size());
     } else if (head.status != 200) {
         fail(head, "scene lookup");
     }
 
-    std::string output = a.output;
-    if (output.empty()) {
-        std::string stem = a.scene.substr(a.scene.find_last_of('/') + 1);
-        output = stem.substr(0, stem.find_last_of('.')) + ".png";
-    }
-    const std::string format =
-        output.size() > 4 && output.substr(output.size() - 4) == ".exr" ? "exr" : "png";
-    Json settings = Json::object();
-    for (const std::string& kv : a.sets) {
-        auto eq = kv.find('=');
-        if (eq == std::string::npos || eq == 0) throw InvalidSettings(kv, "--set takes key=value");
-        settings[kv.substr(0, eq)] = kv.substr(eq + 1);
-    }
-    Json body = {{"scene", id},          {"width", a.width},    {"height", a.height},
-                 {"settings", settings}, {"outputs", {format}}, {"priority", a.priority}};
-    if (a.camera >= 0) body["camera"] = a.camera;
+    Json body = {{"scene", id},         {"width", o.width},
+                 {"height", o.height},  {"settings", settings_to_json(values)},
+                 {"outputs", {format}}, {"priority", a.priority}};
+    if (o.camera >= 0) body["camera"] = o.camera;
     HttpResponse sub = http.request("POST", "/v1/jobs", body.dump(), "application/json");
     if (sub.status != 202 && sub.status != 200) fail(sub, "submit");
     Json job = Json::parse(sub.body);
     const std::string job_id = job["id"];
-    if (!a.quiet) std::fprintf(stderr, "job %s\n", job_id.c_str());
+    if (!quiet) std::fprintf(stderr, "job %s\n", job_id.c_str());
     for (;;) {
         HttpResponse r = http.request("GET", "/v1/jobs/" + job_id);
         if (r.status != 200) fail(r, "job status");
         job = Json::parse(r.body);
-        if (!a.quiet) progress_bar(job);
+        if (!quiet) progress_bar(job);
         const std::string state = job["state"];
         if (state == "completed" || state == "failed" || state == "canceled") break;
         std::this_thread::sleep_for(std::chrono::milliseconds(250));
     }
-    if (!a.quiet) std::fprintf(stderr, "\n");
+    if (!quiet) std::fprintf(stderr, "\n");
     if (job["state"] != "completed") {
         std::fprintf(stderr, "pbgi: job %s %s: %s\n", job_id.c_str(),
                      job["state"].get<std::string>().c_str(),
@@ -294,6 +242,12 @@ int run_submit(const ServerArgs& a) {
         if (!o) throw OutputError(output, "cannot write");
     }
     if (std::rename(tmp.c_str(), output.c_str()) != 0) throw OutputError(output, "cannot rename");
+    if (!o.stats_file.empty()) {
+        // The daemon's view of the finished job: timings_ms, counts, cache, settings.
+        std::ofstream st(o.stats_file);
+        st << job.dump(2) << "\n";
+        if (!st) throw OutputError(o.stats_file, "cannot write stats");
+    }
     const Json& t = job["timings_ms"];
     std::fprintf(stderr, "wrote %s (cache %s; bake %.0f ms, gather %.0f ms, total %.0f ms)\n",
                  output.c_str(), job["cache"].value("point_cloud", "-").c_str(),
@@ -342,16 +296,9 @@ void add_server_commands(CLI::App& app, ServerArgs& a) {
     a.submit = app.add_subcommand("submit",
                                   "render a scene on pbgid: upload (if new), submit, "
                                   "show progress, download");
-    a.submit->add_option("scene", a.scene, "scene file (.gltf with data URIs, or .glb)")
-        ->required();
-    a.submit->add_option("-o,--output", a.output, "output image (.png or .exr; default SCENE.png)");
-    a.submit->add_option("--camera", a.camera, "camera index in the scene");
-    a.submit->add_option("--width", a.width, "image width")->check(CLI::Range(1, 65536));
-    a.submit->add_option("--height", a.height, "image height")->check(CLI::Range(1, 65536));
+    add_render_options(a.submit, a.render, false);
     a.submit->add_option("--priority", a.priority, "0-100, higher runs first")
         ->check(CLI::Range(0, 100));
-    a.submit->add_option("--set", a.sets, "setting key=value (repeatable)");
-    a.submit->add_flag("-q,--quiet", a.quiet, "no progress output");
     add_connection_options(a.submit, a);
     a.jobs = app.add_subcommand("jobs", "list pbgid's jobs, newest first");
     a.jobs->add_option("--state", a.state, "only jobs in this state")

@@ -6,17 +6,17 @@
 #include <string>
 #include <vector>
 
+#include "render_options.h"
+
 namespace pbgi {
 
 /// Options of the three server subcommands.
 struct ServerArgs {
     std::string server;      ///< http://host:port (default $PBGI_SERVER or 127.0.0.1:8642)
     std::string token_file;  ///< bearer token file (default $PBGI_TOKEN_FILE)
-    // submit
-    std::string scene, output;
-    int camera = -1, width = 256, height = 256, priority = 50;
-    std::vector<std::string> sets;
-    bool quiet = false;
+    // submit: the options `render` takes too, and the job's priority
+    RenderOptions render;
+    int priority = 50;
     // jobs
     std::string state;
     int limit = 20;

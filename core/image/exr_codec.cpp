@@ -5,11 +5,15 @@
 
 #include <Imath/half.h>
 #include <OpenEXR/ImfChannelList.h>
+#include <OpenEXR/ImfFloatAttribute.h>
 #include <OpenEXR/ImfFrameBuffer.h>
 #include <OpenEXR/ImfHeader.h>
 #include <OpenEXR/ImfIO.h>
 #include <OpenEXR/ImfInputFile.h>
+#include <OpenEXR/ImfIntAttribute.h>
+#include <OpenEXR/ImfMatrixAttribute.h>
 #include <OpenEXR/ImfOutputFile.h>
+#include <OpenEXR/ImfStringAttribute.h>
 #include <OpenEXR/ImfThreading.h>
 
 #include <algorithm>
@@ -59,6 +63,29 @@ int exr_threads() {
     return std::min(threads, Imf::globalThreadCount());
 }
 
+// glm is column-major with column vectors, Imath row-major with row vectors: element [i][j] of
+// one is element [i][j] of the other's transpose, which is the same matrix.
+Imath::M44f imath_matrix(const Mat4& m) {
+    Imath::M44f out;
+    for (int i = 0; i < 4; ++i)
+        for (int j = 0; j < 4; ++j) out[i][j] = m[i][j];
+    return out;
+}
+
+// The attributes pbrt-v4 writes (worldToCamera, worldToNDC, samplesPerPixel,
+// renderTimeSeconds; the first two are OpenEXR standard attributes), then the strings.
+void add_metadata(Imf::Header& header, const ImageMetadata& m) {
+    if (m.has_camera) {
+        header.insert("worldToCamera", Imf::M44fAttribute(imath_matrix(m.world_to_camera)));
+        header.insert("worldToNDC", Imf::M44fAttribute(imath_matrix(m.world_to_ndc)));
+    }
+    if (m.samples_per_pixel > 0)
+        header.insert("samplesPerPixel", Imf::IntAttribute(m.samples_per_pixel));
+    if (m.render_time_seconds >= 0.0)
+        header.insert("renderTimeSeconds", Imf::FloatAttribute(float(m.render_time_seconds)));
+    for (const auto& [name, value] : m.strings) header.insert(name, Imf::StringAttribute(value));
+}
+
 }  // namespace
 
 std::vector<unsigned char> encode_exr(const InterleavedPixels& pixels, bool half,
@@ -77,6 +104,7 @@ std::vector<unsigned char> encode_exr(const InterleavedPixels& pixels, bool half
     try {
         Imf::Header header(pixels.width, pixels.height);
         header.compression() = Imf::ZIP_COMPRESSION;
+        add_metadata(header, pixels.metadata);
         Imf::FrameBuffer frame;
         for (size_t k = 0; k < nc; ++k) {
             header.channels().insert(pixels.names[k], Imf::Channel(type));

@@ -13,9 +13,11 @@ struct InterleavedPixels {
     int width = 0, height = 0;
     std::vector<std::string> names;
     std::vector<float> values;  ///< width x height x names.size(), row-major, top row first
+    ImageMetadata metadata;     ///< header attributes
 };
 
-/// A scanline, ZIP-compressed EXR of every channel in `pixels`, 32-bit float or 16-bit half.
+/// A scanline, ZIP-compressed EXR of every channel in `pixels`, 32-bit float or 16-bit half, with
+/// `pixels.metadata` in the header.
 /// `target` names the output in errors. Throws OutputError.
 std::vector<unsigned char> encode_exr(const InterleavedPixels& pixels, bool half,
                                       const std::string& target);

@@ -1,6 +1,7 @@
 #pragma once
 /// Render output: a linear RGB beauty image plus named AOV layers.
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "math/vecmath.h"
@@ -11,7 +12,24 @@ namespace pbgi {
 struct Aov {
     std::string name;
     std::vector<std::string> channel_names;  ///< e.g. {"R","G","B"} or {"Z"}
-    std::vector<float> data;  ///< width x height x channels, row-major, top row first
+    std::vector<float> data;      ///< width x height x channels, row-major, top row first
+    bool keeps_infinity = false;  ///< +inf is a value here (depth where nothing was hit)
+};
+
+/// What a renderer knows about an image beyond its pixels, written into the EXR header under
+/// the names pbrt-v4 and Blender use (PNG carries none).
+struct ImageMetadata {
+    bool has_camera = false;
+    /// OpenEXR `worldToCamera`: to camera space, x right, y up, z the viewing direction
+    /// (left-handed). Column-vector convention here; Imath's row-vector form is the same bytes.
+    Mat4 world_to_camera{1.0f};
+    /// OpenEXR `worldToNDC`: after the divide by w, (0, 0) is the top-left corner of the image
+    /// and (1, 1) the bottom-right; z is discarded.
+    Mat4 world_to_ndc{1.0f};
+    int samples_per_pixel = 0;          ///< `samplesPerPixel` (pbrt-v4); 0: not written
+    double render_time_seconds = -1.0;  ///< `renderTimeSeconds` (pbrt-v4); < 0: not written
+    /// String attributes in order, e.g. {"software", "pbgi 0.1.0"}, {"pbgi.settings", JSON}.
+    std::vector<std::pair<std::string, std::string>> strings;
 };
 
 /// Linear Rec.709 RGB image, row-major, top row first.
@@ -19,6 +37,10 @@ struct Image {
     int width = 0, height = 0;
     std::vector<Color> pixels;
     std::vector<Aov> aovs;
+    /// Coverage per pixel in [0, 1] (the fraction of samples that hit a surface), written as the
+    /// EXR's A channel; empty: no alpha. The beauty is premultiplied, as EXR expects.
+    std::vector<float> alpha;
+    ImageMetadata metadata;
 
     Image() = default;
     Image(int w, int h) : width(w), height(h), pixels(size_t(w) * size_t(h), Color(0.0f)) {}
@@ -35,8 +57,9 @@ enum class ImageFormat { Exr, Png };
 /// How to encode an image.
 struct EncodeOptions {
     ImageFormat format = ImageFormat::Exr;
-    bool half = false;       ///< EXR: 16-bit half floats instead of 32-bit float
-    bool write_aovs = true;  ///< EXR: include AOV layers as `name.R` ... channels
+    bool half = false;        ///< EXR: 16-bit half floats instead of 32-bit float
+    bool write_aovs = true;   ///< EXR: include AOV layers as `name.R` ... channels
+    bool write_alpha = true;  ///< EXR: include the A channel when the image has one
 };
 
 /// What encoding had to change; values a half can't hold saturate at 65504.

@@ -28,23 +28,28 @@ InterleavedPixels interleave(const Image& image, const EncodeOptions& options,
     px.height = image.height;
     std::vector<std::string>& names = px.names;
     names = {"R", "G", "B"};
+    const bool exr = options.format == ImageFormat::Exr;
+    const bool alpha = exr && options.write_alpha && image.alpha.size() == image.pixels.size();
+    if (alpha) names.push_back("A");
     std::vector<const Aov*> layers;
-    if (options.format == ImageFormat::Exr && options.write_aovs) {
+    if (exr && options.write_aovs) {
         for (const Aov& a : image.aovs) {
             layers.push_back(&a);
             for (const std::string& c : a.channel_names) names.push_back(a.name + "." + c);
         }
     }
+    if (exr) px.metadata = image.metadata;
     const size_t n = size_t(image.width) * size_t(image.height);
     const size_t nc = names.size();
     std::vector<float>& buf = px.values;
     buf.resize(n * nc);
-    auto clean = [&](float v) {
+    auto clean = [&](float v, bool keeps_infinity) {
+        if (keeps_infinity && v == INFINITY) return v;  // a half holds +inf too
         if (!std::isfinite(v)) {
             ++report.nonfinite_replaced;
             return 0.0f;
         }
-        if (options.half && options.format == ImageFormat::Exr && std::abs(v) > kHalfMax) {
+        if (options.half && exr && std::abs(v) > kHalfMax) {
             ++report.saturated;
             return std::copysign(kHalfMax, v);
         }
@@ -52,11 +57,13 @@ InterleavedPixels interleave(const Image& image, const EncodeOptions& options,
     };
     for (size_t i = 0; i < n; ++i) {
         float* out = &buf[i * nc];
-        for (int c = 0; c < 3; ++c) out[c] = clean(image.pixels[i][c]);
+        for (int c = 0; c < 3; ++c) out[c] = clean(image.pixels[i][c], false);
         size_t k = 3;
+        if (alpha) out[k++] = clean(image.alpha[i], false);
         for (const Aov* a : layers) {
             size_t ac = a->channel_names.size();
-            for (size_t c = 0; c < ac; ++c) out[k++] = clean(a->data[i * ac + c]);
+            for (size_t c = 0; c < ac; ++c)
+                out[k++] = clean(a->data[i * ac + c], a->keeps_infinity);
         }
     }
     return px;

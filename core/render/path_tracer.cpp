@@ -114,7 +114,7 @@ class EmitterSampler {
 struct PathValue {
     Color emitted{0.0f}, direct{0.0f}, indirect{0.0f}, albedo{0.0f};
     Vec3 normal{0.0f};
-    float depth = 0.0f;
+    float depth = INFINITY;  // a miss until the camera ray hits (PixelSum counts no hit)
 };
 
 struct PathTracer {

@@ -177,7 +177,7 @@ std::vector<SettingSpec> make_table() {
 
         // Output: the written file only.
         boolean("aovs", &S::aovs, Stage::Output,
-                "EXR carries direct, indirect, albedo, normal and depth layers"),
+                "EXR carries direct, indirect, emission, albedo, normal and depth layers"),
         boolean("half_float", &S::half_float, Stage::Output,
                 "EXR as 16-bit half (saturates at 65504, with a warning)"),
     };

@@ -1,7 +1,8 @@
 # The pbgi command line as a user runs it (tests/cli/test_cli.py): --help and --version exit 0,
 # every usage error and bad input exits 2 with one message on stderr, and a render reads back.
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
-set(PBGI_CLI_TESTS version usage_errors bad_input render_compare)
+set(PBGI_CLI_TESTS version usage_errors bad_input render_compare output_checks shared_flags
+    progress)
 foreach(name ${PBGI_CLI_TESTS})
     add_test(NAME cli.${name}
              COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_cli.py

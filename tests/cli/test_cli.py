@@ -5,6 +5,7 @@ Usage: test_cli.py --pbgi PBGI --source REPO --version X.Y.Z TEST"""
 import argparse
 import json
 import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -116,6 +117,140 @@ def test_render_compare(tmp):
     check(other["rel_mse"] > 0, "1 spp equals the default: %s" % other)
     expect_exit(1, ["compare", b, a, "--threshold", "%.17g" % (other["rel_mse"] * 0.5)])
     expect_exit(0, ["compare", b, a, "--threshold", "%.17g" % (other["rel_mse"] * 2.0)])
+    # An sRGB PNG against a linear EXR: compared, with a warning naming the PNG; none for two
+    # EXRs or two PNGs.
+    for x, y in ((png, a), (a, png)):
+        r = expect_exit(0, ["compare", x, y])
+        check("warning: %s is sRGB-encoded" % png in r.stderr, "no sRGB warning: %r" % r.stderr)
+    for x, y in ((a, b), (png, png)):
+        r = expect_exit(0, ["compare", x, y])
+        check("warning" not in r.stderr, "compare %s %s warned: %r" % (x, y, r.stderr))
+
+
+SMALL = ["--width", "16", "--height", "12", "--threads", "1", "--set", "surfel_count=2000"]
+
+
+def cornell():
+    return os.path.join(ARGS.source, "examples", "cornell.gltf")
+
+
+def test_output_checks(tmp):
+    """The output is checked before anything is loaded, rendered or uploaded: its folder exists,
+    is a folder and is writable, and its extension names a format (-o x.jpg is refused, not
+    written as PNG). A missing scene with a bad output reports the output: it came first."""
+    missing_scene = os.path.join(tmp, "missing.gltf")
+    offline = ["--server", "http://127.0.0.1:9"]  # nothing listens: a check after it would fail
+    cases = [
+        (["-o", "/nonexistent/dir/a.exr"], "does not exist"),
+        (["-o", os.path.join(tmp, "x.jpg")], "unknown image format"),
+        (["-o", os.path.join(tmp, "x")], "unknown image format"),
+        (["-o", os.path.join(tmp, "dir.exr")], "is a folder"),
+        (["-o", os.path.join(tmp, "not_a_dir.png", "a.png")], "does not exist"),
+    ]
+    os.mkdir(os.path.join(tmp, "dir.exr"))
+    with open(os.path.join(tmp, "not_a_dir.png"), "w") as f:
+        f.write("a file, not a folder")
+    for out, message in cases:
+        for command in (["render", missing_scene], ["submit", missing_scene] + offline):
+            r = expect_exit(2, command + out)
+            check(message in r.stderr and out[1] in r.stderr,
+                  "pbgi %s: expected %r about %s: %r" % (command[0], message, out[1], r.stderr))
+    # submit's default output is SCENE.png in the working folder: a .jpg scene name is fine.
+    r = expect_exit(2, ["submit", missing_scene] + offline, cwd=tmp)
+    check("cannot open scene" in r.stderr, "submit with a good default output: %r" % r.stderr)
+    check(sorted(os.listdir(tmp)) == ["dir.exr", "not_a_dir.png"], "left: %s" % os.listdir(tmp))
+
+
+def test_shared_flags(tmp):
+    """--preset and --method are the settings of the same name (bit-identical images), bad
+    names exit 2 naming the key, and render and submit take the same rendering flags with the
+    same defaults."""
+    a, b, c, d = (os.path.join(tmp, n) for n in ("a.exr", "b.exr", "c.exr", "d.exr"))
+    expect_exit(0, ["render", cornell(), "-o", a, "--preset", "draft"] + SMALL)
+    expect_exit(0, ["render", cornell(), "-o", b, "--set", "preset=draft"] + SMALL)
+    expect_exit(0, ["render", cornell(), "-o", c, "--preset", "draft", "--method", "pathtrace"]
+                + SMALL)
+    expect_exit(0, ["render", cornell(), "-o", d, "--set", "preset=draft", "--set",
+                    "method=pathtrace"] + SMALL)
+    for x, y, same in ((a, b, True), (c, d, True), (a, c, False)):
+        m = json.loads(expect_exit(0, ["compare", x, y, "--json"]).stdout)
+        check((m["rmse"] == 0) == same, "%s vs %s: rmse %g" % (x, y, m["rmse"]))
+    for flag, key in (("--preset", "preset"), ("--method", "method")):
+        for command in (["render"], ["submit", "--server", "http://127.0.0.1:9"]):
+            r = expect_exit(2, command + [cornell(), "-o", os.path.join(tmp, "e.exr"), flag,
+                                          "fastest"])
+            check(r.stderr.startswith("pbgi: " + key + ":"), "%s %s: %r" % (command, flag, r.stderr))
+
+    def options(command):
+        """{flag: default or None} from `pbgi COMMAND --help`."""
+        found = {}
+        for line in expect_exit(0, [command, "--help"]).stdout.splitlines():
+            m = re.match(r"^\s+(?:-\w,)?(--[\w-]+)(.*)", line)
+            if m:
+                default = re.search(r"=(\S+)$", m.group(2))
+                found[m.group(1)] = default.group(1) if default else None
+        return found
+    render, submit = options("render"), options("submit")
+    shared = ["--output", "--width", "--height", "--camera", "--spp", "--preset", "--method",
+              "--set", "--settings", "--stats", "--progress", "--quiet"]
+    for flag in shared:
+        check(flag in render and flag in submit, "%s missing: render %s, submit %s"
+              % (flag, sorted(render), sorted(submit)))
+        check(render[flag] == submit[flag], "%s defaults differ: %s vs %s"
+              % (flag, render[flag], submit[flag]))
+    check(render["--width"] == "512", "render --width default %s" % render["--width"])
+
+
+def test_progress(tmp):
+    """--progress=json: one JSON object per line, phases in order (loading, baking, gathering,
+    encoding, done), fractions in [0, 1] never going back within a phase, elapsed never going
+    back; --quiet: nothing on stderr; stderr a pipe: no progress, only the summary; stderr a
+    terminal: a line rewritten with \\r that names the phase, elapsed and remaining time."""
+    out = os.path.join(tmp, "a.exr")
+    r = expect_exit(0, ["render", cornell(), "-o", out, "--progress=json"] + SMALL)
+    events = [json.loads(line) for line in r.stderr.splitlines()]
+    phases = []
+    for e in events:
+        if not phases or phases[-1] != e["phase"]:
+            phases.append(e["phase"])
+    check(phases == ["loading", "baking", "gathering", "encoding", "done"], "phases %s" % phases)
+    last = {}
+    elapsed = 0.0
+    for e in events:
+        check(e["elapsed_s"] >= elapsed, "elapsed went back: %s" % e)
+        elapsed = e["elapsed_s"]
+        if e["phase"] == "done":
+            check(e["output"] == out, "done: %s" % e)
+            continue
+        check(0.0 <= e["fraction"] <= 1.0, "fraction out of [0, 1]: %s" % e)
+        check(e["fraction"] >= last.get(e["phase"], 0.0), "fraction went back: %s" % e)
+        last[e["phase"]] = e["fraction"]
+        check(e["remaining_s"] is None or e["remaining_s"] >= 0.0, "remaining: %s" % e)
+    check(last["gathering"] == 1.0 and last["encoding"] == 1.0, "phases did not end: %s" % last)
+    r = expect_exit(0, ["render", cornell(), "-o", out, "--quiet"] + SMALL)
+    check(r.stderr == "", "--quiet wrote %r" % r.stderr)
+    r = expect_exit(0, ["render", cornell(), "-o", out] + SMALL)
+    check(r.stderr.startswith("wrote ") and "\r" not in r.stderr and len(r.stderr.splitlines())
+          == 1, "a pipe got progress: %r" % r.stderr)
+    import pty
+    master, slave = pty.openpty()
+    p = subprocess.Popen([ARGS.pbgi, "render", cornell(), "-o", out] + SMALL, stderr=slave,
+                         stdout=subprocess.DEVNULL)
+    os.close(slave)
+    seen = b""
+    while True:
+        try:
+            chunk = os.read(master, 4096)
+        except OSError:  # EIO once the child has closed the terminal
+            break
+        if not chunk:
+            break
+        seen += chunk
+    check(p.wait(timeout=100) == 0, "render on a terminal exited %d" % p.returncode)
+    os.close(master)
+    text = seen.decode()
+    for word in ("\r", "gathering", "100%", "elapsed", "remaining", "wrote "):
+        check(word in text, "terminal progress lacks %r: %r" % (word, text))
 
 
 def main():

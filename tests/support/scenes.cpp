@@ -202,8 +202,10 @@ bool image_finite(const Image& image) {
     for (const Color& c : image.pixels)
         if (!all_finite(c)) return false;
     for (const Aov& a : image.aovs)
-        for (float v : a.data)
-            if (!std::isfinite(v)) return false;
+        for (float v : a.data)  // depth is +inf where nothing was hit, by design
+            if (!std::isfinite(v) && !(a.keeps_infinity && v == INFINITY)) return false;
+    for (float v : image.alpha)
+        if (!(v >= 0.0f && v <= 1.0f)) return false;
     return true;
 }
 
