@@ -14,7 +14,7 @@ namespace {
 constexpr double kLineIntervalMs = 100.0, kJsonIntervalMs = 500.0;
 
 // Milliseconds are enough for a progress report; shorter JSON lines.
-double round_ms(double s) { return std::round(s * 1e3) * 1e-3; }
+double round_ms(double s) { return std::round(s * 1e3) / 1e3; }
 
 std::string seconds(double s) {
     char buf[32];
@@ -54,6 +54,19 @@ void ProgressReporter::fraction(double done) {
     print(fraction_ >= 1.0);
 }
 
+void ProgressReporter::job(const std::string& phase, double overall) {
+    if (style_ == Style::None) return;
+    std::lock_guard<std::mutex> lock(mutex_);
+    overall_ = true;
+    const bool changed = phase != phase_;
+    if (changed) {
+        phase_ = phase;
+        phase_timer_ = Timer();
+    }
+    fraction_ = std::clamp(std::max(overall, fraction_), 0.0, 1.0);  // never goes back
+    print(changed);
+}
+
 void ProgressReporter::finish() {
     std::lock_guard<std::mutex> lock(mutex_);
     if (line_open_) std::fputc('\n', out_);
@@ -69,11 +82,11 @@ void ProgressReporter::print(bool force) {
     last_print_ms_ = now;
     const double elapsed = now * 1e-3, in_phase = phase_timer_.ms() * 1e-3;
     // Linear in the phase's fraction: the phases report work items of similar cost.
-    const double remaining =
-        fraction_ > 0.0 ? in_phase * (1.0 - fraction_) / fraction_ : std::nan("");
+    const double base = overall_ ? elapsed : in_phase;
+    const double remaining = fraction_ > 0.0 ? base * (1.0 - fraction_) / fraction_ : std::nan("");
     if (style_ == Style::Json) {
         nlohmann::json j = {{"phase", phase_},
-                            {"fraction", std::round(fraction_ * 1e4) * 1e-4},
+                            {"fraction", std::round(fraction_ * 1e4) / 1e4},
                             {"elapsed_s", round_ms(elapsed)},
                             {"phase_elapsed_s", round_ms(in_phase)},
                             {"remaining_s", nullptr}};

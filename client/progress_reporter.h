@@ -19,6 +19,9 @@ class ProgressReporter final : public Progress {
     explicit ProgressReporter(ProgressMode mode, std::FILE* out = stderr);
     void phase(const std::string& name) override;
     void fraction(double done) override;
+    /// A daemon job's state: `overall` is the job's progress across its phases, so the remaining
+    /// time is estimated from the time since this reporter started, not since the phase did.
+    void job(const std::string& phase, double overall);
     /// Ends the terminal line, so what is printed next starts on its own line.
     void finish();
     /// Whether anything is printed at all.
@@ -36,6 +39,7 @@ class ProgressReporter final : public Progress {
     double fraction_ = 0.0;
     double last_print_ms_ = -1e9;
     bool line_open_ = false;
+    bool overall_ = false;  // fractions are the whole job's (job()), not the phase's
 };
 
 }  // namespace pbgi

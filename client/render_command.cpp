@@ -117,7 +117,7 @@ int run_render(const RenderCommandArgs& args) {
         std::fprintf(stderr, "%s\n",
                      nlohmann::json({{"phase", "done"},
                                      {"output", o.output},
-                                     {"elapsed_s", std::round(total.ms()) * 1e-3}})
+                                     {"elapsed_s", std::round(total.ms()) / 1e3}})
                          .dump()
                          .c_str());
     else if (!o.quiet)

@@ -1,39 +1,50 @@
 #pragma once
-/// `pbgi submit`, `pbgi jobs` and `pbgi cancel`: the client side of pbgid. Plain HTTP/1.1 over a
-/// socket (pbgid serves loopback, or a token behind a TLS proxy), so the client needs no HTTP
-/// library.
+/// The client side of pbgid: `submit` (upload if new, submit, follow, download), `wait`,
+/// `get`, `jobs` and `cancel`, over HTTP(S) through cpp-httplib (client/http_client.h).
 #include <CLI/CLI.hpp>
 #include <string>
-#include <vector>
 
+#include "http_client.h"
 #include "render_options.h"
 
 namespace pbgi {
 
-/// Options of the three server subcommands.
+/// Options of the server subcommands.
 struct ServerArgs {
-    std::string server;      ///< http://host:port (default $PBGI_SERVER or 127.0.0.1:8642)
-    std::string token_file;  ///< bearer token file (default $PBGI_TOKEN_FILE)
+    Connection connection;
     // submit: the options `render` takes too, and the job's priority
     RenderOptions render;
     int priority = 50;
+    // wait, get, cancel
+    std::string job, output;
+    std::string progress = "auto";
+    bool quiet = false;
     // jobs
     std::string state;
     int limit = 20;
-    // cancel
-    std::string job;
 
     CLI::App* submit = nullptr;
+    CLI::App* wait = nullptr;
+    CLI::App* get = nullptr;
     CLI::App* jobs = nullptr;
     CLI::App* cancel = nullptr;
-    bool selected() const { return (submit && *submit) || (jobs && *jobs) || (cancel && *cancel); }
+    /// Whether one of these subcommands was chosen.
+    bool selected() const;
 };
 
-/// Adds the `submit`, `jobs` and `cancel` subcommands to `app`.
+/// Adds the `submit`, `wait`, `get`, `jobs` and `cancel` subcommands to `app`.
 void add_server_commands(CLI::App& app, ServerArgs& args);
 
 /// Runs whichever of them was chosen. Returns the exit code (0 ok, 1 the job failed or was
 /// canceled); throws pbgi::Error for usage and connection problems.
 int run_server_command(const ServerArgs& args);
+
+/// `pbgi submit`.
+int run_submit(const ServerArgs& args);
+/// `pbgi wait`, `pbgi get`, `pbgi jobs` and `pbgi cancel` (client/job_commands.cpp).
+int run_wait(const ServerArgs& args);
+int run_get(const ServerArgs& args);
+int run_jobs(const ServerArgs& args);
+int run_cancel(const ServerArgs& args);
 
 }  // namespace pbgi

@@ -253,12 +253,116 @@ def test_progress(tmp):
         check(word in text, "terminal progress lacks %r: %r" % (word, text))
 
 
+def external_gltf(tmp):
+    """A textured room (examples/gltf_util.py) with its buffer and its PNG texture as files beside
+    the .gltf (names with a space, percent-encoded in the URIs), as Blender's "glTF Separate"
+    export writes them."""
+    import base64
+    sys.path.insert(0, os.path.join(ARGS.source, "examples"))
+    import gltf_util
+    d = gltf_util.Document("test_cli")
+    room, block = gltf_util.Mesh(), gltf_util.Mesh()
+    room.add_box((-1, 0, -1), (1, 2, 1), outward=False, uv_per_metre=2.0)
+    block.add_box((-0.4, 0, -0.3), (0.2, 0.8, 0.3))
+    checker = gltf_util.png_rgb(4, 4, lambda x, y: (230, 40, 40) if (x + y) % 2 else (40, 40, 230))
+    d.mesh_node("room", [(room, d.material("walls", (1, 1, 1), texture_png=checker))])
+    d.mesh_node("block", [(block, d.material("block", (0.7, 0.7, 0.7)))])
+    d.light("point", (0.3, 1.7, 0.4), (1, 1, 1), 3.0)
+    d.camera((0.0, 1.0, 0.95), (0.0, 0.8, 0.0), 70.0)
+    folder = os.path.join(tmp, "separate")
+    os.mkdir(folder)
+    path = os.path.join(folder, "scene.gltf")
+    d.write_gltf(path)
+    with open(path) as f:
+        doc = json.load(f)
+    for kind, name in (("buffers", "geometry data.bin"), ("images", "checker tex.png")):
+        item = doc[kind][0]
+        with open(os.path.join(folder, name), "wb") as f:
+            f.write(base64.b64decode(item["uri"].split(",", 1)[1]))
+        item["uri"] = name.replace(" ", "%20")
+    with open(path, "w") as f:
+        json.dump(doc, f)
+    return path
+
+
+def start_daemon(tmp):
+    sys.path.insert(0, os.path.join(ARGS.source, "tests", "server"))
+    import harness
+    return harness.Daemon(ARGS.pbgid, tmp).start()
+
+
+def test_daemon(tmp):
+    """Against a real pbgid: submit packs a .gltf with an external buffer and texture into a GLB
+    and renders
+    what `pbgi render` renders (bit-identical), follows /events without polling the job, writes
+    no \\r into a redirected stderr; `pbgi wait` and `pbgi get` finish what another client
+    submitted; a canceled job makes both exit 1; `get -o x.jpg` is refused before any request."""
+    scene = external_gltf(tmp)
+    d = start_daemon(tmp)
+    try:
+        server = ["--server", "http://127.0.0.1:%d" % d.port]
+        opts = ["--width", "24", "--height", "20", "--preset", "draft", "--set",
+                "surfel_count=2000"]
+        local, remote = os.path.join(tmp, "local.exr"), os.path.join(tmp, "remote.exr")
+        expect_exit(0, ["render", scene, "-o", local, "--threads", "1"] + opts)
+        with open(os.path.join(tmp, "stderr.txt"), "w") as err:
+            r = subprocess.run([ARGS.pbgi, "submit", scene, "-o", remote] + opts + server,
+                               stderr=err, stdout=subprocess.PIPE, timeout=100)
+        with open(os.path.join(tmp, "stderr.txt")) as f:
+            text = f.read()
+        print(text)
+        check(r.returncode == 0, "submit exited %d: %s" % (r.returncode, text))
+        check("\r" not in text and "\033" not in text, "progress in a file: %r" % text)
+        check("packed into a GLB" in text, "not packed: %r" % text)
+        m = json.loads(expect_exit(0, ["compare", remote, local, "--json"]).stdout)
+        check(m["rmse"] == 0, "daemon and local renders differ: %s" % m)
+        job = [l.split()[1] for l in text.splitlines() if l.startswith("job ")][0]
+        log = d.log()
+        polls = log.count("GET /v1/jobs/%s ->" % job)
+        streams = log.count("GET /v1/jobs/%s/events ->" % job)
+        check(polls == 0 and streams == 1, "%d polls, %d event streams:\n%s"
+              % (polls, streams, log))
+
+        # Jobs submitted by someone else: wait and get finish them.
+        with open(os.path.join(ARGS.source, "examples", "cornell_small.gltf"), "rb") as f:
+            up = d.upload(f.read(), "model/gltf+json")
+        check(up.status in (200, 201), "upload: %r" % up)
+        sid = up.json()["id"]
+        slow = d.submit(sid, width=200, height=200, outputs=["png"],
+                        settings={"method": "pathtrace", "spp": 256, "bounces": 4})["id"]
+        quick = d.submit(sid, width=16, height=16, outputs=["png"],
+                         settings={"preset": "draft"})["id"]
+        # quick waits behind slow (one worker): cancel it while queued.
+        expect_exit(0, ["cancel", quick] + server)
+        r = expect_exit(1, ["wait", quick] + server)
+        check(r.stdout.split() == [quick, "canceled"], "wait: %r" % r.stdout)
+        expect_exit(1, ["get", quick, "-o", os.path.join(tmp, "q.png")] + server)
+        expect_exit(0, ["cancel", slow] + server)
+        job2 = d.submit(sid, width=16, height=12, outputs=["png", "exr"],
+                        settings={"preset": "draft"})["id"]
+        got = os.path.join(tmp, "got.png")
+        r = expect_exit(0, ["get", job2, "-o", got] + server)
+        with open(got, "rb") as f:
+            check(f.read(8) == PNG_MAGIC, "get wrote no PNG")
+        r = expect_exit(0, ["wait", job2, "--progress=json"] + server)
+        check(r.stdout.split() == [job2, "completed"], "wait: %r" % r.stdout)
+        expect_exit(0, ["get", job2, "-o", os.path.join(tmp, "got.exr"), "-q"] + server)
+        r = expect_exit(2, ["get", job2, "-o", os.path.join(tmp, "got.jpg")] + server)
+        check("unknown image format" in r.stderr, "get x.jpg: %r" % r.stderr)
+        expect_exit(2, ["wait", "0" * 32] + server)
+        left = [n for n in os.listdir(tmp) if n.endswith(".part")]
+        check(not left, "partial downloads left: %s" % left)
+    finally:
+        d.stop()
+
+
 def main():
     global ARGS
     ap = argparse.ArgumentParser()
     ap.add_argument("--pbgi", required=True)
     ap.add_argument("--source", required=True)
     ap.add_argument("--version", required=True)
+    ap.add_argument("--pbgid", default="")
     ap.add_argument("test")
     ARGS = ap.parse_args()
     test = globals().get("test_" + ARGS.test)
