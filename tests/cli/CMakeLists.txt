@@ -3,7 +3,7 @@
 # with pbgid built, the server subcommands against a real daemon.
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 set(PBGI_CLI_TESTS version usage_errors bad_input render_compare output_checks shared_flags
-    progress)
+    progress pack_errors)
 set(PBGI_CLI_DAEMON_ARGS)
 if(TARGET pbgid)
     list(APPEND PBGI_CLI_TESTS daemon)

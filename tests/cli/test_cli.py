@@ -3,9 +3,11 @@
 stderr, and a render that `pbgi compare` reads back. Standard library only.
 Usage: test_cli.py --pbgi PBGI --source REPO --version X.Y.Z TEST"""
 import argparse
+import hashlib
 import json
 import os
 import re
+import struct
 import subprocess
 import sys
 import tempfile
@@ -94,6 +96,20 @@ def test_bad_input(tmp):
     check(sorted(os.listdir(tmp)) == ["not.exr"], "files left behind: %s" % os.listdir(tmp))
 
 
+def exr_header(data):
+    """{name: (type, value bytes)} of a single-part EXR's header."""
+    check(data.startswith(EXR_MAGIC), "not an EXR")
+    at, attrs = 8, {}
+    while data[at] != 0:
+        name_end = data.index(b"\0", at)
+        type_end = data.index(b"\0", name_end + 1)
+        size = struct.unpack_from("<i", data, type_end + 1)[0]
+        attrs[data[at:name_end].decode()] = (data[name_end + 1:type_end].decode(),
+                                             data[type_end + 5:type_end + 5 + size])
+        at = type_end + 5 + size
+    return attrs
+
+
 def test_render_compare(tmp):
     """A small render to EXR (with AOVs) and PNG; `pbgi compare` reads the EXR back: zero error
     against itself, exit 1 above --threshold against a different render, 0 below it."""
@@ -111,6 +127,23 @@ def test_render_compare(tmp):
         check(channel in data[:4096], "EXR lacks %s" % channel.decode())
     with open(png, "rb") as f:
         check(f.read(8) == PNG_MAGIC, "not a PNG")
+    # The header: what pbrt-v4 and Blender write, and the CLI's own strings.
+    attrs = exr_header(data)
+    settings = json.loads(attrs["pbgi.settings"][1].decode())
+    check(settings["preset"] == "draft" and settings["surfel_count"] == 2000,
+          "settings %s" % settings)
+    with open(scene, "rb") as f:
+        scene_id = hashlib.sha256(f.read()).hexdigest()
+    check(attrs["pbgi.sceneId"] == ("string", scene_id.encode()),
+          "scene id %r" % (attrs.get("pbgi.sceneId"),))
+    check(attrs["software"] == ("string", ("pbgi " + ARGS.version).encode()), "software")
+    check(attrs["samplesPerPixel"] == ("int", struct.pack("<i", settings["spp"])), "spp")
+    for name in ("worldToCamera", "worldToNDC"):
+        check(attrs[name][0] == "m44f" and len(attrs[name][1]) == 64,
+              "%s: %r" % (name, attrs.get(name)))
+    check(attrs["renderTimeSeconds"][0] == "float", "renderTimeSeconds")
+    for channel in (b"A\0", b"emission.R\0"):
+        check(channel in attrs["channels"][1], "EXR lacks %s" % channel)
     same = json.loads(expect_exit(0, ["compare", a, a, "--json"]).stdout)
     check(same["rmse"] == 0 and same["rel_mse"] == 0, "a against itself: %s" % same)
     other = json.loads(expect_exit(0, ["compare", b, a, "--json"]).stdout)
@@ -179,7 +212,8 @@ def test_shared_flags(tmp):
         for command in (["render"], ["submit", "--server", "http://127.0.0.1:9"]):
             r = expect_exit(2, command + [cornell(), "-o", os.path.join(tmp, "e.exr"), flag,
                                           "fastest"])
-            check(r.stderr.startswith("pbgi: " + key + ":"), "%s %s: %r" % (command, flag, r.stderr))
+            check(r.stderr.startswith("pbgi: " + key + ":"),
+                  "%s %s: %r" % (command, flag, r.stderr))
 
     def options(command):
         """{flag: default or None} from `pbgi COMMAND --help`."""
@@ -283,6 +317,23 @@ def external_gltf(tmp):
     with open(path, "w") as f:
         json.dump(doc, f)
     return path
+
+
+def test_pack_errors(tmp):
+    """submit packs a .gltf's external files before it connects, refusing what the loader
+    refuses (a missing file, `..`, an absolute path) with exit 2 naming the glTF path."""
+    with open(os.path.join(ARGS.source, "examples", "cornell_small.gltf")) as f:
+        doc = json.load(f)
+    for uri, message in (("missing.bin", "cannot open"), ("../up.bin", "`..`"),
+                         ("/etc/hostname", "only relative paths"), ("a%2F..%2Fb.bin", "`..`")):
+        doc["buffers"][0]["uri"] = uri
+        path = os.path.join(tmp, "scene.gltf")
+        with open(path, "w") as f:
+            json.dump(doc, f)
+        r = expect_exit(2, ["submit", path, "-o", os.path.join(tmp, "a.png"), "--server",
+                            "http://127.0.0.1:9"])
+        check(r.stderr.startswith("pbgi: buffers[0].uri") and message in r.stderr,
+              "%s: %r" % (uri, r.stderr))
 
 
 def start_daemon(tmp):
