@@ -53,6 +53,7 @@ int run_render(const RenderCommandArgs& args) {
     job.height = o.height;
     check_job_limits(job);
     const ImageFormat format = check_output_path(o.output);
+    if (!o.stats_file.empty()) check_output_folder(o.stats_file);
     ProgressReporter progress(o.progress_mode());
 
     progress.phase("loading");

@@ -73,8 +73,7 @@ SettingList collect_settings(const RenderOptions& o) {
     return values;
 }
 
-ImageFormat check_output_path(const std::string& path) {
-    const ImageFormat format = format_from_path(path);
+void check_output_folder(const std::string& path) {
     const auto slash = path.find_last_of('/');
     const std::string dir =
         slash == std::string::npos ? "." : (slash == 0 ? "/" : path.substr(0, slash));
@@ -86,6 +85,11 @@ ImageFormat check_output_path(const std::string& path) {
         throw OutputError(path, "folder " + dir + " is not writable");
     if (::stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode))
         throw OutputError(path, "is a folder");
+}
+
+ImageFormat check_output_path(const std::string& path) {
+    const ImageFormat format = format_from_path(path);
+    check_output_folder(path);
     return format;
 }
 

@@ -42,6 +42,10 @@ void add_render_options(CLI::App* cmd, RenderOptions& options, bool output_requi
 /// Throws InvalidSettings naming the key or the file.
 SettingList collect_settings(const RenderOptions& options);
 
+/// Checks that `path` can be written: its folder exists and is writable, and it is not a folder.
+/// Throws OutputError naming the path.
+void check_output_folder(const std::string& path);
+
 /// The format of `path` from its extension, after checking that its folder exists and is
 /// writable and that it is not a folder itself, so a render never runs for an output it cannot
 /// write. Throws OutputError naming the path.

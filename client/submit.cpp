@@ -26,6 +26,7 @@ int run_submit(const ServerArgs& a) {
         output = stem.substr(0, stem.find_last_of('.')) + ".png";
     }
     const std::string format = check_output_path(output) == ImageFormat::Exr ? "exr" : "png";
+    if (!o.stats_file.empty()) check_output_folder(o.stats_file);
     const ProgressMode mode = o.progress_mode();
     const bool quiet = mode == ProgressMode::Quiet;
     // Informational lines only where they do not break a JSON-lines reader.

@@ -179,6 +179,7 @@ def test_output_checks(tmp):
         (["-o", os.path.join(tmp, "x")], "unknown image format"),
         (["-o", os.path.join(tmp, "dir.exr")], "is a folder"),
         (["-o", os.path.join(tmp, "not_a_dir.png", "a.png")], "does not exist"),
+        (["-o", os.path.join(tmp, "a.png"), "--stats", "/nonexistent/s.json"], "does not exist"),
     ]
     os.mkdir(os.path.join(tmp, "dir.exr"))
     with open(os.path.join(tmp, "not_a_dir.png"), "w") as f:
@@ -186,8 +187,8 @@ def test_output_checks(tmp):
     for out, message in cases:
         for command in (["render", missing_scene], ["submit", missing_scene] + offline):
             r = expect_exit(2, command + out)
-            check(message in r.stderr and out[1] in r.stderr,
-                  "pbgi %s: expected %r about %s: %r" % (command[0], message, out[1], r.stderr))
+            check(message in r.stderr and out[-1] in r.stderr,
+                  "pbgi %s: expected %r about %s: %r" % (command[0], message, out[-1], r.stderr))
     # submit's default output is SCENE.png in the working folder: a .jpg scene name is fine.
     r = expect_exit(2, ["submit", missing_scene] + offline, cwd=tmp)
     check("cannot open scene" in r.stderr, "submit with a good default output: %r" % r.stderr)
