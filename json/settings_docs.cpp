@@ -105,7 +105,8 @@ std::string settings_openapi_yaml() {
         "        An unknown key or a bad value is refused (invalid_settings, naming the key). Job\n"
         "        views show every setting the job renders with. x-stage is the earliest part of a\n"
         "        render a key changes: geometry and lighting keys are the point-cloud cache's key\n"
-        "        material, gather keys too when bounces > 1; camera and output keys never rebake.\n"
+        "        material, gather keys too when bounces > 1, photon keys when cloud_light=photons\n"
+        "        and bounces > 1; camera and output keys never rebake.\n"
         "      additionalProperties: false\n"
         "      properties:\n";
     o += "        preset:\n          type: string\n          enum: [" +

@@ -6,6 +6,7 @@
 #include "pointcloud/glossy_radiance.h"
 #include "render/bounce_receivers.h"
 #include "render/glossy_bounce.h"
+#include "render/photon_light.h"
 #include "util/parallel.h"
 #include "util/timer.h"
 
@@ -203,7 +204,14 @@ std::shared_ptr<const BakedCloud> light_point_cloud(const PreparedScene& prepare
         stats.timings_ms["surfel_area_lights"] = t.ms();
     }
     baked->octree.update_radiance(cloud, false);
-    if (settings.bounces > 1) {
+    if (bake_photons(settings)) {
+        // The photon route: all the bounces from one photon map (render/photon_light.h).
+        const std::vector<Color> indirect =
+            photon_indirect(prepared, cloud, settings, stats, progress);
+        for (size_t i = 0; i < cloud.size(); ++i)
+            cloud.reflected[i] = direct_reflected[i] + indirect[i];
+        baked->octree.update_radiance(cloud, false);
+    } else if (settings.bounces > 1) {
         t = Timer();
         const BounceReceivers receivers = BounceReceivers::plan(cloud, settings.bounce_spacing);
         const bool all = receivers.receivers().size() == cloud.size();

@@ -176,6 +176,10 @@ bool needs_point_cloud(const RenderSettings& s) {
 
 bool bake_gathers(const RenderSettings& s) { return s.bounces > 1; }
 
+bool bake_photons(const RenderSettings& s) {
+    return s.cloud_light == CloudLight::Photons && s.bounces > 1;
+}
+
 std::string geometry_bake_key(const RenderSettings& s) {
     return stage_key(s, SettingStage::Geometry);
 }
@@ -184,6 +188,8 @@ std::string lighting_bake_key(const RenderSettings& s) {
     std::string key = stage_key(s, SettingStage::Lighting);
     // The multi-bounce cloud depends on the gather settings used for its bounces.
     if (bake_gathers(s)) key += ";" + stage_key(s, SettingStage::Gather);
+    // Only the photon route reads the photon rows: the gather route's keys stay as they were.
+    if (bake_photons(s)) key += ";" + stage_key(s, SettingStage::Photon);
     return key;
 }
 

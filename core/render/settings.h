@@ -21,6 +21,12 @@ enum class NonDiffuseMode {
     Black  ///< classic PBGI: glossy surfels send no light, they only occlude
 };
 
+/// Where Step I's surfels get their indirect (bounces >= 2) radiance.
+enum class CloudLight {
+    Gather,  ///< surfel-onto-surfel gathers, one per bounce (default)
+    Photons  ///< a density estimate of a photon map (render/photon_light.h), Jensen's global map
+};
+
 /// Render settings. Step I (bake) depends only on the fields bake_key() lists. A new member needs
 /// its row in settings_table.cpp (a test counts the members against the rows).
 struct RenderSettings {
@@ -41,6 +47,12 @@ struct RenderSettings {
     double sh_tolerance = 0.05;  ///< relative radiance spread below which a node keeps a disk
     NonDiffuseMode nondiffuse = NonDiffuseMode::Vmf;
     int vmf_lobes = 3;  ///< most vMF lobes per glossy surfel and per octree node (1..8)
+
+    // Step I's photon route (cloud_light=photons; render/photon_light.h).
+    CloudLight cloud_light = CloudLight::Gather;
+    int64_t photon_count = 1'000'000;  ///< photons emitted over all emitters
+    int photon_k = 100;                ///< nearest photons per surfel estimate
+    double photon_radius = 4.0;        ///< most estimate radius, in mean surfel spacings
 
     // Step II: the gather.
     double max_solid_angle = 0.03;  ///< cut: clusters below this solid angle (sr) are splatted
@@ -122,13 +134,17 @@ bool needs_point_cloud(const RenderSettings& s);
 /// that the gather-stage settings shape the lit cloud and enter lighting_bake_key.
 bool bake_gathers(const RenderSettings& s);
 
+/// Whether Step I lights its bounces from a photon map (cloud_light=photons and bounces > 1), so
+/// that the photon-stage settings enter lighting_bake_key.
+bool bake_photons(const RenderSettings& s);
+
 /// Canonical text of the settings Step I depends on (cache key material): the geometry part,
 /// then the lighting part.
 std::string bake_key(const RenderSettings& s);
 /// The settings Step I's geometry stage depends on: the table's geometry-stage rows.
 std::string geometry_bake_key(const RenderSettings& s);
-/// The settings Step I's lighting stage depends on: the lighting-stage rows, and the
-/// gather-stage rows when bake_gathers(s).
+/// The settings Step I's lighting stage depends on: the lighting-stage rows, the gather-stage
+/// rows when bake_gathers(s), and the photon-stage rows when bake_photons(s).
 std::string lighting_bake_key(const RenderSettings& s);
 
 /// Canonical text of all settings (key=value for each of canonical_settings), for logs and stats.

@@ -159,6 +159,20 @@ std::vector<SettingSpec> make_table() {
              "(about 1/spacing^2 of the surfels) and interpolate the rest on the same surface; 1 = "
              "at every surfel"),
 
+        // Photon: Step I's photon route, in lighting_bake_key when cloud_light=photons and
+        // bounces > 1.
+        choice("cloud_light", &S::cloud_light, {"gather", "photons"}, Stage::Photon,
+               "where the surfels' bounces (bounces >= 2) come from: surfel-onto-surfel gathers, "
+               "or a photon map's density estimate (Jensen's global map; direct light stays exact; "
+               "Russian roulette ends photon paths, so a large `bounces` means until absorbed)"),
+        integer("photon_count", &S::photon_count, 1, 100'000'000, Stage::Photon,
+                "photons emitted over all emitters (cloud_light=photons)", "photons"),
+        integer("photon_k", &S::photon_k, 1, 4096, Stage::Photon,
+                "nearest photons per surfel's density estimate (cloud_light=photons)"),
+        real("photon_radius", &S::photon_radius, 0.01, 1000.0, Stage::Photon,
+             "most radius of a surfel's density estimate, in mean surfel spacings "
+             "(cloud_light=photons)"),
+
         // Camera: the camera pass only.
         choice("method", &S::method, {"pbgi", "pathtrace"}, Stage::Camera,
                "PBGI, or the reference path tracer"),
@@ -250,6 +264,8 @@ const char* stage_name(SettingStage stage) {
             return "lighting";
         case SettingStage::Gather:
             return "gather";
+        case SettingStage::Photon:
+            return "photon";
         case SettingStage::Camera:
             return "camera";
         case SettingStage::Output:

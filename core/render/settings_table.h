@@ -23,6 +23,9 @@ enum class SettingStage {
     /// Every gather: the camera's, and Step I's own when it bounces, so it enters
     /// lighting_bake_key only when bake_gathers() (bounces > 1)
     Gather,
+    /// Step I's photon map (cloud_light=photons): enters lighting_bake_key only when
+    /// bake_photons() (photons and bounces > 1), so the gather route's keys are unchanged
+    Photon,
     Camera,  ///< the camera pass only: in no bake key
     Output   ///< the written file only: in no bake key
 };
@@ -49,14 +52,14 @@ struct SettingSpec {
     SettingValue default_value() const { return get(RenderSettings{}); }
 };
 
-/// The rows, grouped by stage (geometry, lighting, gather, camera, output). The order within a
-/// stage is the order in the bake keys: append a new Step I row at the end of its stage.
+/// The rows, grouped by stage (geometry, lighting, gather, photon, camera, output). The order
+/// within a stage is the order in the bake keys: append a new Step I row at the end of its stage.
 const std::vector<SettingSpec>& settings_table();
 
 /// The row for `key`, or nullptr (`preset` is not a row: it sets other rows).
 const SettingSpec* find_setting(const std::string& key);
 
-/// Lower-case name of a stage (geometry, lighting, gather, camera, output).
+/// Lower-case name of a stage (geometry, lighting, gather, photon, camera, output).
 const char* stage_name(SettingStage stage);
 /// Lower-case name of a type (integer, number, boolean, enum, string).
 const char* type_name(SettingType type);
