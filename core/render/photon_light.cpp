@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "render/bounce_receivers.h"
 #include "render/photon_density.h"
 #include "render/photon_trace.h"
 #include "util/parallel.h"
@@ -26,21 +27,30 @@ std::vector<Color> photon_indirect(const PreparedScene& prepared, const PointClo
     double area = 0.0;
     for (float a : cloud.areas) area += double(a);
     const double spacing = cloud.size() ? std::sqrt(area / double(cloud.size())) : 0.0;
-    const PhotonDensity density(map);
+    const PhotonDensity density(map, cloud.positions, cloud.normals, cloud.areas);
     DensityOptions estimate;
     estimate.k = settings.photon_k;
     estimate.max_radius = float(settings.photon_radius * spacing);
-    std::vector<Color> out(cloud.size(), Color(0.0f));
-    parallel_for(int64_t(cloud.size()), 256, [&](int64_t b, int64_t e) {
+    estimate.min_radius = std::min(estimate.max_radius, float(2.0 * spacing));
+    // Estimates at the bounce receivers (bounce_spacing apart), interpolated on the same
+    // surface as the gather route does: indirect light is smooth, and the estimate is most of
+    // the route's cost at one per surfel.
+    const BounceReceivers receivers = BounceReceivers::plan(cloud, settings.bounce_spacing);
+    const std::vector<uint32_t>& at = receivers.receivers();
+    std::vector<Color> at_receivers(at.size(), Color(0.0f));
+    parallel_for(int64_t(at.size()), 64, [&](int64_t b, int64_t e) {
         check_canceled(progress);
-        for (int64_t i = b; i < e; ++i) {
-            const size_t k = size_t(i);
-            if (!(max_component(cloud.albedo[k]) > 0.0f)) continue;
-            out[k] = cloud.albedo[k] * kInvPi *
-                     density.irradiance(cloud.positions[k], cloud.normals[k], estimate);
+        for (int64_t r = b; r < e; ++r) {
+            const size_t k = at[size_t(r)];
+            at_receivers[size_t(r)] =
+                density.irradiance(cloud.positions[k], cloud.normals[k], estimate);
         }
     });
+    std::vector<Color> out;
+    receivers.interpolate(at_receivers, out);
+    for (size_t i = 0; i < cloud.size(); ++i) out[i] = cloud.albedo[i] * kInvPi * out[i];
     stats.timings_ms["photon_density"] = t.ms();
+    stats.counts["photon_estimates"] = double(at.size());
     stats.counts["photons_emitted"] = double(trace.emitted);
     stats.counts["photons_stored"] = double(map.size());
     stats.counts["photon_rays"] = double(trace.rays);
