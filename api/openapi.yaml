@@ -552,7 +552,8 @@ components:
         An unknown key or a bad value is refused (invalid_settings, naming the key). Job
         views show every setting the job renders with. x-stage is the earliest part of a
         render a key changes: geometry and lighting keys are the point-cloud cache's key
-        material, gather keys too when bounces > 1; camera and output keys never rebake.
+        material, gather keys too when bounces > 1, photon keys when cloud_light=photons
+        and bounces > 1; camera and output keys never rebake.
       additionalProperties: false
       properties:
         preset:
@@ -658,6 +659,33 @@ components:
           default: 6
           x-stage: gather
           description: "surfel bounces (bounces >= 2) gather at receivers this many surfel spacings apart (about 1/spacing^2 of the surfels) and interpolate the rest on the same surface; 1 = at every surfel"
+        cloud_light:
+          type: string
+          enum: [gather, photons]
+          default: gather
+          x-stage: photon
+          description: "where the surfels' bounces (bounces >= 2) come from: surfel-onto-surfel gathers, or a photon map's density estimate (Jensen's global map; direct light stays exact; Russian roulette ends photon paths, so a large `bounces` means until absorbed)"
+        photon_count:
+          type: integer
+          minimum: 1
+          maximum: 100000000
+          default: 1000000
+          x-stage: photon
+          description: "photons emitted over all emitters (cloud_light=photons)"
+        photon_k:
+          type: integer
+          minimum: 1
+          maximum: 4096
+          default: 100
+          x-stage: photon
+          description: "nearest photons per surfel's density estimate (cloud_light=photons)"
+        photon_radius:
+          type: number
+          minimum: 0.01
+          maximum: 1.0e+03
+          default: 6
+          x-stage: photon
+          description: "most radius of a surfel's density estimate, in mean surfel spacings (cloud_light=photons)"
         method:
           type: string
           enum: [pbgi, pathtrace]

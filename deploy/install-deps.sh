@@ -9,6 +9,7 @@ packages=(
     libglm-dev libspdlog-dev libfmt-dev catch2 libtbb-dev libcli11-dev
     libcpp-httplib-dev nlohmann-json3-dev libsqlite3-dev
     curl python3 python3-yaml systemd clang libclang-rt-14-dev wrk
+    libnanoflann-dev
 )
 
 if [ "$(id -u)" -eq 0 ]; then sudo=""; else sudo="sudo"; fi

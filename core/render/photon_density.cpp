@@ -25,8 +25,13 @@ using Tree =
     nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, PositionsAdaptor>,
                                         PositionsAdaptor, 3, uint32_t>;
 
-// Epanechnikov weight of a point at squared distance d2 in a ball of squared radius r2.
-inline float kernel(float d2, float r2) { return std::max(0.0f, 1.0f - d2 / r2); }
+// Biweight (quartic) weight of a point at squared distance d2 in a ball of squared radius r2.
+// Smooth to its edge, so the surfels' lattice sums it as the plane integrates it: within 0.2% at
+// r = 3 spacings (Epanechnikov's kink leaves 2-4% there, which biased the furnace).
+inline float kernel(float d2, float r2) {
+    const float w = std::max(0.0f, 1.0f - d2 / r2);
+    return w * w;
+}
 
 }  // namespace
 

@@ -2,7 +2,7 @@
 /// Density estimation over a photon map (Jensen 2001, ch. 7), on surfels: the irradiance at a
 /// surfel is the photons' power around it over the surface area around it, both in the same
 /// ball (radius: the k-th nearest photon, at most max_radius) and both weighted by the same
-/// Epanechnikov kernel, E = sum(w Phi) / sum(w A). The area comes from the surfels themselves,
+/// biweight kernel, E = sum(w Phi) / sum(w A). The area comes from the surfels themselves,
 /// which tile the surfaces exactly, instead of pi r^2: a ball that crosses an edge or a crease
 /// loses photons and area alike, so the estimate has no boundary bias (the classic photon map
 /// darkens corners). Only photons and surfels in the receiver's own plane and normal cone count,
@@ -20,7 +20,7 @@ struct DensityOptions {
     int k = 100;              ///< nearest photons searched; they set the ball's radius
     float max_radius = 1.0f;  ///< world units; the ball never grows past this
     /// World units; the ball never shrinks below this, so it holds enough surfels to measure the
-    /// area (about 2 surfel spacings; all photons inside count then, however many)
+    /// area (3 surfel spacings; all photons inside count then, however many)
     float min_radius = 0.0f;
     float min_cos_normal = 0.8f;     ///< a point's normal within this cosine of the receiver's
     float max_plane_offset = 0.25f;  ///< |distance off the receiver's plane| / r, at most

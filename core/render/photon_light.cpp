@@ -31,7 +31,7 @@ std::vector<Color> photon_indirect(const PreparedScene& prepared, const PointClo
     DensityOptions estimate;
     estimate.k = settings.photon_k;
     estimate.max_radius = float(settings.photon_radius * spacing);
-    estimate.min_radius = std::min(estimate.max_radius, float(2.0 * spacing));
+    estimate.min_radius = std::min(estimate.max_radius, float(3.0 * spacing));
     // Estimates at the bounce receivers (bounce_spacing apart), interpolated on the same
     // surface as the gather route does: indirect light is smooth, and the estimate is most of
     // the route's cost at one per surfel.

@@ -155,6 +155,8 @@ TEST_CASE("settings: the bake keys' text is what it was before the table", "[set
         }
         for (const RenderSettings& s : cases) {
             CAPTURE(describe(s));
+            // The photon route is new: its keys gain the photon rows (checked below).
+            if (bake_photons(s)) continue;
             REQUIRE(geometry_bake_key(s) == legacy_geometry_key(s));
             REQUIRE(lighting_bake_key(s) == legacy_lighting_key(s));
             REQUIRE(bake_key(s) == legacy_geometry_key(s) + ";" + legacy_lighting_key(s));
@@ -163,6 +165,12 @@ TEST_CASE("settings: the bake keys' text is what it was before the table", "[set
     REQUIRE(bake_key(RenderSettings{}) ==
             "spacing=0;count=0;leaf=8;group=0;nondiffuse=0;lobes=3;direct_samples=16;sh=1;"
             "sh_tol=0.050000000000000003;area=0;bounces=1;seed=0");
+    RenderSettings photons;
+    photons.bounces = 3;
+    photons.cloud_light = CloudLight::Photons;
+    REQUIRE(lighting_bake_key(photons) == legacy_lighting_key(photons) +
+                                              ";cloud_light=1;photons=1000000;photon_k=100;"
+                                              "photon_radius=6");
 }
 
 TEST_CASE("settings: a row's stage decides which bake key it enters", "[settings]") {
@@ -176,7 +184,8 @@ TEST_CASE("settings: a row's stage decides which bake key it enters", "[settings
             CAPTURE(r.key, bounces);
             const bool geometry = r.stage == SettingStage::Geometry;
             const bool lighting = r.stage == SettingStage::Lighting ||
-                                  (r.stage == SettingStage::Gather && bake_gathers(base));
+                                  (r.stage == SettingStage::Gather && bake_gathers(base)) ||
+                                  (r.stage == SettingStage::Photon && bake_photons(s));
             REQUIRE((geometry_bake_key(s) != geometry_bake_key(base)) == geometry);
             REQUIRE((lighting_bake_key(s) != lighting_bake_key(base)) == lighting);
             REQUIRE(describe(s) != describe(base));
@@ -187,6 +196,18 @@ TEST_CASE("settings: a row's stage decides which bake key it enters", "[settings
     REQUIRE(!bake_gathers(one));
     REQUIRE(bake_gathers(two));
     REQUIRE(lighting_bake_key(two).find(";msa=") != std::string::npos);
+    // On the photon route every photon row enters the lighting key, and nothing else changes.
+    RenderSettings photons = two;
+    photons.cloud_light = CloudLight::Photons;
+    REQUIRE(bake_photons(photons));
+    for (const SettingSpec& r : settings_table()) {
+        if (r.stage != SettingStage::Photon || r.key == "cloud_light") continue;
+        RenderSettings s = photons;
+        r.set(s, r.check(other_value(r, r.get(s))));
+        CAPTURE(r.key);
+        REQUIRE(lighting_bake_key(s) != lighting_bake_key(photons));
+        REQUIRE(geometry_bake_key(s) == geometry_bake_key(photons));
+    }
 }
 
 TEST_CASE("settings: needs_point_cloud is PBGI with a bounce", "[settings]") {
