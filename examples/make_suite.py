@@ -17,6 +17,11 @@ Lambertian (metallicFactor 0, roughnessFactor 1), no textures, so the Cycles pee
   indirect.gltf       a 3 x 2.5 x 3 m room whose only emitter is a 0.6 x 0.6 m panel facing the
                       ceiling on top of a pedestal behind the camera: every surface below the panel
                       (most of the image) is lit indirectly, from the ceiling.
+  caustic.gltf        a grey 3 x 2.5 x 3 m room; a narrow spot light (10 degrees, 300 W/sr) aimed
+                      at a 0.8 x 0.8 m rough gold metal panel (metallic 1, roughness 0.2) on the
+                      floor, whose reflection throws a caustic high on the back wall, and a dim
+                      point light (3 W/sr) under the ceiling. The one suite scene that is not
+                      Lambertian: light reaching diffuse walls through a metal surface (issue 12).
 
 Usage: python3 examples/make_suite.py [output-folder]
 """
@@ -172,10 +177,40 @@ def indirect(path):
     doc.write_gltf(path)
 
 
+def caustic(path):
+    doc = Document("pbgi examples/make_suite.py")
+    wall_m = doc.material("wall", (0.7, 0.7, 0.7))
+    floor_m = doc.material("floor", (0.5, 0.45, 0.4))
+    # Metal, so not doc.material (Lambertian only): glTF metallic-roughness as written.
+    doc.doc["materials"].append({"name": "gold panel", "pbrMetallicRoughness": {
+        "baseColorFactor": [0.95, 0.8, 0.45, 1.0], "metallicFactor": 1.0,
+        "roughnessFactor": 0.2}})
+    panel_m = len(doc.doc["materials"]) - 1
+    w, h, d = 3.0, 2.5, 3.0
+    walls, floor, panel = Mesh(), Mesh(), Mesh()
+    floor.add_quad([(0, 0, 0), (w, 0, 0), (w, 0, d), (0, 0, d)], (0, 1, 0))
+    walls.add_quad([(0, h, 0), (w, h, 0), (w, h, d), (0, h, d)], (0, -1, 0))
+    walls.add_quad([(0, 0, 0), (w, 0, 0), (w, h, 0), (0, h, 0)], (0, 0, 1))
+    walls.add_quad([(0, 0, d), (w, 0, d), (w, h, d), (0, h, d)], (0, 0, -1))
+    walls.add_quad([(0, 0, 0), (0, 0, d), (0, h, d), (0, h, 0)], (1, 0, 0))
+    walls.add_quad([(w, 0, 0), (w, 0, d), (w, h, d), (w, h, 0)], (-1, 0, 0))
+    py = 0.02  # just above the floor
+    panel.add_quad([(1.1, py, 0.8), (1.9, py, 0.8), (1.9, py, 1.6), (1.1, py, 1.6)], (0, 1, 0))
+    for m in (walls, floor, panel):
+        m.uvs = []
+    doc.mesh_node("room", [(walls, wall_m), (floor, floor_m), (panel, panel_m)])
+    # The spot's mirror image through the panel lights the back wall (z = 3) near y = 1.8.
+    doc.light("spot", (1.5, 1.0, 0.2), (1.0, 0.97, 0.9), 300.0, target=(1.5, py, 1.2),
+              inner_deg=6.0, outer_deg=10.0)
+    doc.light("point", (1.5, 2.4, 1.5), (1.0, 1.0, 1.0), 3.0)
+    doc.camera((0.3, 1.2, 0.05), (1.7, 1.2, 3.0), 65.0)
+    doc.write_gltf(path)
+
+
 def main():
     out = sys.argv[1] if len(sys.argv) > 1 else HERE
     for name, make in (("cornell_small", cornell_small), ("bright_emitter", bright_emitter),
-                       ("sun_room", sun_room), ("indirect", indirect)):
+                       ("sun_room", sun_room), ("indirect", indirect), ("caustic", caustic)):
         path = os.path.join(out, name + ".gltf")
         make(path)
         print("wrote %s (%d bytes)" % (path, os.path.getsize(path)))
