@@ -669,7 +669,7 @@ components:
           type: integer
           minimum: 1
           maximum: 100000000
-          default: 1000000
+          default: 100000
           x-stage: photon
           description: "photons emitted over all emitters (cloud_light=photons)"
         photon_k:

@@ -50,9 +50,9 @@ struct RenderSettings {
 
     // Step I's photon route (cloud_light=photons; render/photon_light.h).
     CloudLight cloud_light = CloudLight::Gather;
-    int64_t photon_count = 1'000'000;  ///< photons emitted over all emitters
-    int photon_k = 100;                ///< nearest photons per surfel estimate
-    double photon_radius = 6.0;        ///< most estimate radius, in mean surfel spacings
+    int64_t photon_count = 100'000;  ///< photons emitted over all emitters
+    int photon_k = 100;              ///< nearest photons per surfel estimate
+    double photon_radius = 6.0;      ///< most estimate radius, in mean surfel spacings
 
     // Step II: the gather.
     double max_solid_angle = 0.03;  ///< cut: clusters below this solid angle (sr) are splatted

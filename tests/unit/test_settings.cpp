@@ -169,7 +169,7 @@ TEST_CASE("settings: the bake keys' text is what it was before the table", "[set
     photons.bounces = 3;
     photons.cloud_light = CloudLight::Photons;
     REQUIRE(lighting_bake_key(photons) == legacy_lighting_key(photons) +
-                                              ";cloud_light=1;photons=1000000;photon_k=100;"
+                                              ";cloud_light=1;photons=100000;photon_k=100;"
                                               "photon_radius=6");
 }
 
