@@ -686,6 +686,13 @@ components:
           default: 6
           x-stage: photon
           description: "most radius of a surfel's density estimate, in mean surfel spacings (cloud_light=photons)"
+        photon_spacing:
+          type: number
+          minimum: 1
+          maximum: 64
+          default: 3
+          x-stage: photon
+          description: "surfels' density estimates at receivers this many surfel spacings apart, interpolated on the same surface; 1 = at every surfel (cloud_light=photons)"
         method:
           type: string
           enum: [pbgi, pathtrace]

@@ -12,7 +12,7 @@
 #            [--fresh-cycles]
 #            [--nice 10] [--md-only]
 #   --scenes       comma-separated (default: cornell,cornell_small,bright_emitter,sun_room,
-#                  indirect,interior,glossy; examples/<name>.gltf)
+#                  indirect,interior,glossy,caustic; examples/<name>.gltf)
 #   --large        also the 1M-triangle mesh (examples/make_large_mesh.py, made under build/bench/)
 #   --quick        Cycles ladder 16/64/256 spp, adaptive 0.03/0.01, one run per point
 #   --ref-spp      reference samples per pixel (default 4096; 2 threads, --ref-threads)

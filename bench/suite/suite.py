@@ -51,7 +51,7 @@ ROOT = os.path.dirname(os.path.dirname(HERE))
 PEER = os.path.join(ROOT, "bench", "cycles", "cycles_render.py")
 
 SCENES = ["cornell", "cornell_small", "bright_emitter", "sun_room", "indirect", "interior",
-          "glossy"]
+          "glossy", "caustic"]
 PRESETS = [("draft", {"preset": "draft"}), ("preview", {"preset": "preview"}),
            ("final", {"preset": "final"}), ("defaults", {})]
 LADDER = [16, 32, 64, 128, 256, 512]

@@ -32,10 +32,12 @@ std::vector<Color> photon_indirect(const PreparedScene& prepared, const PointClo
     estimate.k = settings.photon_k;
     estimate.max_radius = float(settings.photon_radius * spacing);
     estimate.min_radius = std::min(estimate.max_radius, float(3.0 * spacing));
-    // Estimates at the bounce receivers (bounce_spacing apart), interpolated on the same
-    // surface as the gather route does: indirect light is smooth, and the estimate is most of
-    // the route's cost at one per surfel.
-    const BounceReceivers receivers = BounceReceivers::plan(cloud, settings.bounce_spacing);
+    // Estimates at receivers photon_spacing apart, interpolated on the same surface as the
+    // gather route's bounces are: indirect light is smooth, and at one per surfel the estimates
+    // are most of the route's cost. An estimate costs far less than a gather, so the receivers
+    // are denser than bounce_spacing's (cornell, final: relMSE 1.72e-4 at 6, 1.59e-4 at 3,
+    // 1.58e-4 at 1).
+    const BounceReceivers receivers = BounceReceivers::plan(cloud, settings.photon_spacing);
     const std::vector<uint32_t>& at = receivers.receivers();
     std::vector<Color> at_receivers(at.size(), Color(0.0f));
     parallel_for(int64_t(at.size()), 64, [&](int64_t b, int64_t e) {

@@ -4,7 +4,7 @@
 /// final gather of photon mapping). Photons follow paths of up to `bounces` hits
 /// (render/photon_trace.h); each surfel's indirect irradiance is the density of the photons in its
 /// plane and normal cone (render/photon_density.h), estimated at the bounce receivers
-/// (render/bounce_receivers.h, bounce_spacing apart) and interpolated, reflected by the diffuse
+/// (render/bounce_receivers.h, photon_spacing apart) and interpolated, reflected by the diffuse
 /// albedo. Direct light
 /// stays the exact one light_point_cloud computes; the camera gather (Step II) is the final gather.
 #include <vector>

@@ -53,6 +53,9 @@ struct RenderSettings {
     int64_t photon_count = 100'000;  ///< photons emitted over all emitters
     int photon_k = 100;              ///< nearest photons per surfel estimate
     double photon_radius = 6.0;      ///< most estimate radius, in mean surfel spacings
+    /// Density estimates at receivers this many mean surfel spacings apart, interpolated between
+    /// (render/bounce_receivers.h); cheaper than gathers, so denser than bounce_spacing
+    double photon_spacing = 3.0;
 
     // Step II: the gather.
     double max_solid_angle = 0.03;  ///< cut: clusters below this solid angle (sr) are splatted

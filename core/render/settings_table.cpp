@@ -172,6 +172,9 @@ std::vector<SettingSpec> make_table() {
         real("photon_radius", &S::photon_radius, 0.01, 1000.0, Stage::Photon,
              "most radius of a surfel's density estimate, in mean surfel spacings "
              "(cloud_light=photons)"),
+        real("photon_spacing", &S::photon_spacing, 1.0, 64.0, Stage::Photon,
+             "surfels' density estimates at receivers this many surfel spacings apart, "
+             "interpolated on the same surface; 1 = at every surfel (cloud_light=photons)"),
 
         // Camera: the camera pass only.
         choice("method", &S::method, {"pbgi", "pathtrace"}, Stage::Camera,

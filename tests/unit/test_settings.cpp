@@ -170,7 +170,7 @@ TEST_CASE("settings: the bake keys' text is what it was before the table", "[set
     photons.cloud_light = CloudLight::Photons;
     REQUIRE(lighting_bake_key(photons) == legacy_lighting_key(photons) +
                                               ";cloud_light=1;photons=100000;photon_k=100;"
-                                              "photon_radius=6");
+                                              "photon_radius=6;photon_spacing=3");
 }
 
 TEST_CASE("settings: a row's stage decides which bake key it enters", "[settings]") {
