@@ -174,7 +174,9 @@ bool needs_point_cloud(const RenderSettings& s) {
     return s.method == RenderMethod::Pbgi && s.bounces >= 1;
 }
 
-bool bake_gathers(const RenderSettings& s) { return s.bounces > 1; }
+bool bake_gathers(const RenderSettings& s) {
+    return s.bounces > 1 || (s.area_lights == AreaLightMode::Surfels && s.bounces >= 1);
+}
 
 bool bake_photons(const RenderSettings& s) {
     return s.cloud_light == CloudLight::Photons && s.bounces > 1;

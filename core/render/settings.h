@@ -133,8 +133,9 @@ std::string setting_text(const SettingValue& value);
 /// renderer and the daemon's cache both ask this.
 bool needs_point_cloud(const RenderSettings& s);
 
-/// Whether Step I itself gathers (bounces > 1: the extra bounces run gathers over the cloud), so
-/// that the gather-stage settings shape the lit cloud and enter lighting_bake_key.
+/// Whether Step I itself gathers (bounces > 1: the extra bounces run gathers over the cloud; or
+/// area_lights=surfels: the emitters' light reaches the surfels by a gather), so that the
+/// gather-stage settings shape the lit cloud and enter lighting_bake_key.
 bool bake_gathers(const RenderSettings& s);
 
 /// Whether Step I lights its bounces from a photon map (cloud_light=photons and bounces > 1), so

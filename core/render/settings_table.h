@@ -21,7 +21,7 @@ enum class SettingStage {
     Geometry,  ///< Step I's surfels and octree shape: enters geometry_bake_key
     Lighting,  ///< Step I's surfel radiance: enters lighting_bake_key
     /// Every gather: the camera's, and Step I's own when it bounces, so it enters
-    /// lighting_bake_key only when bake_gathers() (bounces > 1)
+    /// lighting_bake_key only when bake_gathers() (bounces > 1, or area_lights=surfels)
     Gather,
     /// Step I's photon map (cloud_light=photons): enters lighting_bake_key only when
     /// bake_photons() (photons and bounces > 1), so the gather route's keys are unchanged

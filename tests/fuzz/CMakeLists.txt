@@ -26,8 +26,8 @@ include_directories(${PBGI_ROOT}/core /usr/include/stb)
 find_package(glm REQUIRED)
 find_package(TBB REQUIRED)
 
-file(GLOB PBGI_FUZZ_SCENE ${PBGI_ROOT}/core/scene/*.cpp)
-file(GLOB PBGI_FUZZ_UTIL ${PBGI_ROOT}/core/util/*.cpp)
+file(GLOB PBGI_FUZZ_SCENE CONFIGURE_DEPENDS ${PBGI_ROOT}/core/scene/*.cpp)
+file(GLOB PBGI_FUZZ_UTIL CONFIGURE_DEPENDS ${PBGI_ROOT}/core/util/*.cpp)
 
 # Core pieces built once with the fuzz instrumentation.
 add_library(fuzz_scene STATIC ${PBGI_FUZZ_SCENE} ${PBGI_FUZZ_UTIL})
@@ -40,7 +40,7 @@ add_executable(fuzz_settings fuzz_settings.cpp ${PBGI_ROOT}/core/render/settings
                ${PBGI_ROOT}/core/render/settings_table.cpp)
 
 # point_cloud.cpp alone of pointcloud/: glossy_radiance.cpp needs the ray tracer and the BRDF.
-file(GLOB PBGI_FUZZ_CLOUD ${PBGI_ROOT}/core/octree/*.cpp ${PBGI_ROOT}/core/pointcloud/point_cloud.cpp
+file(GLOB PBGI_FUZZ_CLOUD CONFIGURE_DEPENDS ${PBGI_ROOT}/core/octree/*.cpp ${PBGI_ROOT}/core/pointcloud/point_cloud.cpp
      ${PBGI_ROOT}/core/pointcloud/triangle_groups.cpp
      ${PBGI_ROOT}/core/math/vmf.cpp)
 add_executable(fuzz_cloud_file fuzz_cloud_file.cpp ${PBGI_ROOT}/server/cloud_file.cpp

@@ -155,8 +155,14 @@ TEST_CASE("settings: the bake keys' text is what it was before the table", "[set
         }
         for (const RenderSettings& s : cases) {
             CAPTURE(describe(s));
-            // The photon route is new: its keys gain the photon rows (checked below).
+            // The photon route is new: its keys gain the photon rows (checked below). Surfel
+            // area lights at bounces 1 gather in Step I, so their key gained the gather rows
+            // (it once left them out and could serve a cloud lit at another microbuffer_res).
             if (bake_photons(s)) continue;
+            if (s.area_lights == AreaLightMode::Surfels && s.bounces == 1) {
+                REQUIRE(lighting_bake_key(s).rfind(legacy_lighting_key(s) + ";msa=", 0) == 0);
+                continue;
+            }
             REQUIRE(geometry_bake_key(s) == legacy_geometry_key(s));
             REQUIRE(lighting_bake_key(s) == legacy_lighting_key(s));
             REQUIRE(bake_key(s) == legacy_geometry_key(s) + ";" + legacy_lighting_key(s));
@@ -178,7 +184,7 @@ TEST_CASE("settings: a row's stage decides which bake key it enters", "[settings
         RenderSettings base;
         base.bounces = bounces;
         for (const SettingSpec& r : settings_table()) {
-            if (r.key == "bounces") continue;  // moves bake_gathers() itself
+            if (r.key == "bounces" || r.key == "area_lights") continue;  // move bake_gathers()
             RenderSettings s = base;
             r.set(s, r.check(other_value(r, r.get(s))));
             CAPTURE(r.key, bounces);
@@ -196,6 +202,12 @@ TEST_CASE("settings: a row's stage decides which bake key it enters", "[settings
     REQUIRE(!bake_gathers(one));
     REQUIRE(bake_gathers(two));
     REQUIRE(lighting_bake_key(two).find(";msa=") != std::string::npos);
+    RenderSettings surfel_lights = one;
+    surfel_lights.area_lights = AreaLightMode::Surfels;
+    REQUIRE(bake_gathers(surfel_lights));
+    RenderSettings finer = surfel_lights;
+    finer.microbuffer_res = 16;
+    REQUIRE(lighting_bake_key(finer) != lighting_bake_key(surfel_lights));
     // On the photon route every photon row enters the lighting key, and nothing else changes.
     RenderSettings photons = two;
     photons.cloud_light = CloudLight::Photons;
