@@ -2,7 +2,7 @@
 // every surfel-th receiver of the cloud (its position and normal, as Step I's bounces gather).
 // Prints one JSON line per setting: ms per gather (median of the repeats, thread CPU time),
 // nodes visited and splats per gather, and the mean irradiance (a checksum of what changed).
-// Usage: pbgi_gather_bench [scene.gltf] [receivers] [repeats]
+// Usage: pbgi_gather_bench [scene.gltf] [receivers] [repeats] [default|preview|both]
 //        pbgi_gather_bench --furnace [surfels] [key=value settings...]
 // The furnace mode gathers at every surfel of a closed box of uniform radiance 1 (E / pi - 1
 // should be 0); WORST=1 lists receivers below -0.8%, PIXELS=x,y,z the losing pixels of the
@@ -164,10 +164,10 @@ int main(int argc, char** argv) {
     const std::string path = argc > 1 ? argv[1] : "examples/cornell.gltf";
     const int receivers = argc > 2 ? std::atoi(argv[2]) : 2000;
     const int repeats = argc > 3 ? std::atoi(argv[3]) : 5;
+    const std::string which = argc > 4 ? argv[4] : "both";
     PreparedScene prepared(load_gltf_file(path));
-    RenderSettings defaults;
-    run(prepared, "default", defaults, receivers, repeats);
-    RenderSettings preview = parse_settings({{"preset", "preview"}});
-    run(prepared, "preview", preview, receivers, repeats);
+    if (which != "preview") run(prepared, "default", RenderSettings{}, receivers, repeats);
+    if (which != "default")
+        run(prepared, "preview", parse_settings({{"preset", "preview"}}), receivers, repeats);
     return 0;
 }

@@ -48,6 +48,14 @@ std::unique_ptr<MicrobufferLayout> make_layout(int res) {
         }
     }
     L->max_radius = *std::max_element(L->radius.begin(), L->radius.end());
+    L->ring.resize(size_t(5 * (res + 2) * (res + 2)));
+    for (int f = 0; f < 5; ++f)
+        for (int j = -1; j <= res; ++j)
+            for (int i = -1; i <= res; ++i)
+                L->ring[size_t((f * (res + 2) + j + 1) * (res + 2) + i + 1)] =
+                    (unsigned(i) < unsigned(res) && unsigned(j) < unsigned(res))
+                        ? (f * res + j) * res + i
+                        : L->neighbor_across(f, i, j);
     return L;
 }
 

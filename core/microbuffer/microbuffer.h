@@ -37,6 +37,9 @@ struct MicrobufferLayout {
     std::vector<float> cos_weight;   ///< exact integral of max(0, cos) over the pixel
     std::vector<float> radius;       ///< angular radius of a disk of the pixel's solid angle
     std::vector<Vec3> subsamples;    ///< kSubsamples^2 unit directions per pixel (disk raster)
+    /// neighbor_across() tabulated per face over i, j in [-1, res] (the splat taps and the
+    /// 4-neighbours of settle/interior cross face edges constantly).
+    std::vector<int> ring;
     float max_radius = 0;            ///< largest `radius`
 
     static constexpr int kSubsamples = 3;
@@ -58,7 +61,7 @@ struct MicrobufferLayout {
     int neighbor(int face, int i, int j) const {
         if (unsigned(i) < unsigned(res) && unsigned(j) < unsigned(res))
             return (face * res + j) * res + i;
-        return neighbor_across(face, i, j);
+        return ring[size_t((face * (res + 2) + j + 1) * (res + 2) + i + 1)];
     }
     /// neighbor() for (i, j) past the face's edge.
     int neighbor_across(int face, int i, int j) const;
