@@ -48,6 +48,14 @@ std::unique_ptr<MicrobufferLayout> make_layout(int res) {
         }
     }
     L->max_radius = *std::max_element(L->radius.begin(), L->radius.end());
+    L->subsample_reach.resize(size_t(n));
+    for (int px = 0; px < n; ++px) {
+        float r = 0.0f;
+        for (int k = 0; k < s * s; ++k)
+            r = std::max(r, glm::length(L->subsamples[size_t(px) * s * s + size_t(k)] -
+                                        L->direction[size_t(px)]));
+        L->subsample_reach[size_t(px)] = r;
+    }
     L->ring.resize(size_t(5 * (res + 2) * (res + 2)));
     for (int f = 0; f < 5; ++f)
         for (int j = -1; j <= res; ++j)
@@ -353,17 +361,42 @@ void Microbuffer::splat_triangle(const Vec3& a, const Vec3& b, const Vec3& c,
     const float side = plane_d < 0.0f ? -1.0f : 1.0f;  // the sign of det(a, b, c)
     const Vec3 nab = side * glm::cross(a, b), nbc = side * glm::cross(b, c),
                nca = side * glm::cross(c, a);
+    // The same planes normalised: a pixel whose centre lies farther inside (outside) every
+    // (some) plane than its subsamples reach from it is hit by all (none) of them, so only
+    // pixels on the triangle's edges test their subsamples. The margin covers rounding.
+    const float lab = glm::length(nab), lbc = glm::length(nbc), lca = glm::length(nca);
+    const bool classify = lab > 0.0f && lbc > 0.0f && lca > 0.0f;
+    const Vec3 mab = classify ? nab / lab : Vec3(0.0f), mbc = classify ? nbc / lbc : Vec3(0.0f),
+               mca = classify ? nca / lca : Vec3(0.0f);
+    constexpr float kMargin = 1e-4f;
+    const uint32_t all_mask = (1u << s2) - 1u;
     for (int px = 0; px < L.pixel_count; ++px) {
         if (L.cos_weight[size_t(px)] <= 0.0f) continue;
-        if (glm::dot(L.direction[size_t(px)], dir) < reach) continue;
+        const Vec3& centre = L.direction[size_t(px)];
+        if (glm::dot(centre, dir) < reach) continue;
         int hits = 0;
         uint32_t hit_mask = 0;
         const Vec3* sub = &L.subsamples[size_t(px) * size_t(s2)];
-        for (int k = 0; k < s2; ++k) {
-            const Vec3& d = sub[k];
-            if (glm::dot(d, nab) >= 0.0f && glm::dot(d, nbc) >= 0.0f && glm::dot(d, nca) >= 0.0f) {
-                ++hits;
-                hit_mask |= 1u << k;
+        bool tested = false;
+        if (classify) {
+            const float r = L.subsample_reach[size_t(px)] + kMargin;
+            const float dab = glm::dot(centre, mab), dbc = glm::dot(centre, mbc),
+                        dca = glm::dot(centre, mca);
+            if (dab < -r || dbc < -r || dca < -r) continue;
+            if (dab > r && dbc > r && dca > r) {
+                hits = s2;
+                hit_mask = all_mask;
+                tested = true;
+            }
+        }
+        if (!tested) {
+            for (int k = 0; k < s2; ++k) {
+                const Vec3& d = sub[k];
+                if (glm::dot(d, nab) >= 0.0f && glm::dot(d, nbc) >= 0.0f &&
+                    glm::dot(d, nca) >= 0.0f) {
+                    ++hits;
+                    hit_mask |= 1u << k;
+                }
             }
         }
         if (!hits) continue;

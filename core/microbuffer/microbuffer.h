@@ -37,6 +37,9 @@ struct MicrobufferLayout {
     std::vector<float> cos_weight;   ///< exact integral of max(0, cos) over the pixel
     std::vector<float> radius;       ///< angular radius of a disk of the pixel's solid angle
     std::vector<Vec3> subsamples;    ///< kSubsamples^2 unit directions per pixel (disk raster)
+    /// Per pixel: the largest distance from its centre direction to one of its subsamples, so a
+    /// plane through the origin farther than this from the centre has every subsample on one side.
+    std::vector<float> subsample_reach;
     /// neighbor_across() tabulated per face over i, j in [-1, res] (the splat taps and the
     /// 4-neighbours of settle/interior cross face edges constantly).
     std::vector<int> ring;
