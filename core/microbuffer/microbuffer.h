@@ -43,7 +43,7 @@ struct MicrobufferLayout {
     /// neighbor_across() tabulated per face over i, j in [-1, res] (the splat taps and the
     /// 4-neighbours of settle/interior cross face edges constantly).
     std::vector<int> ring;
-    float max_radius = 0;            ///< largest `radius`
+    float max_radius = 0;  ///< largest `radius`
 
     static constexpr int kSubsamples = 3;
     /// A pixel whose four neighbours are each covered at least this much by their nearest surface

@@ -89,11 +89,11 @@ RenderResult render(const PreparedScene& prepared, const RenderJob& job,
             settings.bounces};
         ScreenIrradiance cache(settings.gather_spacing, float(settings.gather_tolerance));
         const bool cached = gather && settings.gather_spacing > 1;
-        // Per pixel of the tile: its sums, its variance and the gathers it made itself.
+        // Per pixel of the tile: its sums and its variance (the gathers it made itself are
+        // kept by the cache, for its neighbours too).
         struct PixelState {
             PixelSum sum;
             PixelVariance variance;
-            PixelGathers own;
         };
         std::vector<PixelState> pixels;
         std::vector<uint8_t> unconverged, active;
@@ -144,10 +144,10 @@ RenderResult render(const PreparedScene& prepared, const RenderJob& job,
                     !(cached && cache.lookup(film, hit.position, n, hit.t, camera, tracer,
                                              *gatherer, gstats, astats, e_indirect))) {
                     const float reach = PixelGathers::reach(camera.footprint(hit.t), view_cos);
-                    if (!(cached && px.own.find(hit.position, n, reach, e_indirect))) {
+                    if (!(cached && cache.find_own(x, y, hit.position, n, reach, e_indirect))) {
                         e_indirect = gatherer->irradiance(hit.position, n, gstats);
                         ++tile_direct_gathers[size_t(tile)];
-                        if (cached) px.own.add(hit.position, n, e_indirect);
+                        if (cached) cache.add_own(x, y, hit.position, n, e_indirect);
                     }
                 }
                 const Color l_direct = m.albedo * kInvPi * e_direct;

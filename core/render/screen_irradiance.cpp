@@ -50,6 +50,32 @@ void ScreenIrradiance::begin_tile(int x0, int y0, int x1, int y1, int width, int
     rw_ = std::max(0, rx1 - rx0_ + 1);
     rh_ = std::max(0, ry1 - ry0_ + 1);
     anchors_.assign(size_t(rw_) * size_t(rh_), Anchor{});
+    tx0_ = x0;
+    ty0_ = y0;
+    tw_ = std::max(0, x1 - x0);
+    th_ = std::max(0, y1 - y0);
+    own_.assign(size_t(tw_) * size_t(th_), PixelGathers{});
+}
+
+bool ScreenIrradiance::find_own(int x, int y, const Vec3& p, const Vec3& n, float reach,
+                                Color& irradiance) const {
+    // Every same-surface gather within reach in the 3x3 pixels, weighted by inverse distance.
+    const int ci = x - tx0_, cj = y - ty0_;
+    float wsum = 0.0f;
+    Color sum(0.0f);
+    for (int j = std::max(0, cj - 1); j <= std::min(th_ - 1, cj + 1); ++j)
+        for (int i = std::max(0, ci - 1); i <= std::min(tw_ - 1, ci + 1); ++i)
+            own_[size_t(j) * size_t(tw_) + size_t(i)].blend(p, n, reach, wsum, sum);
+    if (!(wsum > 0.0f)) return false;
+    irradiance = sum / wsum;
+    return true;
+}
+
+void ScreenIrradiance::add_own(int x, int y, const Vec3& p, const Vec3& n,
+                               const Color& irradiance) {
+    const int i = x - tx0_, j = y - ty0_;
+    if (i < 0 || j < 0 || i >= tw_ || j >= th_) return;
+    own_[size_t(j) * size_t(tw_) + size_t(i)].add(p, n, irradiance);
 }
 
 const ScreenIrradiance::Anchor* ScreenIrradiance::anchor(int px, int py, const CameraRays& camera,
@@ -124,6 +150,17 @@ bool PixelGathers::find(const Vec3& p, const Vec3& n, float reach, Color& irradi
         }
     }
     return false;
+}
+
+void PixelGathers::blend(const Vec3& p, const Vec3& n, float reach, float& weight,
+                         Color& sum) const {
+    for (int i = 0; i < count_; ++i) {
+        const Entry& e = entries_[i];
+        if (!same_surface(p, n, e.position, e.normal, reach)) continue;
+        const float w = 1.0f / std::max(glm::length(p - e.position), 1e-3f * reach);
+        weight += w;
+        sum += w * e.irradiance;
+    }
 }
 
 void PixelGathers::add(const Vec3& p, const Vec3& n, const Color& irradiance) {

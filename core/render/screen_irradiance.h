@@ -28,44 +28,6 @@ struct AnchorStats {
     }
 };
 
-/// Lazily gathered anchors for one image tile and the pixels around it.
-class ScreenIrradiance {
-  public:
-    /// `spacing`: the coarsest anchor grid (pixels, a power of two is best); `tolerance`: an
-    /// anchor serves samples within tolerance x the harmonic mean distance of the surfaces its
-    /// gather saw (Ward's irradiance-cache radius), so corners and contacts refine.
-    ScreenIrradiance(int spacing, float tolerance) : spacing_(spacing), tolerance_(tolerance) {}
-
-    /// Forgets all anchors and prepares for samples in the tile [x0, x1) x [y0, y1) of a
-    /// width x height image.
-    void begin_tile(int x0, int y0, int x1, int y1, int width, int height);
-
-    /// Interpolated irradiance for a sample at film position `film` whose hit is (p, n, distance),
-    /// gathering the anchors it needs; false when no level has enough anchors on its surface.
-    bool lookup(Vec2 film, const Vec3& p, const Vec3& n, float distance, const CameraRays& camera,
-                const RayTracer& tracer, Gatherer& gatherer, GatherStats* stats,
-                AnchorStats* anchor_stats, Color& irradiance);
-
-  private:
-    enum class State : uint8_t { Unknown, Valid, Missed };
-    struct Anchor {
-        State state = State::Unknown;
-        Vec3 position, normal;
-        Color irradiance;
-        float valid_radius;  ///< tolerance x harmonic mean distance of what the gather saw
-    };
-    /// The anchor at pixel (px, py), gathered on first use; null when its ray misses or it lies
-    /// outside the image.
-    const Anchor* anchor(int px, int py, const CameraRays& camera, const RayTracer& tracer,
-                         Gatherer& gatherer, GatherStats* stats, AnchorStats* anchor_stats);
-
-    int spacing_;
-    float tolerance_;
-    int width_ = 0, height_ = 0;
-    int rx0_ = 0, ry0_ = 0, rw_ = 0, rh_ = 0;  ///< the pixel region anchors may come from
-    std::vector<Anchor> anchors_;
-};
-
 /// The gathers one pixel's samples made themselves (where the anchors failed them), so further
 /// samples of that pixel on the same surface reuse them: a pixel then costs one gather per
 /// surface it shows, not one per sample. Samples are within a pixel of each other, far closer
@@ -76,6 +38,9 @@ class PixelGathers {
     /// A stored gather on the surface of (p, n) within `reach` world units, if any. Samples of
     /// one pixel on a surface seen at angle theta lie up to about footprint / cos(theta) apart.
     bool find(const Vec3& p, const Vec3& n, float reach, Color& irradiance) const;
+    /// Adds the stored gathers on the surface of (p, n) within `reach`, weighted by inverse
+    /// distance, to `weight` and `sum`.
+    void blend(const Vec3& p, const Vec3& n, float reach, float& weight, Color& sum) const;
     /// Stores a gather (the oldest is replaced once kMax are held).
     void add(const Vec3& p, const Vec3& n, const Color& irradiance);
 
@@ -96,6 +61,53 @@ class PixelGathers {
     };
     Entry entries_[kMax];
     int count_ = 0, next_ = 0;
+};
+
+/// Lazily gathered anchors for one image tile and the pixels around it.
+class ScreenIrradiance {
+  public:
+    /// `spacing`: the coarsest anchor grid (pixels, a power of two is best); `tolerance`: an
+    /// anchor serves samples within tolerance x the harmonic mean distance of the surfaces its
+    /// gather saw (Ward's irradiance-cache radius), so corners and contacts refine.
+    ScreenIrradiance(int spacing, float tolerance) : spacing_(spacing), tolerance_(tolerance) {}
+
+    /// Forgets all anchors and prepares for samples in the tile [x0, x1) x [y0, y1) of a
+    /// width x height image.
+    void begin_tile(int x0, int y0, int x1, int y1, int width, int height);
+
+    /// Interpolated irradiance for a sample at film position `film` whose hit is (p, n, distance),
+    /// gathering the anchors it needs; false when no level has enough anchors on its surface.
+    bool lookup(Vec2 film, const Vec3& p, const Vec3& n, float distance, const CameraRays& camera,
+                const RayTracer& tracer, Gatherer& gatherer, GatherStats* stats,
+                AnchorStats* anchor_stats, Color& irradiance);
+
+    /// The gathers that samples in pixel (x, y) and its 8 neighbours made themselves (where no
+    /// anchor level served them: creases, silhouettes) on the surface of (p, n) within `reach`,
+    /// blended by inverse distance; so a crease costs a gather per few pixels, not one per pixel.
+    bool find_own(int x, int y, const Vec3& p, const Vec3& n, float reach, Color& irradiance) const;
+    /// Stores a sample's own gather for pixel (x, y) of the tile.
+    void add_own(int x, int y, const Vec3& p, const Vec3& n, const Color& irradiance);
+
+  private:
+    enum class State : uint8_t { Unknown, Valid, Missed };
+    struct Anchor {
+        State state = State::Unknown;
+        Vec3 position, normal;
+        Color irradiance;
+        float valid_radius;  ///< tolerance x harmonic mean distance of what the gather saw
+    };
+    /// The anchor at pixel (px, py), gathered on first use; null when its ray misses or it lies
+    /// outside the image.
+    const Anchor* anchor(int px, int py, const CameraRays& camera, const RayTracer& tracer,
+                         Gatherer& gatherer, GatherStats* stats, AnchorStats* anchor_stats);
+
+    int spacing_;
+    float tolerance_;
+    int width_ = 0, height_ = 0;
+    int rx0_ = 0, ry0_ = 0, rw_ = 0, rh_ = 0;  ///< the pixel region anchors may come from
+    std::vector<Anchor> anchors_;
+    int tx0_ = 0, ty0_ = 0, tw_ = 0, th_ = 0;  ///< the tile
+    std::vector<PixelGathers> own_;            ///< per pixel of the tile
 };
 
 }  // namespace pbgi
