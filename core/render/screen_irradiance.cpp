@@ -105,10 +105,15 @@ bool ScreenIrradiance::lookup(Vec2 film, const Vec3& p, const Vec3& n, float dis
                               const CameraRays& camera, const RayTracer& tracer, Gatherer& gatherer,
                               GatherStats* stats, AnchorStats* anchor_stats, Color& irradiance) {
     const float footprint = camera.footprint(distance);
-    // Levels stop at spacing 2: pixel-centre anchors would extrapolate into creases from one
-    // pixel away (+0.5% mean indirect in the Cornell box, measured); the pixel's own gather
-    // serves there instead.
-    for (int s = spacing_; s >= 2; s /= 2) {
+    // Levels stop at spacing 4 (2 when the coarse grid is 4): finer anchors serve few samples
+    // for their gathers (preview, Cornell box: 886 spacing-2 anchors served 3% of the samples)
+    // and interpolate worse than the samples' own gathers, which the 3x3 pixels around share
+    // (preview, against Cycles: Cornell 3290 -> 1855 gathers, relMSE 3.709e-4 -> 3.703e-4;
+    // interior 2348 -> 1391, 4.32e-4 -> 4.14e-4).
+    // Pixel-centre anchors (spacing 1) would extrapolate into creases from one pixel away
+    // (+0.5% mean indirect in the Cornell box, measured).
+    const int finest = std::clamp(spacing_ / 2, 2, 4);
+    for (int s = spacing_; s >= finest; s /= 2) {
         const float gx = (film.x - 0.5f) / float(s), gy = (film.y - 0.5f) / float(s);
         const int i0 = int(std::floor(gx)), j0 = int(std::floor(gy));
         const float tx = gx - float(i0), ty = gy - float(j0);

@@ -2,12 +2,13 @@
 /// Screen-space irradiance caching for the camera gather: gathers run at "anchor" pixels and every
 /// camera sample on the same surface interpolates them (bilinearly, in film space), so gathers no
 /// longer scale with pixels x spp. The anchors form a hierarchy: the grid of `gather_spacing`
-/// first, refined by halves (down to spacing 2) wherever a sample's anchors lie on another surface
-/// (crease, silhouette, depth jump) or farther than their irradiance-cache radius (Ward's R_i
-/// times `tolerance`: corners, contacts). Anchors are gathered lazily, so a flat wall costs one
-/// gather per coarse cell and only edges pay for fine ones. Samples that no level serves gather
-/// themselves (PixelGathers). Indirect light is smooth, which is what makes this safe;
-/// `gather_spacing` = 1 turns it off.
+/// first, refined by halves (down to spacing 4, or 2 under a grid of 4) wherever a sample's
+/// anchors lie on another surface (crease, silhouette, depth jump) or farther than their
+/// irradiance-cache radius (Ward's R_i times `tolerance`: corners, contacts). Anchors are gathered
+/// lazily, so a flat wall costs one gather per coarse cell and only edges pay for fine ones.
+/// Samples that no level serves gather themselves and share those gathers with the samples of
+/// the 3x3 pixels around on the same surface. Indirect light is smooth, which is what makes this
+/// safe; `gather_spacing` = 1 turns it off.
 #include <algorithm>
 #include <cmath>
 #include <vector>
