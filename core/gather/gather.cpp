@@ -9,10 +9,9 @@ namespace {
 
 // True when every surfel of the node faces away from p: the normal cone, widened by the angle the
 // bounding sphere subtends, lies entirely beyond 90 degrees from the direction to p.
-bool back_facing(const OctreeNode& node, const Vec3& p) {
+// v = p - centroid and d its length.
+bool back_facing(const OctreeNode& node, const Vec3& v, float d) {
     if (node.cone_cos <= 0.0f) return false;
-    const Vec3 v = p - node.centroid;
-    const float d = glm::length(v);
     if (d <= node.radius) return false;
     // Cull when angle(normal, v) > 90 + alpha + delta, with sin(delta) = r / d; in cosines:
     // cos(angle) < -sin(alpha + delta), valid while alpha + delta < 90 degrees.
@@ -57,10 +56,11 @@ void Gatherer::rasterize(const Vec3& p, const Vec3& n, GatherStats* stats) {
         stack_.pop_back();
         const OctreeNode& node = octree_.nodes[k];
         ++local.nodes_visited;
-        if (below_horizon(node.bounds, p, n) || back_facing(node, p)) continue;
+        if (below_horizon(node.bounds, p, n)) continue;
         const Vec3 v = node.centroid - p;
         const float d2 = glm::dot(v, v);
         const float d = std::sqrt(d2);
+        if (back_facing(node, -v, d)) continue;
         // The cut: a whole cluster when it is small in solid angle and the receiver is well
         // outside it (Christensen's d > 1.5 r refinement guard, after Buchholz 2012).
         // Curved clusters (SH) are approximate in their projected area, planar ones exact, so

@@ -41,6 +41,7 @@ void ScreenIrradiance::begin_tile(int x0, int y0, int x1, int y1, int width, int
     // A sample at film x in [x0, x1) interpolates anchors at multiples of the spacing from
     // floor((x - 0.5) / s) * s to one spacing further; finer levels stay inside that span.
     const int s = spacing_;
+    if (width != width_ || height != height_) kept_.clear();
     width_ = width;
     height_ = height;
     rx0_ = std::max(0, int(std::floor((float(x0) - 0.5f) / float(s))) * s);
@@ -86,6 +87,11 @@ const ScreenIrradiance::Anchor* ScreenIrradiance::anchor(int px, int py, const C
     if (i < 0 || j < 0 || i >= rw_ || j >= rh_) return nullptr;
     Anchor& a = anchors_[size_t(j) * size_t(rw_) + size_t(i)];
     if (a.state == State::Unknown) {
+        const uint64_t key = uint64_t(py) * uint64_t(width_) + uint64_t(px);
+        if (const auto kept = kept_.find(key); kept != kept_.end()) {
+            a = kept->second;
+            return a.state == State::Valid ? &a : nullptr;
+        }
         a.state = State::Missed;
         Ray ray = camera.generate(float(px) + 0.5f, float(py) + 0.5f);
         SurfaceHit hit;
@@ -97,6 +103,7 @@ const ScreenIrradiance::Anchor* ScreenIrradiance::anchor(int px, int py, const C
             a.valid_radius = tolerance_ * harmonic_mean_distance(gatherer.microbuffer());
             if (anchor_stats) ++anchor_stats->anchors;
         }
+        kept_.emplace(key, a);
     }
     return a.state == State::Valid ? &a : nullptr;
 }

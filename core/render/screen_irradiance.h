@@ -11,6 +11,8 @@
 /// safe; `gather_spacing` = 1 turns it off.
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <unordered_map>
 #include <vector>
 
 #include "gather/gather.h"
@@ -72,8 +74,8 @@ class ScreenIrradiance {
     /// gather saw (Ward's irradiance-cache radius), so corners and contacts refine.
     ScreenIrradiance(int spacing, float tolerance) : spacing_(spacing), tolerance_(tolerance) {}
 
-    /// Forgets all anchors and prepares for samples in the tile [x0, x1) x [y0, y1) of a
-    /// width x height image.
+    /// Prepares for samples in the tile [x0, x1) x [y0, y1) of a width x height image (anchors
+    /// of earlier tiles of the same image are reused, its own gathers forgotten).
     void begin_tile(int x0, int y0, int x1, int y1, int width, int height);
 
     /// Interpolated irradiance for a sample at film position `film` whose hit is (p, n, distance),
@@ -107,6 +109,10 @@ class ScreenIrradiance {
     int width_ = 0, height_ = 0;
     int rx0_ = 0, ry0_ = 0, rw_ = 0, rh_ = 0;  ///< the pixel region anchors may come from
     std::vector<Anchor> anchors_;
+    /// Every anchor gathered since the image began, by pixel: tiles share the anchors on their
+    /// borders (an anchor is a function of its pixel alone, so the image is the same whichever
+    /// tile gathers it first, and for any thread count).
+    std::unordered_map<uint64_t, Anchor> kept_;
     int tx0_ = 0, ty0_ = 0, tw_ = 0, th_ = 0;  ///< the tile
     std::vector<PixelGathers> own_;            ///< per pixel of the tile
 };
