@@ -41,6 +41,12 @@ Color Gatherer::irradiance(const Vec3& p, const Vec3& n, GatherStats* stats) {
     return buffer_.irradiance();
 }
 
+void Gatherer::irradiance(const GatherReceiver* receivers, size_t count, Color* out,
+                          GatherStats* stats) {
+    for (size_t i = 0; i < count; ++i)
+        out[i] = irradiance(receivers[i].position, receivers[i].normal, stats);
+}
+
 void Gatherer::rasterize(const Vec3& p, const Vec3& n, GatherStats* stats) {
     if (octree_.empty()) {
         buffer_.clear();

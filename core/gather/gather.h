@@ -1,6 +1,7 @@
 #pragma once
 /// Step II of PBGI (Christensen 2008, sec. 5): the indirect irradiance at a receiver from a cut of
 /// the clustered cloud, rasterised into a microbuffer so near surfaces hide far ones.
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -33,6 +34,12 @@ struct GatherStats {
     }
 };
 
+/// One receiver of a batched gather: a point and the unit normal of its hemisphere.
+struct GatherReceiver {
+    Vec3 position;
+    Vec3 normal;
+};
+
 /// Gathers irradiance; holds per-thread scratch (microbuffer, stack), so use one per thread.
 class Gatherer {
   public:
@@ -43,6 +50,12 @@ class Gatherer {
     void rasterize(const Vec3& p, const Vec3& n, GatherStats* stats = nullptr);
     /// Irradiance at p from the cloud, over the hemisphere of unit normal n.
     Color irradiance(const Vec3& p, const Vec3& n, GatherStats* stats = nullptr);
+    /// Irradiance at each of `count` receivers into out[0, count): the batched entry point, where
+    /// neighbouring receivers (a chunk of Morton-ordered surfels, a tile's anchors) can share the
+    /// upper cut of the octree and a SIMD or GPU backend plugs in. Today's one CPU backend
+    /// gathers them one by one, so each result equals irradiance() of that receiver exactly.
+    void irradiance(const GatherReceiver* receivers, size_t count, Color* out,
+                    GatherStats* stats = nullptr);
     /// Radiance reflected towards unit world direction wo by a glossy receiver with `bsdf`: the
     /// microbuffer's per-pixel radiance convolved with f(wo, w) cos over each pixel (gather/
     /// reflect.cpp). `diffuse_only` keeps only the BRDF's diffuse part (smooth receivers trace

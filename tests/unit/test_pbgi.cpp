@@ -146,3 +146,38 @@ TEST_CASE("convergence: error falls as surfels and the cut refine; never NaN",
     REQUIRE(medium < coarse);
     REQUIRE(fine < medium);
 }
+
+TEST_CASE("batched gather: each receiver's irradiance equals its single gather exactly",
+          "[pbgi][gather]") {
+    // Metric: bit-identical colours and summed stats (the batch is the backend's entry point;
+    // it may share work between receivers, never change an answer).
+    Scene scene = furnace_box(0.6f, 0.0f);
+    PunctualLight light;
+    light.position = Vec3(0.3f, 0.5f, 0.2f);
+    light.intensity = Color(2.0f);
+    scene.lights.push_back(light);
+    PreparedScene prepared(scene);
+    RenderSettings settings;
+    settings.surfel_count = 4000;
+    auto baked = bake_point_cloud(prepared, settings);
+    std::vector<GatherReceiver> receivers;
+    for (size_t i = 0; i < baked->cloud.size(); i += 37)
+        receivers.push_back({baked->cloud.positions[i], baked->cloud.normals[i]});
+    REQUIRE(receivers.size() > 50);
+    Gatherer g(baked->octree, baked->cloud, gather_options(settings));
+    std::vector<Color> batch(receivers.size());
+    GatherStats batch_stats, single_stats;
+    g.irradiance(receivers.data(), receivers.size(), batch.data(), &batch_stats);
+    bool lit = false;
+    for (size_t k = 0; k < receivers.size(); ++k) {
+        const Color e = g.irradiance(receivers[k].position, receivers[k].normal, &single_stats);
+        CAPTURE(k);
+        REQUIRE(batch[k].x == e.x);
+        REQUIRE(batch[k].y == e.y);
+        REQUIRE(batch[k].z == e.z);
+        lit |= e.x > 0.0f;
+    }
+    REQUIRE(lit);
+    REQUIRE(batch_stats.gathers == int64_t(receivers.size()));
+    REQUIRE(batch_stats.nodes_visited == single_stats.nodes_visited);
+}
