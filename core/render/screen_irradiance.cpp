@@ -9,9 +9,10 @@ namespace {
 // Same surface: normals within ~25 degrees, the sample close to the anchor's tangent plane, and
 // no farther than the anchor spacing allows (in pixel footprints at the sample's distance).
 constexpr float kMinNormalDot = 0.9f;
-constexpr float kMaxPlaneOffset = 0.1f;  ///< x the distance between sample and anchor
-constexpr float kMaxFootprints = 1.5f;   ///< x spacing, in pixel footprints
-constexpr float kMinWeight = 0.3f;       ///< of the bilinear weight, else gather
+constexpr float kMaxPlaneOffset = 0.1f;         ///< x the distance between sample and anchor
+constexpr float kMaxFootprints = 1.5f;          ///< x spacing, in pixel footprints
+constexpr float kMinWeight = 0.3f;              ///< of the bilinear weight, else gather
+constexpr float kNeighbourReach = 2.0f / 3.0f;  ///< x reach, for the 8 neighbours' own gathers
 // True when q (with normal nq) lies on the surface of (p, n) within `reach`.
 bool same_surface(const Vec3& p, const Vec3& n, const Vec3& q, const Vec3& nq, float reach) {
     if (glm::dot(nq, n) < kMinNormalDot) return false;
@@ -64,9 +65,13 @@ bool ScreenIrradiance::find_own(int x, int y, const Vec3& p, const Vec3& n, floa
     const int ci = x - tx0_, cj = y - ty0_;
     float wsum = 0.0f;
     Color sum(0.0f);
+    // A neighbour's gathers serve within 2/3 of the pixel's own reach (about one footprint):
+    // the full reach raised relMSE against Cycles (interior, final: 1.629e-4 -> 1.631e-4; with
+    // 2/3, 1.628e-4, and Cornell 1.052e-4 -> 1.043e-4).
     for (int j = std::max(0, cj - 1); j <= std::min(th_ - 1, cj + 1); ++j)
         for (int i = std::max(0, ci - 1); i <= std::min(tw_ - 1, ci + 1); ++i)
-            own_[size_t(j) * size_t(tw_) + size_t(i)].blend(p, n, reach, wsum, sum);
+            own_[size_t(j) * size_t(tw_) + size_t(i)].blend(
+                p, n, i == ci && j == cj ? reach : kNeighbourReach * reach, wsum, sum);
     if (!(wsum > 0.0f)) return false;
     irradiance = sum / wsum;
     return true;
