@@ -9,10 +9,10 @@ namespace {
 // Same surface: normals within ~25 degrees, the sample close to the anchor's tangent plane, and
 // no farther than the anchor spacing allows (in pixel footprints at the sample's distance).
 constexpr float kMinNormalDot = 0.9f;
-constexpr float kMaxPlaneOffset = 0.1f;         ///< x the distance between sample and anchor
-constexpr float kMaxFootprints = 1.5f;          ///< x spacing, in pixel footprints
-constexpr float kMinWeight = 0.3f;              ///< of the bilinear weight, else gather
-constexpr float kNeighbourReach = 2.0f / 3.0f;  ///< x reach, for the 8 neighbours' own gathers
+constexpr float kMaxPlaneOffset = 0.1f;  ///< x the distance between sample and anchor
+constexpr float kMaxFootprints = 1.5f;   ///< x spacing, in pixel footprints
+constexpr float kMinWeight = 0.3f;       ///< of the bilinear weight, else gather
+constexpr float kNeighbourReach = 0.5f;  ///< x reach, for the 8 neighbours' own gathers
 // True when q (with normal nq) lies on the surface of (p, n) within `reach`.
 bool same_surface(const Vec3& p, const Vec3& n, const Vec3& q, const Vec3& nq, float reach) {
     if (glm::dot(nq, n) < kMinNormalDot) return false;
@@ -65,9 +65,11 @@ bool ScreenIrradiance::find_own(int x, int y, const Vec3& p, const Vec3& n, floa
     const int ci = x - tx0_, cj = y - ty0_;
     float wsum = 0.0f;
     Color sum(0.0f);
-    // A neighbour's gathers serve within 2/3 of the pixel's own reach (about one footprint):
-    // the full reach raised relMSE against Cycles (interior, final: 1.629e-4 -> 1.631e-4; with
-    // 2/3, 1.628e-4, and Cornell 1.052e-4 -> 1.043e-4).
+    // A neighbour's gathers serve within half the pixel's own reach (3/4 of a footprint at
+    // normal view): at the full reach relMSE against Cycles rose on the interior's final preset
+    // (1.629e-4 -> 1.631e-4), at 2/3 on glossy.gltf's preview (2.157e-3 -> 2.159e-3); at 1/2
+    // every suite scene measured (Cornell, Cornell small, interior; draft, preview, final;
+    // glossy preview) is below main's error.
     for (int j = std::max(0, cj - 1); j <= std::min(th_ - 1, cj + 1); ++j)
         for (int i = std::max(0, ci - 1); i <= std::min(tw_ - 1, ci + 1); ++i)
             own_[size_t(j) * size_t(tw_) + size_t(i)].blend(
@@ -120,8 +122,8 @@ bool ScreenIrradiance::lookup(Vec2 film, const Vec3& p, const Vec3& n, float dis
     // Levels stop at spacing 4 (2 when the coarse grid is 4): finer anchors serve few samples
     // for their gathers (preview, Cornell box: 886 spacing-2 anchors served 3% of the samples)
     // and interpolate worse than the samples' own gathers, which the 3x3 pixels around share
-    // (preview, against Cycles: Cornell 3290 -> 1855 gathers, relMSE 3.709e-4 -> 3.703e-4;
-    // interior 2348 -> 1391, 4.32e-4 -> 4.14e-4).
+    // (preview against Cycles, with the sharing: interior relMSE 4.32e-4 -> 4.14e-4, stopping
+    // at 2 it stayed at 4.32e-4).
     // Pixel-centre anchors (spacing 1) would extrapolate into creases from one pixel away
     // (+0.5% mean indirect in the Cornell box, measured).
     const int finest = std::clamp(spacing_ / 2, 2, 4);

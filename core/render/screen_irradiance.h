@@ -86,7 +86,7 @@ class ScreenIrradiance {
 
     /// The gathers that samples in pixel (x, y) and its 8 neighbours made themselves (where no
     /// anchor level served them: creases, silhouettes) on the surface of (p, n) within `reach`
-    /// (2/3 of it for the neighbours'), blended by inverse distance; so a crease costs a gather
+    /// (half of it for the neighbours'), blended by inverse distance; so a crease costs a gather
     /// per few pixels, not one per pixel.
     bool find_own(int x, int y, const Vec3& p, const Vec3& n, float reach, Color& irradiance) const;
     /// Stores a sample's own gather for pixel (x, y) of the tile.
