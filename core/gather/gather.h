@@ -56,6 +56,10 @@ class Gatherer {
     /// gathers them one by one, so each result equals irradiance() of that receiver exactly.
     void irradiance(const GatherReceiver* receivers, size_t count, Color* out,
                     GatherStats* stats = nullptr);
+    /// The last irradiance() gather's Schlick moment (Microbuffer::schlick_moment).
+    Color schlick_moment() const {
+        return octree_.empty() ? Color(0.0f) : buffer_.schlick_moment();
+    }
     /// Radiance reflected towards unit world direction wo by a glossy receiver with `bsdf`: the
     /// microbuffer's per-pixel radiance convolved with f(wo, w) cos over each pixel (gather/
     /// reflect.cpp). `diffuse_only` keeps only the BRDF's diffuse part (smooth receivers trace

@@ -11,7 +11,14 @@ namespace {
 constexpr float kMinNormalDot = 0.9f;
 constexpr float kMaxPlaneOffset = 0.1f;  ///< x the distance between sample and anchor
 constexpr float kMaxFootprints = 1.5f;   ///< x spacing, in pixel footprints
-constexpr float kMinWeight = 0.3f;       ///< of the bilinear weight, else gather
+// The bilinear weight a level's usable anchors must hold, else the sample refines (coarse levels)
+// or gathers itself (spacing 2). A partial cell extrapolates its anchors' irradiance towards the
+// surface it lost them to, which is how contacts and creases darken: coarse levels must be almost
+// whole (0.3 there left a 17.6% block at the Cornell short block's base; 0.8 gives 5.6% and
+// relMSE 3.7e-4 -> 1.3e-4 at preview for 2.2x the anchors), while spacing 2 extrapolates at
+// most a pixel or two.
+constexpr float kCoarseMinWeight = 0.8f;
+constexpr float kFineMinWeight = 0.3f;
 constexpr float kNeighbourReach = 0.5f;  ///< x reach, for the 8 neighbours' own gathers
 // True when q (with normal nq) lies on the surface of (p, n) within `reach`.
 bool same_surface(const Vec3& p, const Vec3& n, const Vec3& q, const Vec3& nq, float reach) {
@@ -60,11 +67,11 @@ void ScreenIrradiance::begin_tile(int x0, int y0, int x1, int y1, int width, int
 }
 
 bool ScreenIrradiance::find_own(int x, int y, const Vec3& p, const Vec3& n, float reach,
-                                Color& irradiance) const {
+                                Color& irradiance, Color* schlick) const {
     // Every same-surface gather within reach in the 3x3 pixels, weighted by inverse distance.
     const int ci = x - tx0_, cj = y - ty0_;
     float wsum = 0.0f;
-    Color sum(0.0f);
+    Color sum(0.0f), schlick_sum(0.0f);
     // A neighbour's gathers serve within half the pixel's own reach (3/4 of a footprint at
     // normal view): at the full reach relMSE against Cycles rose on the interior's final preset
     // (1.629e-4 -> 1.631e-4), at 2/3 on glossy.gltf's preview (2.157e-3 -> 2.159e-3); at 1/2
@@ -73,17 +80,18 @@ bool ScreenIrradiance::find_own(int x, int y, const Vec3& p, const Vec3& n, floa
     for (int j = std::max(0, cj - 1); j <= std::min(th_ - 1, cj + 1); ++j)
         for (int i = std::max(0, ci - 1); i <= std::min(tw_ - 1, ci + 1); ++i)
             own_[size_t(j) * size_t(tw_) + size_t(i)].blend(
-                p, n, i == ci && j == cj ? reach : kNeighbourReach * reach, wsum, sum);
+                p, n, i == ci && j == cj ? reach : kNeighbourReach * reach, wsum, sum, schlick_sum);
     if (!(wsum > 0.0f)) return false;
     irradiance = sum / wsum;
+    if (schlick) *schlick = schlick_sum / wsum;
     return true;
 }
 
-void ScreenIrradiance::add_own(int x, int y, const Vec3& p, const Vec3& n,
-                               const Color& irradiance) {
+void ScreenIrradiance::add_own(int x, int y, const Vec3& p, const Vec3& n, const Color& irradiance,
+                               const Color& schlick) {
     const int i = x - tx0_, j = y - ty0_;
     if (i < 0 || j < 0 || i >= tw_ || j >= th_) return;
-    own_[size_t(j) * size_t(tw_) + size_t(i)].add(p, n, irradiance);
+    own_[size_t(j) * size_t(tw_) + size_t(i)].add(p, n, irradiance, schlick);
 }
 
 const ScreenIrradiance::Anchor* ScreenIrradiance::anchor(int px, int py, const CameraRays& camera,
@@ -107,6 +115,7 @@ const ScreenIrradiance::Anchor* ScreenIrradiance::anchor(int px, int py, const C
             a.position = hit.position;
             a.normal = hit.shading_normal;
             a.irradiance = gatherer.irradiance(hit.position, hit.shading_normal, stats);
+            a.schlick = gatherer.schlick_moment();
             a.valid_radius = tolerance_ * harmonic_mean_distance(gatherer.microbuffer());
             if (anchor_stats) ++anchor_stats->anchors;
         }
@@ -117,7 +126,8 @@ const ScreenIrradiance::Anchor* ScreenIrradiance::anchor(int px, int py, const C
 
 bool ScreenIrradiance::lookup(Vec2 film, const Vec3& p, const Vec3& n, float distance,
                               const CameraRays& camera, const RayTracer& tracer, Gatherer& gatherer,
-                              GatherStats* stats, AnchorStats* anchor_stats, Color& irradiance) {
+                              GatherStats* stats, AnchorStats* anchor_stats, Color& irradiance,
+                              Color* schlick) {
     const float footprint = camera.footprint(distance);
     // Levels stop at spacing 4 (2 when the coarse grid is 4): finer anchors serve few samples
     // for their gathers (preview, Cornell box: 886 spacing-2 anchors served 3% of the samples)
@@ -136,7 +146,7 @@ bool ScreenIrradiance::lookup(Vec2 film, const Vec3& p, const Vec3& n, float dis
         // gathers, and the mean indirect by 0.5% at spacing 2.
         const float reach = kMaxFootprints * float(s) * footprint;
         float weight = 0.0f;
-        Color sum(0.0f);
+        Color sum(0.0f), schlick_sum(0.0f);
         for (int b = 0; b < 2; ++b) {
             for (int a = 0; a < 2; ++a) {
                 const float w = (a ? tx : 1.0f - tx) * (b ? ty : 1.0f - ty);
@@ -148,43 +158,49 @@ bool ScreenIrradiance::lookup(Vec2 film, const Vec3& p, const Vec3& n, float dis
                 if (glm::length(p - an->position) > an->valid_radius) continue;
                 weight += w;
                 sum += w * an->irradiance;
+                schlick_sum += w * an->schlick;
             }
         }
-        if (weight < kMinWeight) {
+        if (weight < (s > 2 ? kCoarseMinWeight : kFineMinWeight)) {
             if (anchor_stats) ++anchor_stats->refined;
             continue;
         }
         irradiance = sum / weight;
+        if (schlick) *schlick = schlick_sum / weight;
         return true;
     }
     return false;
 }
 
-bool PixelGathers::find(const Vec3& p, const Vec3& n, float reach, Color& irradiance) const {
+bool PixelGathers::find(const Vec3& p, const Vec3& n, float reach, Color& irradiance,
+                        Color* schlick) const {
     for (int i = 0; i < count_; ++i) {
         const Entry& e = entries_[i];
         if (same_surface(p, n, e.position, e.normal, reach)) {
             irradiance = e.irradiance;
+            if (schlick) *schlick = e.schlick;
             return true;
         }
     }
     return false;
 }
 
-void PixelGathers::blend(const Vec3& p, const Vec3& n, float reach, float& weight,
-                         Color& sum) const {
+void PixelGathers::blend(const Vec3& p, const Vec3& n, float reach, float& weight, Color& sum,
+                         Color& schlick_sum) const {
     for (int i = 0; i < count_; ++i) {
         const Entry& e = entries_[i];
         if (!same_surface(p, n, e.position, e.normal, reach)) continue;
         const float w = 1.0f / std::max(glm::length(p - e.position), 1e-3f * reach);
         weight += w;
         sum += w * e.irradiance;
+        schlick_sum += w * e.schlick;
     }
 }
 
-void PixelGathers::add(const Vec3& p, const Vec3& n, const Color& irradiance) {
+void PixelGathers::add(const Vec3& p, const Vec3& n, const Color& irradiance,
+                       const Color& schlick) {
     Entry& e = entries_[count_ < kMax ? count_++ : next_++ % kMax];
-    e = {p, n, irradiance};
+    e = {p, n, irradiance, schlick};
 }
 
 }  // namespace pbgi

@@ -2,8 +2,10 @@
 // and the view factor of a square area light. Metric: relative error per pixel.
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <random>
 
 #include "lighting/direct.h"
+#include "lighting/triangle_irradiance.h"
 #include "math/spherical_polygon.h"
 #include "support/scenes.h"
 #include "util/parallel.h"
@@ -138,6 +140,39 @@ TEST_CASE("square area light over a point: rho Le F within 1%", "[direct]") {
     }
 }
 
+TEST_CASE("an emitter across the receiver's horizon, one point: the clipped irradiance",
+          "[direct]") {
+    // The emitter square (side 1, radiance 5, facing -z) at height 1 spans x in [-0.5, 0.5];
+    // the receiver at the origin faces +x, so its horizon (x = 0) halves the emitter. Nothing
+    // occludes, so every estimate must be the analytic irradiance of the half with x > 0, even
+    // with one point per triangle, most of which land below the horizon (they once read 0).
+    const float le = 5.0f;
+    Scene scene = parallel_squares(1.0f, 1.0f, 0.8f, le);
+    // The receiver lies on the face (x = 0) of a block under the emitter, as in the Cornell box:
+    // a shadow ray to a point below the horizon meets the block's top from inside.
+    Material wall;
+    wall.base_color = Color(0.5f);
+    wall.metallic = 0.0f;
+    const uint32_t w = scene.add_material(wall);
+    scene.add_quad({0, -1, 0}, {0, 1, 0}, {0, 1, 0.9f}, {0, -1, 0.9f}, w);                // face
+    scene.add_quad({0, -1, 0.9f}, {0, 1, 0.9f}, {-0.3f, 1, 0.9f}, {-0.3f, -1, 0.9f}, w);  // top
+    scene.finalize();
+    PreparedScene prepared(scene);
+    DirectOptions opt;
+    opt.samples = 1;
+    Vec3 half[4] = {{0, -0.5f, 1}, {0.5f, -0.5f, 1}, {0.5f, 0.5f, 1}, {0, 0.5f, 1}};
+    const Vec3 p(0.0f, 0.0f, 0.5f), n(1.0f, 0.0f, 0.0f);
+    const float expected = le * polygon_irradiance(p, n, half, 4);
+    REQUIRE(expected > 0.1f);
+    for (uint32_t stream = 0; stream < 64; ++stream) {
+        CAPTURE(stream);
+        REQUIRE(prepared.lights().irradiance(p, n, opt, stream).x ==
+                Approx(expected).epsilon(1e-4));
+        REQUIRE(prepared.lights().irradiance(p, n, opt, SequenceSample{7u, stream}).x ==
+                Approx(expected).epsilon(1e-4));
+    }
+}
+
 TEST_CASE("Lambert polygon formula: known view factors", "[direct]") {
     // Howell: point under the centre of a unit square at height 1 -> F = 0.2395 (4 x 0.05987).
     Vec3 quad[4] = {{-0.5f, -0.5f, 1}, {0.5f, -0.5f, 1}, {0.5f, 0.5f, 1}, {-0.5f, 0.5f, 1}};
@@ -149,6 +184,56 @@ TEST_CASE("Lambert polygon formula: known view factors", "[direct]") {
     Vec3 top[4] = {{-1, 1, 0}, {1, 1, 0}, {1, 1, 1}, {-1, 1, 1}};
     REQUIRE(polygon_irradiance(Vec3(0), Vec3(0, 0, 1), wall, 4) ==
             Approx(polygon_irradiance(Vec3(0), Vec3(0, 0, 1), top, 4)).epsilon(1e-5));
+}
+
+TEST_CASE("atan2_upper: within 2e-15 relative of std::atan2 over the upper half-plane",
+          "[direct]") {
+    std::mt19937_64 rng(5);
+    std::uniform_real_distribution<double> unit(0.0, 1.0);
+    double worst = 0.0;
+    for (int i = 0; i < 200000; ++i) {
+        // Angles over (0, pi], a third of them tiny (down to 1e-9 rad, the far-emitter edges).
+        const double theta = i % 3 == 0 ? std::pow(10.0, -9.0 * unit(rng)) : kPi * unit(rng);
+        const double scale = std::pow(10.0, 6.0 * unit(rng) - 3.0);  // any length, not just unit
+        const double y = scale * std::sin(theta), x = scale * std::cos(theta);
+        if (!(y > 0.0)) continue;
+        const double exact = std::atan2(y, x);
+        worst = std::max(worst, std::abs(atan2_upper(y, x) - exact) / exact);
+    }
+    REQUIRE(worst < 2e-15);
+    const double pi = std::acos(-1.0);
+    REQUIRE(atan2_upper(1.0, 0.0) == Approx(pi / 2).epsilon(1e-15));
+    REQUIRE(atan2_upper(0.0, -1.0) == Approx(pi).epsilon(1e-15));
+    REQUIRE(atan2_upper(0.0, 1.0) == 0.0);
+}
+
+TEST_CASE("triangle_irradiance: within 1e-6 relative of polygon_irradiance, clipped or not",
+          "[direct]") {
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+    auto point = [&] { return Vec3(u(rng), u(rng), u(rng)); };
+    int compared = 0, clipped = 0;
+    for (int i = 0; i < 20000; ++i) {
+        // Triangles of every size, from 2 m across to 2 mm seen from about 1 m.
+        const float size = std::pow(10.0f, -3.0f * (0.5f + 0.5f * u(rng)));
+        const Vec3 centre = point(), p = point();
+        const Vec3 n = glm::normalize(point() + Vec3(0.0f, 0.0f, 1e-3f));
+        const Vec3 v[3] = {centre + size * point(), centre + size * point(),
+                           centre + size * point()};
+        const float exact = polygon_irradiance(p, n, v, 3);
+        const float fast = triangle_irradiance(p, n, v[0], v[1], v[2]);
+        if (!(exact > 0.0f)) {
+            REQUIRE(!(fast > 1e-12f));
+            continue;
+        }
+        ++compared;
+        if (glm::dot(n, v[0] - p) < 0 || glm::dot(n, v[1] - p) < 0 || glm::dot(n, v[2] - p) < 0)
+            ++clipped;
+        REQUIRE(std::abs(fast - exact) <= 1e-6f * exact + 1e-12f);
+    }
+    // Both branches were exercised.
+    REQUIRE(compared > 5000);
+    REQUIRE(clipped > 1000);
 }
 
 TEST_CASE("renders are deterministic and identical for 1 and 2 threads", "[direct][determinism]") {
