@@ -19,7 +19,7 @@ constexpr float kMaxFootprints = 1.5f;   ///< x spacing, in pixel footprints
 // most a pixel or two.
 constexpr float kCoarseMinWeight = 0.8f;
 constexpr float kFineMinWeight = 0.3f;
-constexpr float kNeighbourReach = 0.5f;  ///< x reach, for the 8 neighbours' own gathers
+constexpr float kNeighbourReach = 0.25f;  ///< x reach, for the 8 neighbours' own gathers
 // True when q (with normal nq) lies on the surface of (p, n) within `reach`.
 bool same_surface(const Vec3& p, const Vec3& n, const Vec3& q, const Vec3& nq, float reach) {
     if (glm::dot(nq, n) < kMinNormalDot) return false;
@@ -72,11 +72,12 @@ bool ScreenIrradiance::find_own(int x, int y, const Vec3& p, const Vec3& n, floa
     const int ci = x - tx0_, cj = y - ty0_;
     float wsum = 0.0f;
     Color sum(0.0f), schlick_sum(0.0f);
-    // A neighbour's gathers serve within half the pixel's own reach (3/4 of a footprint at
-    // normal view): at the full reach relMSE against Cycles rose on the interior's final preset
-    // (1.629e-4 -> 1.631e-4), at 2/3 on glossy.gltf's preview (2.157e-3 -> 2.159e-3); at 1/2
-    // every suite scene measured (Cornell, Cornell small, interior; draft, preview, final;
-    // glossy preview) is below main's error.
+    // A neighbour's gathers serve within a quarter of the pixel's own reach (3/8 of a footprint
+    // at normal view): relMSE against Cycles, main -> this, 128x128, bounces 1: Cornell preview
+    // 1.103e-4 -> 1.083e-4, draft 3.414e-4 -> 3.409e-4, final 3.72e-5 -> 3.46e-5; Cornell small
+    // preview 1.242e-4 -> 1.053e-4; interior preview 2.3532e-4 -> 2.3546e-4 (the one rise: the
+    // adaptive sampler's choices move with any change; at half the reach it was 2.3537e-4 but
+    // draft rose on all three), draft and final lower; glossy preview 1.633e-3 -> 1.627e-3.
     for (int j = std::max(0, cj - 1); j <= std::min(th_ - 1, cj + 1); ++j)
         for (int i = std::max(0, ci - 1); i <= std::min(tw_ - 1, ci + 1); ++i)
             own_[size_t(j) * size_t(tw_) + size_t(i)].blend(
@@ -129,15 +130,11 @@ bool ScreenIrradiance::lookup(Vec2 film, const Vec3& p, const Vec3& n, float dis
                               GatherStats* stats, AnchorStats* anchor_stats, Color& irradiance,
                               Color* schlick) {
     const float footprint = camera.footprint(distance);
-    // Levels stop at spacing 4 (2 when the coarse grid is 4): finer anchors serve few samples
-    // for their gathers (preview, Cornell box: 886 spacing-2 anchors served 3% of the samples)
-    // and interpolate worse than the samples' own gathers, which the 3x3 pixels around share
-    // (preview against Cycles, with the sharing: interior relMSE 4.32e-4 -> 4.14e-4, stopping
-    // at 2 it stayed at 4.32e-4).
-    // Pixel-centre anchors (spacing 1) would extrapolate into creases from one pixel away
-    // (+0.5% mean indirect in the Cornell box, measured).
-    const int finest = std::clamp(spacing_ / 2, 2, 4);
-    for (int s = spacing_; s >= finest; s /= 2) {
+    // Levels stop at spacing 2: pixel-centre anchors would extrapolate into creases from one
+    // pixel away (+0.5% mean indirect in the Cornell box, measured); the pixel's own gather
+    // serves there instead. (Stopping at 4 saved gathers while coarse levels took any cell of
+    // weight 0.3, but with kCoarseMinWeight 0.8 it raised the Cornell preview's relMSE by 2.6%.)
+    for (int s = spacing_; s >= 2; s /= 2) {
         const float gx = (film.x - 0.5f) / float(s), gy = (film.y - 0.5f) / float(s);
         const int i0 = int(std::floor(gx)), j0 = int(std::floor(gy));
         const float tx = gx - float(i0), ty = gy - float(j0);

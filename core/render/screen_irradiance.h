@@ -90,9 +90,8 @@ class ScreenIrradiance {
 
     /// The gathers that samples in pixel (x, y) and its 8 neighbours made themselves (where no
     /// anchor level served them: creases, silhouettes) on the surface of (p, n) within `reach`
-    /// (half of it for the neighbours'), blended by inverse distance; so a crease costs a gather
-    /// per few pixels, not one per pixel.
-    /// With `schlick`, their Schlick moment too.
+    /// (a quarter of it for the neighbours'), blended by inverse distance; so a crease costs a
+    /// gather per few pixels, not one per pixel. With `schlick`, their Schlick moment too.
     bool find_own(int x, int y, const Vec3& p, const Vec3& n, float reach, Color& irradiance,
                   Color* schlick = nullptr) const;
     /// Stores a sample's own gather (and its Schlick moment) for pixel (x, y) of the tile.

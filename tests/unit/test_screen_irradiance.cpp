@@ -42,17 +42,17 @@ TEST_CASE("own gathers: shared with the 8 neighbouring pixels on the same surfac
     const Vec3 n(0.0f, 0.0f, 1.0f);
     cache.add_own(3, 3, Vec3(0.0f), n, Color(1.0f), Color(0.5f));
     Color e(0.0f);
-    REQUIRE(cache.find_own(4, 4, Vec3(0.04f, 0.0f, 0.0f), n, 0.1f, e));  // a neighbour
+    REQUIRE(cache.find_own(4, 4, Vec3(0.04f, 0.0f, 0.0f), n, 0.2f, e));  // a neighbour
     REQUIRE(e.x == 1.0f);
-    REQUIRE_FALSE(cache.find_own(5, 3, Vec3(0.05f, 0.0f, 0.0f), n, 0.1f, e));  // two pixels away
+    REQUIRE_FALSE(cache.find_own(5, 3, Vec3(0.04f, 0.0f, 0.0f), n, 0.2f, e));  // two pixels away
     REQUIRE_FALSE(cache.find_own(4, 3, Vec3(0.2f, 0.0f, 0.0f), n, 0.1f, e));   // beyond reach
-    REQUIRE_FALSE(cache.find_own(4, 3, Vec3(0.05f, 0.0f, 0.0f), Vec3(1, 0, 0), 0.1f, e));
-    // A neighbour's gather serves within half the reach, the pixel's own within all of it.
-    REQUIRE_FALSE(cache.find_own(4, 4, Vec3(0.06f, 0.0f, 0.0f), n, 0.1f, e));
-    REQUIRE(cache.find_own(3, 3, Vec3(0.06f, 0.0f, 0.0f), n, 0.1f, e));
+    REQUIRE_FALSE(cache.find_own(4, 3, Vec3(0.04f, 0.0f, 0.0f), Vec3(1, 0, 0), 0.2f, e));
+    // A neighbour's gather serves within a quarter of the reach, the pixel's own within all.
+    REQUIRE_FALSE(cache.find_own(4, 4, Vec3(0.06f, 0.0f, 0.0f), n, 0.2f, e));
+    REQUIRE(cache.find_own(3, 3, Vec3(0.06f, 0.0f, 0.0f), n, 0.2f, e));
     // Two on the surface: the nearer weighs more (inverse distance), the mean lies between.
     cache.add_own(4, 3, Vec3(0.06f, 0.0f, 0.0f), n, Color(3.0f), Color(0.5f));
-    REQUIRE(cache.find_own(4, 4, Vec3(0.04f, 0.0f, 0.0f), n, 0.1f, e));
+    REQUIRE(cache.find_own(4, 4, Vec3(0.04f, 0.0f, 0.0f), n, 0.2f, e));
     REQUIRE(e.x == Approx((1.0f / 0.04f + 3.0f / 0.02f) / (1.0f / 0.04f + 1.0f / 0.02f)));
     // A new tile forgets them.
     cache.begin_tile(0, 0, 8, 8, 16, 16);
@@ -64,7 +64,7 @@ TEST_CASE("irradiance cache: Cornell box at 9 spp gathers per pixel surface, not
     // Metric: the cached render (gather_spacing 2) against gathering at every sample
     // (gather_spacing 1): mean indirect within 1%, per-pixel relative RMS of the beauty within
     // 4.5% (measured 3.5%; 3.1% when failed samples gathered one by one, with 2.6x the gathers);
-    // and at most 1/4 of the gathers (measured 533 of 8590: failed samples share their gathers
+    // and at most 1/4 of the gathers (measured 691 of 8590: failed samples share their gathers
     // with the neighbouring pixels; 833 and rel RMS 4.0% when only within a pixel).
     const Scene scene = load_gltf_file(std::string(PBGI_SOURCE_DIR) + "/examples/cornell.gltf");
     const Camera camera = select_camera(scene, 0);
