@@ -86,11 +86,11 @@ RenderResult render(const PreparedScene& prepared, const RenderJob& job,
             settings.bounces};
         ScreenIrradiance cache(settings.gather_spacing, float(settings.gather_tolerance));
         const bool cached = gather && settings.gather_spacing > 1;
-        // Per pixel of the tile: its sums, its variance and the gathers it made itself.
+        // Per pixel of the tile: its sums and its variance (the gathers it made itself are
+        // kept by the cache, for its neighbours too).
         struct PixelState {
             PixelSum sum;
             PixelVariance variance;
-            PixelGathers own;
         };
         std::vector<PixelState> pixels;
         std::vector<uint8_t> unconverged, active;
@@ -124,18 +124,19 @@ RenderResult render(const PreparedScene& prepared, const RenderJob& job,
                 const Vec2 film(float(x) + off.x, float(y) + off.y);
                 const float view_cos = glm::dot(n, ray.direction);
                 // Indirect irradiance at the hit (and, with e5, its Schlick moment): from the
-                // anchors where they serve it, else the pixel's own gathers, else a new gather.
+                // anchors where they serve it, else its pixel's or a neighbour's own gathers, else
+                // a new gather.
                 auto indirect = [&](Color& e, Color* e5) {
                     if (cached && cache.lookup(film, hit.position, n, hit.t, camera, tracer,
                                                *gatherer, gstats, astats, e, e5))
                         return;
                     const float reach = PixelGathers::reach(camera.footprint(hit.t), view_cos);
-                    if (cached && px.own.find(hit.position, n, reach, e, e5)) return;
+                    if (cached && cache.find_own(x, y, hit.position, n, reach, e, e5)) return;
                     e = gatherer->irradiance(hit.position, n, gstats);
                     const Color moment = gatherer->schlick_moment();
                     if (e5) *e5 = moment;
                     ++tile_direct_gathers[tile];
-                    if (cached) px.own.add(hit.position, n, e, moment);
+                    if (cached) cache.add_own(x, y, hit.position, n, e, moment);
                 };
                 if (!bsdf.lambert_only()) {
                     // Glossy: the view-dependent parts are gathered or traced here. A smooth

@@ -19,6 +19,7 @@ constexpr float kMaxFootprints = 1.5f;   ///< x spacing, in pixel footprints
 // most a pixel or two.
 constexpr float kCoarseMinWeight = 0.8f;
 constexpr float kFineMinWeight = 0.3f;
+constexpr float kNeighbourReach = 0.25f;  ///< x reach, for the 8 neighbours' own gathers
 // True when q (with normal nq) lies on the surface of (p, n) within `reach`.
 bool same_surface(const Vec3& p, const Vec3& n, const Vec3& q, const Vec3& nq, float reach) {
     if (glm::dot(nq, n) < kMinNormalDot) return false;
@@ -48,6 +49,7 @@ void ScreenIrradiance::begin_tile(int x0, int y0, int x1, int y1, int width, int
     // A sample at film x in [x0, x1) interpolates anchors at multiples of the spacing from
     // floor((x - 0.5) / s) * s to one spacing further; finer levels stay inside that span.
     const int s = spacing_;
+    if (width != width_ || height != height_) kept_.clear();
     width_ = width;
     height_ = height;
     rx0_ = std::max(0, int(std::floor((float(x0) - 0.5f) / float(s))) * s);
@@ -57,6 +59,40 @@ void ScreenIrradiance::begin_tile(int x0, int y0, int x1, int y1, int width, int
     rw_ = std::max(0, rx1 - rx0_ + 1);
     rh_ = std::max(0, ry1 - ry0_ + 1);
     anchors_.assign(size_t(rw_) * size_t(rh_), Anchor{});
+    tx0_ = x0;
+    ty0_ = y0;
+    tw_ = std::max(0, x1 - x0);
+    th_ = std::max(0, y1 - y0);
+    own_.assign(size_t(tw_) * size_t(th_), PixelGathers{});
+}
+
+bool ScreenIrradiance::find_own(int x, int y, const Vec3& p, const Vec3& n, float reach,
+                                Color& irradiance, Color* schlick) const {
+    // Every same-surface gather within reach in the 3x3 pixels, weighted by inverse distance.
+    const int ci = x - tx0_, cj = y - ty0_;
+    float wsum = 0.0f;
+    Color sum(0.0f), schlick_sum(0.0f);
+    // A neighbour's gathers serve within a quarter of the pixel's own reach (3/8 of a footprint
+    // at normal view): relMSE against Cycles, main -> this, 128x128, bounces 1: Cornell preview
+    // 1.103e-4 -> 1.083e-4, draft 3.414e-4 -> 3.409e-4, final 3.72e-5 -> 3.46e-5; Cornell small
+    // preview 1.242e-4 -> 1.053e-4; interior preview 2.3532e-4 -> 2.3546e-4 (the one rise: the
+    // adaptive sampler's choices move with any change; at half the reach it was 2.3537e-4 but
+    // draft rose on all three), draft and final lower; glossy preview 1.633e-3 -> 1.627e-3.
+    for (int j = std::max(0, cj - 1); j <= std::min(th_ - 1, cj + 1); ++j)
+        for (int i = std::max(0, ci - 1); i <= std::min(tw_ - 1, ci + 1); ++i)
+            own_[size_t(j) * size_t(tw_) + size_t(i)].blend(
+                p, n, i == ci && j == cj ? reach : kNeighbourReach * reach, wsum, sum, schlick_sum);
+    if (!(wsum > 0.0f)) return false;
+    irradiance = sum / wsum;
+    if (schlick) *schlick = schlick_sum / wsum;
+    return true;
+}
+
+void ScreenIrradiance::add_own(int x, int y, const Vec3& p, const Vec3& n, const Color& irradiance,
+                               const Color& schlick) {
+    const int i = x - tx0_, j = y - ty0_;
+    if (i < 0 || j < 0 || i >= tw_ || j >= th_) return;
+    own_[size_t(j) * size_t(tw_) + size_t(i)].add(p, n, irradiance, schlick);
 }
 
 const ScreenIrradiance::Anchor* ScreenIrradiance::anchor(int px, int py, const CameraRays& camera,
@@ -67,6 +103,11 @@ const ScreenIrradiance::Anchor* ScreenIrradiance::anchor(int px, int py, const C
     if (i < 0 || j < 0 || i >= rw_ || j >= rh_) return nullptr;
     Anchor& a = anchors_[size_t(j) * size_t(rw_) + size_t(i)];
     if (a.state == State::Unknown) {
+        const uint64_t key = uint64_t(py) * uint64_t(width_) + uint64_t(px);
+        if (const auto kept = kept_.find(key); kept != kept_.end()) {
+            a = kept->second;
+            return a.state == State::Valid ? &a : nullptr;
+        }
         a.state = State::Missed;
         Ray ray = camera.generate(float(px) + 0.5f, float(py) + 0.5f);
         SurfaceHit hit;
@@ -79,6 +120,7 @@ const ScreenIrradiance::Anchor* ScreenIrradiance::anchor(int px, int py, const C
             a.valid_radius = tolerance_ * harmonic_mean_distance(gatherer.microbuffer());
             if (anchor_stats) ++anchor_stats->anchors;
         }
+        kept_.emplace(key, a);
     }
     return a.state == State::Valid ? &a : nullptr;
 }
@@ -90,7 +132,8 @@ bool ScreenIrradiance::lookup(Vec2 film, const Vec3& p, const Vec3& n, float dis
     const float footprint = camera.footprint(distance);
     // Levels stop at spacing 2: pixel-centre anchors would extrapolate into creases from one
     // pixel away (+0.5% mean indirect in the Cornell box, measured); the pixel's own gather
-    // serves there instead.
+    // serves there instead. (Stopping at 4 saved gathers while coarse levels took any cell of
+    // weight 0.3, but with kCoarseMinWeight 0.8 it raised the Cornell preview's relMSE by 2.6%.)
     for (int s = spacing_; s >= 2; s /= 2) {
         const float gx = (film.x - 0.5f) / float(s), gy = (film.y - 0.5f) / float(s);
         const int i0 = int(std::floor(gx)), j0 = int(std::floor(gy));
@@ -137,6 +180,18 @@ bool PixelGathers::find(const Vec3& p, const Vec3& n, float reach, Color& irradi
         }
     }
     return false;
+}
+
+void PixelGathers::blend(const Vec3& p, const Vec3& n, float reach, float& weight, Color& sum,
+                         Color& schlick_sum) const {
+    for (int i = 0; i < count_; ++i) {
+        const Entry& e = entries_[i];
+        if (!same_surface(p, n, e.position, e.normal, reach)) continue;
+        const float w = 1.0f / std::max(glm::length(p - e.position), 1e-3f * reach);
+        weight += w;
+        sum += w * e.irradiance;
+        schlick_sum += w * e.schlick;
+    }
 }
 
 void PixelGathers::add(const Vec3& p, const Vec3& n, const Color& irradiance,
