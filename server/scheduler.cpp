@@ -9,6 +9,7 @@
 
 #include "api_error.h"
 #include "image/image.h"
+#include "image_metadata.h"
 #include "render/renderer.h"
 #include "util/error.h"
 #include "util/parallel.h"
@@ -363,6 +364,8 @@ Scheduler::Outcome Scheduler::run(const std::shared_ptr<Active>& a) {
         t = Timer();
         RenderResult rendered = render(prepared, job, baked, &progress);
         timings["gather"] = t.ms();
+        set_render_metadata(rendered.image, job, timings["gather"].get<double>() * 1e-3, row.scene,
+                            PBGI_VERSION);
 
         progress.phase("encoding");
         t = Timer();

@@ -368,6 +368,17 @@ def test_daemon(tmp):
         check("packed into a GLB" in text, "not packed: %r" % text)
         m = json.loads(expect_exit(0, ["compare", remote, local, "--json"]).stdout)
         check(m["rmse"] == 0, "daemon and local renders differ: %s" % m)
+        # The daemon's EXR carries the CLI's header: the same settings, camera and software.
+        with open(remote, "rb") as f:
+            ra = exr_header(f.read())
+        with open(local, "rb") as f:
+            la = exr_header(f.read())
+        for name in ("worldToCamera", "worldToNDC", "samplesPerPixel", "software"):
+            check(ra.get(name) == la.get(name), "daemon header %s: %r vs %r"
+                  % (name, ra.get(name), la.get(name)))
+        check(json.loads(ra["pbgi.settings"][1].decode()) ==
+              json.loads(la["pbgi.settings"][1].decode()), "daemon header settings")
+        check(len(ra["pbgi.sceneId"][1]) == 64, "daemon scene id %r" % (ra.get("pbgi.sceneId"),))
         job = [l.split()[1] for l in text.splitlines() if l.startswith("job ")][0]
         log = d.log()
         polls = log.count("GET /v1/jobs/%s ->" % job)
