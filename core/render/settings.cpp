@@ -91,6 +91,13 @@ void apply_preset(RenderSettings& s, const std::string& name) {
     } else {
         throw InvalidSettings("preset", "'" + name + "' is not draft, preview or final");
     }
+    // Multi-bounce clouds from the photon map (it changes nothing at bounces 1). On six suite
+    // scenes at bounces 4 (128x128, one thread, against 4096-spp Cycles) it cut the cold CPU by
+    // 10-35% at each preset for relMSE within -7% .. +23% of surfel bounces, and the worst 8x8
+    // block on the Cornell box from 10% to 2% at final; draft's 25k photons cost what its
+    // surfel bounces did at 25-35% less time.
+    s.cloud_light = CloudLight::Photons;
+    if (name == "draft") s.photon_count = 25'000;
     s.preset = name;
 }
 
