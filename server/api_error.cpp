@@ -32,7 +32,7 @@ ApiError to_api_error(std::exception_ptr ep) {
     } catch (const pbgi::Error& e) {
         return ApiError(status_for_code(e.code()), e.code(), e.message(), e.where());
     } catch (const nlohmann::json::exception& e) {
-        return ApiError(400, "invalid_json", e.what());
+        return ApiError(400, "invalid_json", e.what(), "body");
     } catch (const std::bad_alloc&) {
         spdlog::error("out of memory while handling a request");
         return ApiError(503, "out_of_memory", "the server is out of memory; retry later", "", 30);

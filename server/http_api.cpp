@@ -13,6 +13,7 @@
 #include <cerrno>
 #include <chrono>
 #include <cstring>
+#include <regex>
 #include <set>
 #include <sstream>
 #include <thread>
@@ -52,7 +53,9 @@ void send_json(Response& res, int status, const Json& body) {
 void send_error(Response& res, const ApiError& e) {
     res.status = e.status;
     res.headers.erase("Content-Type");
-    res.set_content(dump_json(error_json(e.code, e.message, e.where)) + "\n", kJson);
+    // Every body names a `where`: the field at fault, else the request or the server as a whole.
+    const std::string where = !e.where.empty() ? e.where : e.status >= 500 ? "server" : "request";
+    res.set_content(dump_json(error_json(e.code, e.message, where)) + "\n", kJson);
     if (e.retry_after_s > 0) res.set_header("Retry-After", std::to_string(e.retry_after_s));
     if (e.status == 401) res.set_header("WWW-Authenticate", "Bearer realm=\"pbgid\"");
     // The unread body must not be parsed as the next request.
@@ -102,6 +105,77 @@ std::string path_id(const Request& req, size_t len, const char* what) {
     return id;
 }
 
+// Every route and its methods, for 405 with Allow (the library answers 404 for a path it serves
+// with another method). HEAD is served wherever GET is.
+struct RouteMethods {
+    std::regex path;
+    const char* allow;
+};
+const std::vector<RouteMethods>& route_table() {
+    static const std::vector<RouteMethods> table = [] {
+        const std::pair<const char*, const char*> rows[] = {
+            {"/livez", "GET, HEAD"},
+            {"/readyz", "GET, HEAD"},
+            {"/metrics", "GET, HEAD"},
+            {"/v1/version", "GET, HEAD"},
+            {"/v1/openapi\\.yaml", "GET, HEAD"},
+            {"/v1/scenes", "GET, HEAD, POST"},
+            {"/v1/scenes/[^/]+", "GET, HEAD, DELETE"},
+            {"/v1/jobs", "GET, HEAD, POST"},
+            {"/v1/jobs/[^/]+", "GET, HEAD, PATCH"},
+            {"/v1/jobs/[^/]+/cancel", "POST"},
+            {"/v1/jobs/[^/]+/events", "GET, HEAD"},
+            {"/v1/jobs/[^/]+/aovs", "GET, HEAD"},
+            {"/v1/jobs/[^/]+/output\\.[a-z]+", "GET, HEAD"},
+            {"/v1/render", "POST"},
+            {"/v1/cache", "GET, HEAD, DELETE"},
+            {"/v1/events", "GET, HEAD"},
+            {"/v1/settings", "GET, HEAD"},
+            {"/v1/compare", "GET, HEAD"},
+            {"/v1/compare/difference\\.png", "GET, HEAD"},
+            {"/", "GET, HEAD"},
+            {"/dashboard/[a-z0-9_]+\\.(html|css|js|svg)", "GET, HEAD"},
+            {"/dashboard/session", "GET, HEAD"},
+        };
+        std::vector<RouteMethods> t;
+        for (const auto& [path, allow] : rows) t.push_back({std::regex(path), allow});
+        return t;
+    }();
+    return table;
+}
+
+// The methods a path is served with, or "" when no route has it.
+std::string allowed_methods(const std::string& path) {
+    for (const RouteMethods& r : route_table())
+        if (std::regex_match(path, r.path)) return r.allow;
+    return "";
+}
+
+// True when an If-None-Match list names `etag` (weak or strong) or is `*`.
+bool etag_matches(const std::string& if_none_match, const std::string& etag) {
+    std::stringstream list(if_none_match);
+    std::string tag;
+    while (std::getline(list, tag, ',')) {
+        const size_t b = tag.find_first_not_of(" \t");
+        if (b == std::string::npos) continue;
+        tag = tag.substr(b, tag.find_last_not_of(" \t") - b + 1);
+        if (tag.rfind("W/", 0) == 0) tag = tag.substr(2);
+        if (tag == "*" || tag == etag) return true;
+    }
+    return false;
+}
+
+// Sets the ETag; true (and a bodiless 304) when the client's If-None-Match already names it.
+bool not_modified(const Request& req, Response& res, const std::string& etag) {
+    res.set_header("ETag", etag);
+    if (!req.has_header("If-None-Match") ||
+        !etag_matches(req.get_header_value("If-None-Match"), etag))
+        return false;
+    const_cast<Request&>(req).ranges.clear();
+    res.status = 304;
+    return true;
+}
+
 enum class BodyKind { None, Upload, Json };
 
 // Which body a route takes, decided from the method and path alone (before routing).
@@ -148,11 +222,26 @@ std::string read_upload(const Request& req, const httplib::ContentReader& reader
     return body;
 }
 
+// Takes the parsed Range out of the request, so that the library cuts no error body to it;
+// send_file puts a checked one back.
+httplib::Ranges take_ranges(const Request& req) {
+    httplib::Ranges ranges;
+    std::swap(ranges, const_cast<Request&>(req).ranges);
+    return ranges;
+}
+
 // Streams a finished output file without loading it into memory, after checking it against the
 // size and SHA-256 its job recorded (`result.outputs.<format>`; rows from before the digest are
 // served unchecked).
-void send_file(Response& res, const std::string& path, const std::string& content_type,
+// `ranges` are the request's, taken out of it by take_ranges.
+void send_file(const Request& req, Response& res, const httplib::Ranges& ranges,
+               const std::string& path, const std::string& content_type,
                const std::string& filename, const Json& recorded) {
+    // The recorded SHA-256 is the ETag: a client holding that copy needs no bytes (nor the hash
+    // check below, its copy matching the record).
+    if (recorded.is_object() && recorded.contains("sha256") &&
+        not_modified(req, res, "\"" + recorded.value("sha256", "") + "\""))
+        return;
     int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NOFOLLOW);
     struct stat st {};
     if (fd < 0 || ::fstat(fd, &st) != 0) {
@@ -188,7 +277,31 @@ void send_file(Response& res, const std::string& path, const std::string& conten
                            "output");
         }
     }
+    // One byte range (RFC 9110 14): 206 with Content-Range (the library writes it from
+    // req.ranges, normalised here), 416 when it starts past the end. Several ranges get the
+    // whole file (allowed by the RFC), as does a range that ends before it starts.
+    const int64_t size = int64_t(st.st_size);
     res.status = 200;
+    if (ranges.size() == 1) {
+        int64_t first = ranges[0].first, last = ranges[0].second;
+        if (first < 0) {  // suffix: the last `last` bytes
+            first = last > 0 ? std::max<int64_t>(0, size - last) : size;
+            last = size - 1;
+        } else if (last < 0 || last >= size) {
+            last = size - 1;
+        }
+        if (first >= size) {
+            res.set_header("Content-Range", "bytes */" + std::to_string(size));
+            throw ApiError(416, "range_not_satisfiable",
+                           "the range starts past the output's " + std::to_string(size) + " bytes",
+                           "Range");
+        }
+        if (first <= last) {
+            const_cast<Request&>(req).ranges = {{ssize_t(first), ssize_t(last)}};
+            res.status = 206;
+        }
+    }
+    res.set_header("Accept-Ranges", "bytes");
     res.set_header("Content-Disposition", "attachment; filename=\"" + filename + "\"");
     res.set_content_provider(size_t(st.st_size), content_type,
                              [holder](size_t offset, size_t length, httplib::DataSink& sink) {
@@ -287,6 +400,11 @@ void HttpApi::routes() {
                                  "more than " + std::to_string(config_.max_headers) + " headers"));
         if (!host_allowed(req.get_header_value("Host")))
             return fail(ApiError(400, "invalid_host", "Host is not this server's address", "Host"));
+        // Only outputs honour Range (send_file); the library would otherwise cut any answer,
+        // JSON and errors included, to the range and still call it 200.
+        static const std::regex ranged(R"(/v1/jobs/[^/]+/output\.(exr|png)|/v1/render)");
+        if (!req.ranges.empty() && !std::regex_match(req.path, ranged))
+            const_cast<Request&>(req).ranges.clear();
         if (is_token_free_dashboard_request(req)) return HandlerResponse::Unhandled;  // issue 15
 
         if (!config_.token.empty() && req.path != "/livez" && req.path != "/readyz") {
@@ -348,16 +466,24 @@ void HttpApi::routes() {
     svr.set_exception_handler([](const Request&, Response& res, std::exception_ptr ep) {
         send_error(res, to_api_error(ep));
     });
-    svr.set_error_handler(httplib::Server::HandlerWithResponse(
-        [](const Request& req, Response& res) -> HandlerResponse {
-            if (!res.body.empty()) return HandlerResponse::Unhandled;
-            if (res.status == 404)
-                send_error(res, ApiError(404, "not_found", "no such route for " + req.method));
-            else
-                send_error(res, ApiError(res.status, "http_error",
-                                         "HTTP error " + std::to_string(res.status)));
-            return HandlerResponse::Handled;
-        }));
+    svr.set_error_handler(httplib::Server::HandlerWithResponse([](const Request& req, Response& res)
+                                                                   -> HandlerResponse {
+        if (!res.body.empty()) return HandlerResponse::Unhandled;
+        const std::string allow = res.status == 404 ? allowed_methods(req.path) : "";
+        if (!allow.empty()) {
+            res.set_header("Allow", allow);
+            send_error(res, ApiError(405, "method_not_allowed",
+                                     req.path + " is served with " + allow + ", not " + req.method,
+                                     "method"));
+        } else if (res.status == 404)
+            send_error(res, ApiError(404, "not_found", "no such route for " + req.method, "path"));
+        else if (res.status == 416)
+            send_error(res, ApiError(416, "range_not_satisfiable", "malformed Range", "Range"));
+        else
+            send_error(res, ApiError(res.status, "http_error",
+                                     "HTTP error " + std::to_string(res.status)));
+        return HandlerResponse::Handled;
+    }));
     svr.set_logger([this](const Request& req, const Response& res) {
         metrics_.count_response(res.status);
         spdlog::debug("{} {} -> {}", req.method, req.path, res.status);
@@ -472,6 +598,8 @@ void HttpApi::routes() {
             const std::string id = path_id(req, kScene, "scene");
             auto row = db_.get_scene(id);
             if (!row) throw ApiError(404, "not_found", "scene " + id + " not found", "id");
+            // Content-addressed: the id is the SHA-256 of the scene's bytes, so its tag.
+            if (not_modified(req, res, "\"" + id + "\"")) return;
             send_json(res, 200, row->info);
         });
     });
@@ -634,6 +762,7 @@ void HttpApi::routes() {
     });
     svr.Get(R"(/v1/jobs/([^/]+)/output\.([a-z]+))", [this](const Request& req, Response& res) {
         guarded(res, [&] {
+            const httplib::Ranges ranges = take_ranges(req);  // a preview is sent whole
             const std::string id = path_id(req, kJob, "job");
             const std::string format = req.matches[2];
             if (format == "png" && serve_output_preview(req, res, config_, scheduler_)) return;
@@ -649,7 +778,7 @@ void HttpApi::routes() {
             if (row->state != "completed")
                 throw ApiError(409, "not_completed", "job is " + row->state + "; no output yet",
                                "state");
-            send_file(res, config_.data_dir + "/outputs/" + id + "." + format,
+            send_file(req, res, ranges, config_.data_dir + "/outputs/" + id + "." + format,
                       content_type_for(format), id + "." + format, recorded_output(*row, format));
         });
     });
@@ -657,6 +786,7 @@ void HttpApi::routes() {
     // The one-call path: scene in the body, job in the query string, image in the answer.
     auto render_once = [this, upload_scene, check_budget, idempotency_key](
                            const Request& req, Response& res, const std::string& body) {
+        const httplib::Ranges ranges = take_ranges(req);
         const std::string key = idempotency_key(req);
         bool created = false;
         SceneRow scene = upload_scene(req, body, &created);
@@ -687,7 +817,7 @@ void HttpApi::routes() {
         res.set_header(
             "X-Pbgi-Cache",
             row.result.value("cache", Json::object()).value("point_cloud", "not_needed"));
-        send_file(res, config_.data_dir + "/outputs/" + row.id + "." + format,
+        send_file(req, res, ranges, config_.data_dir + "/outputs/" + row.id + "." + format,
                   content_type_for(format), row.id + "." + format, recorded_output(row, format));
     };
     svr.Post("/v1/render", [this, render_once](const Request& req, Response& res,

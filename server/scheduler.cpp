@@ -60,6 +60,18 @@ Json map_json(const std::map<std::string, double>& m) {
     return j;
 }
 
+// Counts are whole numbers kept as doubles (RenderStats): sent as JSON integers (`59943`, not
+// `59943.0`). Also applied to rows recorded before, in view_locked.
+Json counts_json(const Json& counts) {
+    Json j = Json::object();
+    for (const auto& [k, v] : counts.items()) {
+        const double x = v.is_number() ? v.get<double>() : 0.0;
+        j[k] =
+            v.is_number_float() && std::abs(x) < 9e15 && x == std::floor(x) ? Json(int64_t(x)) : v;
+    }
+    return j;
+}
+
 }  // namespace
 
 Scheduler::Scheduler(const Config& config, Database& db, SceneStore& scenes, CloudCache& cache,
@@ -392,7 +404,7 @@ Scheduler::Outcome Scheduler::run(const std::shared_ptr<Active>& a) {
         timings["total"] = total.ms();
         result["cache"] = cache;
         result["outputs"] = outputs;
-        result["stats"] = {{"counts", map_json(rendered.stats.counts)},
+        result["stats"] = {{"counts", counts_json(map_json(rendered.stats.counts))},
                            {"timings_ms", map_json(rendered.stats.timings_ms)}};
         row.state = "completed";
         metrics_.observe_render(total.ms() / 1000.0);
@@ -500,7 +512,11 @@ Json Scheduler::view_locked(const JobRow& row, const Active* active) {
     }
     j["timings_ms"] = timings;
     j["phases"] = result.value("phases", Json::array());
-    if (result.contains("stats")) j["stats"] = result["stats"];
+    if (result.contains("stats")) {
+        j["stats"] = result["stats"];
+        if (j["stats"].is_object() && j["stats"].contains("counts"))
+            j["stats"]["counts"] = counts_json(j["stats"]["counts"]);
+    }
     j["error"] = row.error;
     j["created_at"] = iso_time(row.created_ms);
     j["started_at"] = row.started_ms ? Json(iso_time(row.started_ms)) : Json(nullptr);

@@ -8,10 +8,11 @@
 namespace pbgi::server {
 
 Json parse_json_body(const std::string& body, int max_depth) {
-    if (body.empty()) throw ApiError(400, "invalid_json", "empty body; expected a JSON object");
+    if (body.empty())
+        throw ApiError(400, "invalid_json", "empty body; expected a JSON object", "body");
     if (json_depth(body, max_depth) > max_depth)
         throw ApiError(400, "invalid_json",
-                       "JSON nested deeper than " + std::to_string(max_depth) + " levels");
+                       "JSON nested deeper than " + std::to_string(max_depth) + " levels", "body");
     // The parser reports each key before its value: one frame per open object or array keeps
     // the keys seen so far and the path for `where`.
     struct Frame {
@@ -54,7 +55,7 @@ Json parse_json_body(const std::string& body, int max_depth) {
     try {
         return Json::parse(body, check);
     } catch (const Json::parse_error& e) {
-        throw ApiError(400, "invalid_json", e.what());
+        throw ApiError(400, "invalid_json", e.what(), "body");
     }
 }
 

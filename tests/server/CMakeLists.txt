@@ -63,3 +63,16 @@ foreach(name ${PBGID_ATTACK_TESTS})
                          SKIP_RETURN_CODE 77)
 endforeach()
 set_tests_properties(server.attack_disk_full_requeue PROPERTIES RUN_SERIAL ON)
+
+# Issue 14's HTTP conventions (tests/server/test_http.py): `where` in every error, 405 with
+# Allow, ETag/If-None-Match on scenes, outputs and the spec, Range on outputs, integer counts and
+# typed settings in job views, GET /v1/openapi.yaml.
+set(PBGID_HTTP_TESTS errors etag_range job_json)
+foreach(name ${PBGID_HTTP_TESTS})
+    add_test(NAME server.http_${name}
+             COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_http.py
+                     --pbgid $<TARGET_FILE:pbgid> --source ${PROJECT_SOURCE_DIR}
+                     --client $<TARGET_FILE:pbgi> ${name})
+    set_tests_properties(server.http_${name} PROPERTIES TIMEOUT 300 LABELS server
+                         SKIP_RETURN_CODE 77)
+endforeach()
