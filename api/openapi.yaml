@@ -29,7 +29,15 @@ info:
     files (`/`, `/dashboard/...`, which hold no data) needs `Authorization: Bearer <token>` (401
     otherwise).
 
-    Every error is `{"error": {"code", "message", "where"}}` with its status.
+    Every error is `{"error": {"code", "message", "where"}}` with its status; `where` is always
+    present: the field at fault, `path` for an unknown route, `body` for invalid JSON, `method`
+    for a path served with other methods (405, with `Allow`), else `request` (4xx) or `server`
+    (5xx).
+
+    Scenes, outputs and this spec carry an `ETag` (a scene's id; an output's recorded SHA-256;
+    the spec's SHA-256); `If-None-Match` with it answers 304 with no body. Outputs honour one
+    byte `Range` (206 with `Content-Range`; 416 with `Content-Range: bytes */size` past the
+    end; several ranges get the whole file). Other routes ignore `Range`.
 servers:
   - url: http://127.0.0.1:8642
 security:
@@ -94,7 +102,20 @@ paths:
                 pbgid_render_seconds_bucket{le="+Inf"} 12
                 pbgid_render_seconds_sum 4.2
                 pbgid_render_seconds_count 12
-  /v1/version:
+  /v1/openapi.yaml:
+    get:
+      tags: [health]
+      summary: This document, as compiled into the daemon.
+      operationId: getOpenapi
+      responses:
+        "200":
+          description: The spec (api/openapi.yaml of the daemon's build).
+          headers:
+            ETag: {description: "The spec's SHA-256, quoted", schema: {type: string}, example: "\"5d41402abc4b2a76b9719d911017c592\""}
+          content:
+            application/yaml:
+              example: "openapi: 3.0.3 ..."
+        "304": {$ref: "#/components/responses/NotModified"}
     get:
       tags: [health]
       summary: Daemon, API and cache-format versions.
@@ -150,6 +171,9 @@ paths:
             application/json:
               schema: {$ref: "#/components/schemas/Scene"}
               example: {id: 9f2c1e7a4b0d3c5e6f8091a2b3c4d5e6f708192a3b4c5d6e7f8091a2b3c4d5e6, triangles: 22}
+          headers:
+            ETag: {description: "The scene id, quoted", schema: {type: string}, example: "\"9f2c1e7a4b0d3c5e6f8091a2b3c4d5e6f708192a3b4c5d6e7f8091a2b3c4d5e6\""}
+        "304": {$ref: "#/components/responses/NotModified"}
         "400": {$ref: "#/components/responses/BadRequest"}
         "411": {$ref: "#/components/responses/LengthRequired"}
         "413": {$ref: "#/components/responses/TooLarge"}
@@ -185,6 +209,9 @@ paths:
             application/json:
               schema: {$ref: "#/components/schemas/Scene"}
               example: {id: 9f2c1e7a4b0d3c5e6f8091a2b3c4d5e6f708192a3b4c5d6e7f8091a2b3c4d5e6, triangles: 22}
+          headers:
+            ETag: {description: "The scene id, quoted", schema: {type: string}, example: "\"9f2c1e7a4b0d3c5e6f8091a2b3c4d5e6f708192a3b4c5d6e7f8091a2b3c4d5e6\""}
+        "304": {$ref: "#/components/responses/NotModified"}
         "400": {$ref: "#/components/responses/BadRequest"}
         "404": {$ref: "#/components/responses/NotFound"}
     head:
@@ -399,10 +426,15 @@ paths:
       responses:
         "200":
           description: OpenEXR.
+          headers:
+            ETag: {$ref: "#/components/headers/OutputETag"}
           content:
             image/x-exr:
               example: "(binary EXR)"
+        "206": {$ref: "#/components/responses/PartialOutput"}
+        "304": {$ref: "#/components/responses/NotModified"}
         "404": {$ref: "#/components/responses/NotFound"}
+        "416": {$ref: "#/components/responses/RangeNotSatisfiable"}
         "409": {$ref: "#/components/responses/NotCompleted"}
         "500": {$ref: "#/components/responses/OutputCorrupt"}
   /v1/jobs/{job_id}/output.png:
@@ -431,10 +463,15 @@ paths:
       responses:
         "200":
           description: PNG.
+          headers:
+            ETag: {$ref: "#/components/headers/OutputETag"}
           content:
             image/png:
               example: "(binary PNG)"
+        "206": {$ref: "#/components/responses/PartialOutput"}
+        "304": {$ref: "#/components/responses/NotModified"}
         "404": {$ref: "#/components/responses/NotFound"}
+        "416": {$ref: "#/components/responses/RangeNotSatisfiable"}
         "409": {$ref: "#/components/responses/NotCompleted"}
         "500": {$ref: "#/components/responses/OutputCorrupt"}
 
@@ -639,6 +676,11 @@ paths:
 components:
   securitySchemes:
     bearer: {type: http, scheme: bearer}
+  headers:
+    OutputETag:
+      description: The output's SHA-256 (as recorded in the job's result.outputs), quoted.
+      schema: {type: string}
+      example: "\"f44e8a7f222839594cddf7690be25e00734ce849fb60faaaa607e21bfe76217e\""
   parameters:
     SceneId:
       name: id
@@ -659,7 +701,7 @@ components:
       properties:
         error:
           type: object
-          required: [code, message]
+          required: [code, message, where]
           properties:
             code:
               type: string
@@ -669,11 +711,11 @@ components:
                 request_timeout, length_required, payload_too_large, uri_too_long,
                 unsupported_media_type, invalid_scene, limit_exceeded, idempotency_mismatch,
                 queue_full, too_many_streams, headers_too_large, insufficient_storage, not_ready,
-                shutting_down,
+                shutting_down, method_not_allowed (405, with Allow), range_not_satisfiable,
                 output_corrupt, internal; a failed job's error also: scene_corrupt (upload the
                 scene again), job_timeout (--max-job-seconds), canceled, crash_loop
             message: {type: string}
-            where: {type: string, description: "glTF path, setting key or request field"}
+            where: {type: string, description: "glTF path, setting key or request field; path, body, method, request or server"}
       example: {error: {code: invalid_scene, message: "reads 48 bytes past the end of bufferViews[3]", where: "accessors[7]"}}
     Scene:
       type: object
@@ -1028,6 +1070,32 @@ components:
         application/json:
           schema: {$ref: "#/components/schemas/Error"}
           example: {error: {code: invalid_settings, message: "unknown setting (known: ...)", where: bounce}}
+    NotModified:
+      description: If-None-Match named the current ETag; no body.
+    PartialOutput:
+      description: The one byte range asked for.
+      headers:
+        Content-Range: {schema: {type: string}, example: "bytes 0-1023/4572"}
+        ETag: {$ref: "#/components/headers/OutputETag"}
+      content:
+        application/octet-stream:
+          example: "(the range's bytes)"
+    RangeNotSatisfiable:
+      description: The range starts past the end (or is malformed).
+      headers:
+        Content-Range: {schema: {type: string}, example: "bytes */4572"}
+      content:
+        application/json:
+          schema: {$ref: "#/components/schemas/Error"}
+          example: {error: {code: range_not_satisfiable, message: "the range starts past the output's 4572 bytes", where: Range}}
+    MethodNotAllowed:
+      description: The path is served, with other methods (listed in Allow).
+      headers:
+        Allow: {schema: {type: string}, example: "GET, HEAD"}
+      content:
+        application/json:
+          schema: {$ref: "#/components/schemas/Error"}
+          example: {error: {code: method_not_allowed, message: "/livez is served with GET, HEAD, not DELETE", where: method}}
     NotFound:
       description: No such scene, job or route.
       content:

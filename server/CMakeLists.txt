@@ -43,6 +43,22 @@ endif()
 
 include(dashboard/dashboard.cmake)  # the browser dashboard, embedded (issue 15)
 
+# The API spec, embedded the same way and served at GET /v1/openapi.yaml (issue 14).
+set(PBGI_OPENAPI_CPP ${CMAKE_CURRENT_BINARY_DIR}/openapi_asset.cpp)
+add_custom_command(
+    OUTPUT ${PBGI_OPENAPI_CPP}
+    COMMAND ${CMAKE_COMMAND} -DOUT=${PBGI_OPENAPI_CPP} -DSRC=${PROJECT_SOURCE_DIR}/api
+            -DFILES=openapi.yaml -DFUNC=openapi_assets -DHEADER=openapi_asset.h
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/dashboard/embed.cmake
+    DEPENDS ${PROJECT_SOURCE_DIR}/api/openapi.yaml ${CMAKE_CURRENT_SOURCE_DIR}/dashboard/embed.cmake
+    COMMENT "Embedding api/openapi.yaml"
+    VERBATIM)
+foreach(t pbgid_server pbgid_server_tsan)
+    if(TARGET ${t})
+        target_sources(${t} PRIVATE ${PBGI_OPENAPI_CPP})
+    endif()
+endforeach()
+
 add_executable(pbgid main.cpp)
 target_link_libraries(pbgid PRIVATE pbgi::server pbgi_warnings)
 install(TARGETS pbgid RUNTIME DESTINATION bin)

@@ -26,6 +26,7 @@
 #include "http_pool.h"
 #include "job_budget.h"
 #include "job_request.h"
+#include "openapi_asset.h"
 #include "settings_json.h"
 #include "strict_json.h"
 #include "util/timer.h"
@@ -470,7 +471,9 @@ void HttpApi::routes() {
                                                                    -> HandlerResponse {
         if (!res.body.empty()) return HandlerResponse::Unhandled;
         const std::string allow = res.status == 404 ? allowed_methods(req.path) : "";
-        if (!allow.empty()) {
+        // A 404 from a route of this very method is a real 404 (a handler's bodiless one).
+        if (!allow.empty() &&
+            (", " + allow + ",").find(", " + req.method + ",") == std::string::npos) {
             res.set_header("Allow", allow);
             send_error(res, ApiError(405, "method_not_allowed",
                                      req.path + " is served with " + allow + ", not " + req.method,
@@ -504,6 +507,19 @@ void HttpApi::routes() {
                    {"api", "v1"},
                    {"cache_format", kCloudFormatVersion},
                    {"httplib", CPPHTTPLIB_VERSION}});
+    });
+    // The spec compiled in; its SHA-256 is its ETag.
+    svr.Get("/v1/openapi.yaml", [](const Request& req, Response& res) {
+        guarded(res, [&] {
+            static const std::string spec(
+                reinterpret_cast<const char*>(openapi_assets().at(0).data),
+                openapi_assets().at(0).size);
+            static const std::string etag = "\"" + sha256_hex(spec.data(), spec.size()) + "\"";
+            res.set_header("Cache-Control", "no-cache");
+            if (not_modified(req, res, etag)) return;
+            res.status = 200;
+            res.set_content(spec, "application/yaml");
+        });
     });
     svr.Get("/metrics", [this](const Request&, Response& res) {
         guarded(res, [&] {

@@ -147,5 +147,19 @@ def test_job_json(make, source):
     log("%d views, %d counts checked" % (len(views), len(counts)))
 
 
+@test
+def test_openapi_served(make, source):
+    """GET /v1/openapi.yaml answers the spec compiled in, byte for byte the repository's."""
+    d = make().start()
+    r = d.get("/v1/openapi.yaml")
+    check(r.status == 200, "openapi: %r" % r)
+    with open(os.path.join(source, "api", "openapi.yaml"), "rb") as f:
+        check(r.body == f.read(), "the served spec differs from api/openapi.yaml")
+    check("yaml" in r.header("content-type", ""), "content type %r" % r.header("content-type"))
+    check(r.header("etag", "").startswith('"'), "spec ETag: %r" % r.header("etag"))
+    r2 = d.get("/v1/openapi.yaml", headers=["If-None-Match: " + r.header("etag")])
+    check(r2.status == 304, "spec If-None-Match: %r" % r2)
+
+
 if __name__ == "__main__":
     main(TESTS)
