@@ -307,12 +307,17 @@ paths:
           in: query
           schema: {type: integer, minimum: 1, maximum: 1000, default: 100}
           example: 20
+        - name: cursor
+          in: query
+          description: From a previous page's `next` link (opaque); the page starts after that one's last job.
+          schema: {type: string}
+          example: "1042"
       responses:
         "200":
-          description: Jobs.
+          description: Jobs, a page of `limit`; `next` is the link to the following page, null on the last.
           content:
             application/json:
-              example: {jobs: [{id: 4be1f0c2a9d84e7f9b1c3d5e7f9a1b3c, state: completed}]}
+              example: {jobs: [{id: 4be1f0c2a9d84e7f9b1c3d5e7f9a1b3c, state: completed}], next: "/v1/jobs?limit=20&cursor=1042"}
         "400": {$ref: "#/components/responses/BadRequest"}
   /v1/jobs/{job_id}:
     parameters:

@@ -245,13 +245,17 @@ std::optional<JobRow> Database::find_job_by_key(const std::string& key) {
     return read_job(s);
 }
 
-std::vector<JobRow> Database::list_jobs(const std::string& state, int limit) {
+std::vector<JobRow> Database::list_jobs(const std::string& state, int limit, int64_t before_seq) {
     std::lock_guard<std::mutex> lock(mutex_);
-    std::string sql = std::string("SELECT ") + kJobColumns + " FROM jobs" +
-                      (state.empty() ? "" : " WHERE state = ?") + " ORDER BY seq DESC LIMIT ?";
+    // seq is the primary order and unique: a page ends at a seq, the next starts below it (a
+    // keyset cursor, stable while jobs are added or deleted).
+    std::string sql = std::string("SELECT ") + kJobColumns + " FROM jobs WHERE 1" +
+                      (state.empty() ? "" : " AND state = ?") +
+                      (before_seq > 0 ? " AND seq < ?" : "") + " ORDER BY seq DESC LIMIT ?";
     Stmt s(db_, sql.c_str());
     int i = 1;
     if (!state.empty()) s.bind(i++, state);
+    if (before_seq > 0) s.bind(i++, before_seq);
     s.bind(i, int64_t(limit));
     std::vector<JobRow> out;
     while (s.step()) out.push_back(read_job(s));

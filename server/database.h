@@ -62,8 +62,8 @@ class Database {
     JobRow insert_job(JobRow row, bool* replayed);
     std::optional<JobRow> get_job(const std::string& id);
     std::optional<JobRow> find_job_by_key(const std::string& idempotency_key);
-    /// Jobs, newest first; `state` empty = all.
-    std::vector<JobRow> list_jobs(const std::string& state, int limit);
+    /// Jobs, newest first; `state` empty = all; `before_seq` > 0: only jobs older than it.
+    std::vector<JobRow> list_jobs(const std::string& state, int limit, int64_t before_seq = 0);
     /// Jobs in `state`, in run order (priority desc, seq asc).
     std::vector<JobRow> jobs_in_state(const std::string& state);
     void update_job(const JobRow& row);

@@ -694,10 +694,29 @@ void HttpApi::routes() {
                     throw ApiError(400, "invalid_request", "limit is 1-1000", "limit");
                 limit = std::clamp(std::stoi(v), 1, 1000);
             }
+            // `cursor` is the seq below which the page starts (the `next` link's, opaque to
+            // clients); one row more than the page says whether a next page exists.
+            int64_t cursor = 0;
+            if (req.has_param("cursor")) {
+                const std::string v = req.get_param_value("cursor");
+                if (v.empty() || v.size() > 18 || !std::all_of(v.begin(), v.end(), ::isdigit) ||
+                    std::stoll(v) <= 0)
+                    throw ApiError(400, "invalid_request",
+                                   "cursor is the value from a previous page's next link",
+                                   "cursor");
+                cursor = std::stoll(v);
+            }
+            std::vector<JobRow> rows = db_.list_jobs(state, limit + 1, cursor);
+            const bool more = int(rows.size()) > limit;
+            if (more) rows.resize(size_t(limit));
             Json list = Json::array();
-            for (const JobRow& r : db_.list_jobs(state, limit))
-                list.push_back(scheduler_.view_of(r));
-            send_json(res, 200, {{"jobs", list}});
+            for (const JobRow& r : rows) list.push_back(scheduler_.view_of(r));
+            Json body = {{"jobs", list}, {"next", nullptr}};
+            if (more)
+                body["next"] = "/v1/jobs?limit=" + std::to_string(limit) +
+                               (state.empty() ? "" : "&state=" + state) +
+                               "&cursor=" + std::to_string(rows.back().seq);
+            send_json(res, 200, body);
         });
     });
     svr.Get(R"(/v1/jobs/([^/]+))", [this](const Request& req, Response& res) {

@@ -67,7 +67,7 @@ set_tests_properties(server.attack_disk_full_requeue PROPERTIES RUN_SERIAL ON)
 # Issue 14's HTTP conventions (tests/server/test_http.py): `where` in every error, 405 with
 # Allow, ETag/If-None-Match on scenes, outputs and the spec, Range on outputs, integer counts and
 # typed settings in job views, GET /v1/openapi.yaml.
-set(PBGID_HTTP_TESTS errors etag_range job_json openapi_served)
+set(PBGID_HTTP_TESTS errors etag_range job_json openapi_served jobs_cursor)
 foreach(name ${PBGID_HTTP_TESTS})
     add_test(NAME server.http_${name}
              COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_http.py

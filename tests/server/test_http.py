@@ -161,5 +161,37 @@ def test_openapi_served(make, source):
     check(r2.status == 304, "spec If-None-Match: %r" % r2)
 
 
+@test
+def test_jobs_cursor(make, source):
+    """GET /v1/jobs pages with a `next` link (a cursor): following it lists every job once,
+    newest first, with the state filter kept; the last page's next is null; a bad cursor is
+    400 naming it."""
+    d = make().start()
+    sid = upload_box(d)
+    ids = []
+    for i in range(7):
+        ids.append(d.submit(sid, width=8, height=8, priority=50,
+                            settings={"bounces": 0, "direct_samples": 1, "surfel_count": 500},
+                            outputs=["png"])["id"])
+    for i in ids:
+        check(d.wait_job(i)["state"] == "completed", "job %s" % i)
+    for query, want in (("/v1/jobs?limit=3", ids), ("/v1/jobs?limit=2&state=completed", ids)):
+        seen, pages, url = [], 0, query
+        while url:
+            r = d.get(url)
+            check(r.status == 200, "%s: %r" % (url, r))
+            body = r.json()
+            seen += [j["id"] for j in body["jobs"]]
+            pages += 1
+            url = body["next"]
+            check(url is None or "cursor=" in url, "next link: %r" % url)
+            check(pages < 10, "paging does not end")
+        check(seen == list(reversed(want)), "%s: listed %s, want %s" % (query, seen, want))
+        log("%s: %d pages" % (query, pages))
+    check(d.get("/v1/jobs?limit=7").json()["next"] is None, "a full single page has no next")
+    r = d.get("/v1/jobs?cursor=abc")
+    check(r.status == 400 and r.json()["error"]["where"] == "cursor", "bad cursor: %r" % r)
+
+
 if __name__ == "__main__":
     main(TESTS)
