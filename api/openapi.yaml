@@ -861,7 +861,7 @@ components:
           enum: [gather, photons]
           default: gather
           x-stage: photon
-          description: "where the surfels' bounces (bounces >= 2) come from: surfel-onto-surfel gathers, or a photon map's density estimate (Jensen's global map; direct light stays exact; Russian roulette ends photon paths, so a large `bounces` means until absorbed)"
+          description: "where the surfels' bounces (bounces >= 2) come from: surfel-onto-surfel gathers, or a photon map's density estimate (Jensen's global map; direct light stays exact; Russian roulette ends photon paths, so a large `bounces` means until absorbed); every preset sets `photons`"
         photon_count:
           type: integer
           minimum: 1

@@ -55,9 +55,9 @@ void apply_preset(RenderSettings& s, const std::string& name) {
     // Presets name a target error: adaptive sampling (noise_threshold) stops each pixel there and
     // spp is only the ceiling, so edges and penumbras get samples and flat walls do not. Picked on
     // the bench suite (bench/suite: 7 scenes, 128x128, bounces 1, against 4096-spp Cycles), where
-    // error falls and time rises draft -> preview -> final on every scene. Cornell, render CPU,
-    // one thread, loaded machine: draft 0.26 s / 8.3e-4, preview 0.69 s / 3.7e-4, final 2.7 s /
-    // 1.1e-4.
+    // error falls and time rises draft -> preview -> final on every scene. Cornell, bounces 1,
+    // cold CPU, one thread, loaded machine: draft 0.28 s / 3.4e-4, preview 0.78 s / 1.1e-4,
+    // final 1.9 s / 3.5e-5 (bench/results/suite.md).
     if (name == "draft") {
         s.spp = 64;
         s.noise_threshold = 0.08;

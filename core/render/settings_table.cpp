@@ -164,7 +164,8 @@ std::vector<SettingSpec> make_table() {
         choice("cloud_light", &S::cloud_light, {"gather", "photons"}, Stage::Photon,
                "where the surfels' bounces (bounces >= 2) come from: surfel-onto-surfel gathers, "
                "or a photon map's density estimate (Jensen's global map; direct light stays exact; "
-               "Russian roulette ends photon paths, so a large `bounces` means until absorbed)"),
+               "Russian roulette ends photon paths, so a large `bounces` means until absorbed); "
+               "every preset sets `photons`"),
         integer("photon_count", &S::photon_count, 1, 100'000'000, Stage::Photon,
                 "photons emitted over all emitters (cloud_light=photons)", "photons"),
         integer("photon_k", &S::photon_k, 1, 4096, Stage::Photon,
