@@ -496,7 +496,11 @@ def test_event_streams(make, source):
     d = make(["--workers", "1", "--threads", "1", "--max-event-streams", "12",
               "--max-streams-per-client", "8"]).start()
     sid = upload_box(d)
-    blocker = d.submit(sid, width=128, height=128, settings=SMALL, outputs=["png"])["id"]
+    # The blocker must outlast the whole test (it is canceled at the end): a job that finished
+    # early let the streamed job complete, its streams end and free their slots (a fresh-clone
+    # run admitted a 13th stream).
+    blocker = d.submit(sid, width=200, height=200, outputs=["png"],
+                       settings={"method": "pathtrace", "spp": 256, "bounces": 4})["id"]
     waiting = d.submit(sid, width=8, height=8, settings=TINY, outputs=["png"])["id"]
     mine = []
     for _ in range(8):
