@@ -77,7 +77,8 @@ int run_render(const RenderCommandArgs& args) {
 
     progress.phase("encoding");
     t = Timer();
-    set_render_metadata(result.image, job, render_ms * 1e-3, sha256_file_hex(o.scene), PBGI_VERSION);
+    set_render_metadata(result.image, job, render_ms * 1e-3, sha256_file_hex(o.scene),
+                        PBGI_VERSION);
     EncodeOptions enc;
     enc.format = format;
     enc.half = job.settings.half_float;

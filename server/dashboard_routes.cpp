@@ -1,7 +1,5 @@
 #include "dashboard_routes.h"
 
-#include "auth.h"
-
 #include <httplib.h>
 
 #include <algorithm>
@@ -12,6 +10,7 @@
 #include <thread>
 
 #include "api_error.h"
+#include "auth.h"
 #include "dashboard_assets.h"
 #include "dashboard_preview.h"
 #include "settings_docs.h"
