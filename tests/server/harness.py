@@ -220,6 +220,22 @@ class Daemon:
         raise TestFailure("job %s never reached phase %s" % (job_id, phase))
 
 
+def mount_tmpfs_data(d, size, mode):
+    """Mounts a tmpfs of `size` (e.g. "8m") with `mode` as daemon d's data folder, for the full-disk
+    tests (root only; Skip otherwise). Unmount with umount_data(d)."""
+    if os.geteuid() != 0:
+        raise Skip("needs root to mount a tmpfs as the data folder")
+    os.makedirs(d.data)
+    r = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=%s,mode=%s" % (size, mode), "tmpfs",
+                        d.data], capture_output=True, text=True)
+    if r.returncode != 0:
+        raise Skip("cannot mount a tmpfs (%s)" % r.stderr.strip())
+
+
+def umount_data(d):
+    subprocess.run(["umount", "-l", d.data], capture_output=True)
+
+
 def raw_request(port, data, timeout=5.0, read_all=True):
     """Sends raw bytes and returns what came back (for the framing tests curl cannot do)."""
     s = socket.create_connection(("127.0.0.1", port), timeout=timeout)

@@ -17,7 +17,8 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import scenes  # noqa: E402
-from harness import Skip, TestFailure, check, log, main, parse_raw, raw_request  # noqa: E402
+from harness import (Skip, TestFailure, check, log, main, mount_tmpfs_data, parse_raw,  # noqa: E402
+                     raw_request, umount_data)
 
 TINY = {"surfel_count": 500, "bounces": 0, "direct_samples": 1}
 SMALL = {"surfel_count": 3000}
@@ -364,14 +365,8 @@ def test_disk_full_requeue(make, source):
     """Fault: SQLite itself meets a full disk (a 16 MiB tmpfs data folder filled to 0 bytes)
     while a worker records its jobs. The jobs whose state could not be recorded go back to the
     queue, and once space returns they complete, without a restart (root only)."""
-    if os.geteuid() != 0:
-        raise Skip("needs root to mount a tmpfs as the data folder")
     d = make(["--workers", "1", "--threads", "1", "--min-free-disk", "0", "--cache-bytes", "1K"])
-    os.makedirs(d.data)
-    r = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=16m,mode=0700", "tmpfs", d.data],
-                       capture_output=True, text=True)
-    if r.returncode != 0:
-        raise Skip("cannot mount a tmpfs (%s)" % r.stderr.strip())
+    mount_tmpfs_data(d, "16m", "0700")
     filler = os.path.join(d.data, "filler")
     try:
         d.start()
@@ -429,7 +424,7 @@ def test_disk_full_requeue(make, source):
             check(d.job(i)["state"] == done[i]["state"], "after a restart: %s" % d.job(i))
     finally:
         d.stop()
-        subprocess.run(["umount", "-l", d.data], capture_output=True)
+        umount_data(d)
 
 
 @test

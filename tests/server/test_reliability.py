@@ -21,7 +21,7 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import scenes  # noqa: E402
-from harness import Skip, check, log, main, sha256  # noqa: E402
+from harness import Skip, check, log, main, mount_tmpfs_data, sha256, umount_data  # noqa: E402
 from test_hardening import (Conn, cache_corruptions, check_near_baseline, cloud_fields,  # noqa: E402
                             env_int, proc_usage, reseal, tiny_job, wait_all)
 
@@ -265,14 +265,8 @@ def test_disk_full(make, source):
     cache file on disk is whole (checksum), every output on disk has the size its job reported.
     Freeing the space makes uploads, renders and the disk cache work again; no accepted job is
     lost."""
-    if os.geteuid() != 0:
-        raise Skip("needs root to mount a tmpfs as the data folder")
     d = make(["--workers", "1", "--threads", "1", "--min-free-disk", "1M", "--cache-bytes", "1K"])
-    os.makedirs(d.data)
-    r = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=8m,mode=0755", "tmpfs", d.data],
-                       capture_output=True, text=True)
-    if r.returncode != 0:
-        raise Skip("cannot mount a tmpfs (%s)" % r.stderr.strip())
+    mount_tmpfs_data(d, "8m", "0755")
     filler = os.path.join(d.data, "filler")
     try:
         d.start()
@@ -373,7 +367,7 @@ def test_disk_full(make, source):
             % (len(exr) >> 10, cache["disk_write_failures"]))
     finally:
         d.stop()
-        subprocess.run(["umount", "-l", d.data], capture_output=True)
+        umount_data(d)
 
 
 # --------------------------------------------------------------------------------------------
