@@ -4,46 +4,38 @@ if(NOT TARGET pbgid)
     return()  # PBGI_BUILD_SERVER=OFF
 endif()
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
+
+# One CTest test per name: server.<prefix><name> runs `<script> ... <name>` against the built
+# pbgid and pbgi. Exit code 77 is the harness's skip (a tool missing here, as systemd-analyze).
+function(pbgid_script_tests script prefix timeout)
+    foreach(name ${ARGN})
+        add_test(NAME server.${prefix}${name}
+                 COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/${script}
+                         --pbgid $<TARGET_FILE:pbgid> --source ${PROJECT_SOURCE_DIR}
+                         --client $<TARGET_FILE:pbgi> ${name})
+        set_tests_properties(server.${prefix}${name} PROPERTIES TIMEOUT ${timeout} LABELS server
+                             SKIP_RETURN_CODE 77)
+    endforeach()
+endfunction()
+
 set(PBGID_TESTS upload job_states cache_hit single_flight cancel priority render settings_view
     errors limits restart crash_loop metrics openapi systemd client relight bake_progress
     bounded)
-foreach(name ${PBGID_TESTS})
-    add_test(NAME server.${name}
-             COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_pbgid.py
-                     --pbgid $<TARGET_FILE:pbgid> --source ${PROJECT_SOURCE_DIR}
-                     --client $<TARGET_FILE:pbgi> ${name})
-    # Exit code 77 is the harness's skip (a tool missing here, as systemd-analyze for systemd).
-    set_tests_properties(server.${name} PROPERTIES TIMEOUT 300 LABELS server
-                         SKIP_RETURN_CODE 77)
-endforeach()
+pbgid_script_tests(test_pbgid.py "" 300 ${PBGID_TESTS})
 
 # Issue 7's hardening tests (tests/server/test_hardening.py): each injects one kind of fault
 # (malformed GLB/glTF, extreme geometry and emission, overload, kill -9, dropped downloads, bad
 # cache files) and checks /livez, that nothing accepted was lost, and fds/RSS near baseline.
 # The long runs are bench/crash_loop.sh and bench/overload.sh.
 set(PBGID_HARDENING_TESTS malformed geometry overload crash dropped_download cache_corruption)
-foreach(name ${PBGID_HARDENING_TESTS})
-    add_test(NAME server.hardening_${name}
-             COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_hardening.py
-                     --pbgid $<TARGET_FILE:pbgid> --source ${PROJECT_SOURCE_DIR}
-                     --client $<TARGET_FILE:pbgi> ${name})
-    set_tests_properties(server.hardening_${name} PROPERTIES TIMEOUT 180 LABELS server
-                         SKIP_RETURN_CODE 77)
-endforeach()
+pbgid_script_tests(test_hardening.py "hardening_" 180 ${PBGID_HARDENING_TESTS})
 
 # The rest of issue 7 (tests/server/test_reliability.py): slow-header clients, wrk against /livez
 # while renders run, a second daemon on the same port, a full disk (a tmpfs data folder, root
 # only) and cache files with huge declared lengths. Exit code 77 (no root, no mount, no wrk) is a
 # skip, with the reason in the output.
 set(PBGID_RELIABILITY_TESTS slow_headers livez_load port_exclusive disk_full cache_lengths)
-foreach(name ${PBGID_RELIABILITY_TESTS})
-    add_test(NAME server.reliability_${name}
-             COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_reliability.py
-                     --pbgid $<TARGET_FILE:pbgid> --source ${PROJECT_SOURCE_DIR}
-                     --client $<TARGET_FILE:pbgi> ${name})
-    set_tests_properties(server.reliability_${name} PROPERTIES TIMEOUT 300 LABELS server
-                         SKIP_RETURN_CODE 77)
-endforeach()
+pbgid_script_tests(test_reliability.py "reliability_" 300 ${PBGID_RELIABILITY_TESTS})
 # disk_full mounts over its own data folder; run it alone so no other test sees the full disk's
 # slowdowns (it is also the only test that needs root).
 set_tests_properties(server.reliability_disk_full PROPERTIES RUN_SERIAL ON)
@@ -54,25 +46,11 @@ set_tests_properties(server.reliability_disk_full PROPERTIES RUN_SERIAL ON)
 # a full disk (a tmpfs, root only), and the per-job work, memory and time limits.
 set(PBGID_ATTACK_TESTS host_check auth strict_json output_checksum scene_rehash bad_sizes
     idempotency_mismatch submit_delete_race disk_full_requeue job_budget event_streams)
-foreach(name ${PBGID_ATTACK_TESTS})
-    add_test(NAME server.attack_${name}
-             COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_attack.py
-                     --pbgid $<TARGET_FILE:pbgid> --source ${PROJECT_SOURCE_DIR}
-                     --client $<TARGET_FILE:pbgi> ${name})
-    set_tests_properties(server.attack_${name} PROPERTIES TIMEOUT 300 LABELS server
-                         SKIP_RETURN_CODE 77)
-endforeach()
+pbgid_script_tests(test_attack.py "attack_" 300 ${PBGID_ATTACK_TESTS})
 set_tests_properties(server.attack_disk_full_requeue PROPERTIES RUN_SERIAL ON)
 
 # Issue 14's HTTP conventions (tests/server/test_http.py): `where` in every error, 405 with
 # Allow, ETag/If-None-Match on scenes, outputs and the spec, Range on outputs, integer counts and
 # typed settings in job views, GET /v1/openapi.yaml.
 set(PBGID_HTTP_TESTS errors etag_range job_json openapi_served jobs_cursor)
-foreach(name ${PBGID_HTTP_TESTS})
-    add_test(NAME server.http_${name}
-             COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_http.py
-                     --pbgid $<TARGET_FILE:pbgid> --source ${PROJECT_SOURCE_DIR}
-                     --client $<TARGET_FILE:pbgi> ${name})
-    set_tests_properties(server.http_${name} PROPERTIES TIMEOUT 300 LABELS server
-                         SKIP_RETURN_CODE 77)
-endforeach()
+pbgid_script_tests(test_http.py "http_" 300 ${PBGID_HTTP_TESTS})
