@@ -19,6 +19,12 @@ constexpr float kMaxFootprints = 1.5f;   ///< x spacing, in pixel footprints
 // most a pixel or two.
 constexpr float kCoarseMinWeight = 0.8f;
 constexpr float kFineMinWeight = 0.3f;
+// A cell whose anchors' irradiance differs by more than this ratio is refined too: bilinear
+// interpolation cannot follow the fall-off into a contact where the cache radius does not catch it
+// (draft's tolerance 100). Worst 8x8 block of the Cornell draft 11.3% -> 8.7%, sun_room draft
+// relMSE -26% (against each scene's `final`); 1.5 refined on the gathers' own noise in `indirect`
+// and left patches (relMSE +19%) there. Preview and final already refine by radius: unchanged.
+constexpr float kMaxAnchorContrast = 2.0f;
 constexpr float kNeighbourReach = 0.25f;  ///< x reach, for the 8 neighbours' own gathers
 // True when q (with normal nq) lies on the surface of (p, n) within `reach`.
 bool same_surface(const Vec3& p, const Vec3& n, const Vec3& q, const Vec3& nq, float reach) {
@@ -142,7 +148,7 @@ bool ScreenIrradiance::lookup(Vec2 film, const Vec3& p, const Vec3& n, float dis
         // distances there raised the Cornell box's relMSE by 11-15% (measured) for 1.7x fewer
         // gathers, and the mean indirect by 0.5% at spacing 2.
         const float reach = kMaxFootprints * float(s) * footprint;
-        float weight = 0.0f;
+        float weight = 0.0f, lo = INFINITY, hi = 0.0f;
         Color sum(0.0f), schlick_sum(0.0f);
         for (int b = 0; b < 2; ++b) {
             for (int a = 0; a < 2; ++a) {
@@ -156,9 +162,13 @@ bool ScreenIrradiance::lookup(Vec2 film, const Vec3& p, const Vec3& n, float dis
                 weight += w;
                 sum += w * an->irradiance;
                 schlick_sum += w * an->schlick;
+                const float y = luminance(an->irradiance);
+                lo = std::min(lo, y);
+                hi = std::max(hi, y);
             }
         }
-        if (weight < (s > 2 ? kCoarseMinWeight : kFineMinWeight)) {
+        if (weight < (s > 2 ? kCoarseMinWeight : kFineMinWeight) ||
+            (s > 2 && hi > kMaxAnchorContrast * lo)) {
             if (anchor_stats) ++anchor_stats->refined;
             continue;
         }
