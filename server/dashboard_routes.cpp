@@ -13,6 +13,9 @@
 #include "auth.h"
 #include "dashboard_assets.h"
 #include "dashboard_preview.h"
+#include "http_request.h"
+#include "http_response.h"
+#include "routes.h"
 #include "settings_docs.h"
 
 namespace pbgi::server {
@@ -21,29 +24,9 @@ namespace {
 using httplib::Request;
 using httplib::Response;
 
-constexpr size_t kJobIdLength = 32;
 constexpr int kEventTickMs = 300;  // how often /v1/events looks for changes
 constexpr int kEventWindow = 50;   // newest jobs watched
 constexpr int kEventActive = 200;  // and up to this many queued and running ones
-
-void send_json(Response& res, int status, const Json& body) {
-    res.status = status;
-    res.set_content(dump_json(body) + "\n", "application/json");
-}
-
-template <typename F>
-void guarded(Response& res, F&& f) {
-    try {
-        f();
-    } catch (...) {
-        const ApiError e = to_api_error(std::current_exception());
-        res.status = e.status;
-        res.headers.erase("Content-Type");
-        res.headers.erase("Cache-Control");
-        res.set_content(dump_json(error_json(e.code, e.message, e.where)) + "\n",
-                        "application/json");
-    }
-}
 
 std::string content_type(const std::string& path) {
     auto ends = [&](const std::string& e) {
@@ -141,97 +124,89 @@ bool is_token_free_dashboard_request(const Request& req) {
 bool serve_output_preview(const Request& req, Response& res, const Config& config,
                           Scheduler& scheduler) {
     if (!req.has_param("aov") && !req.has_param("exposure")) return false;
-    guarded(res, [&] {
-        const JobRow row = completed_job(scheduler, job_id(req), "state");
-        PreviewOptions o;
-        if (req.has_param("aov")) o.aov = req.get_param_value("aov");
-        const auto& layers = preview_layers();
-        if (std::find(layers.begin(), layers.end(), o.aov) == layers.end())
-            throw ApiError(400, "invalid_request",
-                           "aov is beauty, direct, indirect, emission, albedo, normal or depth",
-                           "aov");
-        if (req.has_param("exposure")) {
-            const std::string v = req.get_param_value("exposure");
-            char* end = nullptr;
-            o.exposure = std::strtod(v.c_str(), &end);
-            if (v.empty() || v.size() > 16 || *end != '\0' || !std::isfinite(o.exposure) ||
-                std::abs(o.exposure) > 20.0)
-                throw ApiError(400, "invalid_request", "exposure is a number of stops in [-20, 20]",
-                               "exposure");
+    const JobRow row = completed_job(scheduler, job_id(req), "state");
+    PreviewOptions o;
+    if (req.has_param("aov")) o.aov = req.get_param_value("aov");
+    const auto& layers = preview_layers();
+    if (std::find(layers.begin(), layers.end(), o.aov) == layers.end())
+        throw ApiError(400, "invalid_request",
+                       "aov is beauty, direct, indirect, emission, albedo, normal or depth", "aov");
+    if (req.has_param("exposure")) {
+        const std::string v = req.get_param_value("exposure");
+        char* end = nullptr;
+        o.exposure = std::strtod(v.c_str(), &end);
+        if (v.empty() || v.size() > 16 || *end != '\0' || !std::isfinite(o.exposure) ||
+            std::abs(o.exposure) > 20.0)
+            throw ApiError(400, "invalid_request", "exposure is a number of stops in [-20, 20]",
+                           "exposure");
+    }
+    if (!asked_for(row, "exr")) {
+        // Without an EXR only the PNG itself can be shown.
+        if (o.aov == "beauty" && o.exposure == 0.0 && asked_for(row, "png")) {
+            send_png(res, read_file(output_path(config, row, "png")));
+            return true;
         }
-        if (!asked_for(row, "exr")) {
-            // Without an EXR only the PNG itself can be shown.
-            if (o.aov == "beauty" && o.exposure == 0.0 && asked_for(row, "png"))
-                return send_png(res, read_file(output_path(config, row, "png")));
-            throw ApiError(404, "not_found", "previews need the job's EXR output", "outputs");
-        }
-        send_png(res, preview_png(output_path(config, row, "exr"), o));
-    });
+        throw ApiError(404, "not_found", "previews need the job's EXR output", "outputs");
+    }
+    send_png(res, preview_png(output_path(config, row, "exr"), o));
     return true;
 }
 
-void register_dashboard_routes(httplib::Server& svr, const Config& config, Database& db,
-                               Scheduler& scheduler) {
-    svr.Get("/", [](const Request&, Response& res) {
-        guarded(res, [&] { serve_asset("index.html", res); });
-    });
-    svr.Get(R"(/dashboard/([a-z0-9_]+\.(html|css|js|svg)))", [](const Request& req, Response& res) {
-        guarded(res, [&] { serve_asset(req.matches[1], res); });
-    });
+void add_dashboard_routes(RouteTable& t, ApiContext& c) {
+    const Config& config = c.config;
+    Database& db = c.db;
+    Scheduler& scheduler = c.scheduler;
+    t.add("GET", "/", "/", [](const Request&, Response& res) { serve_asset("index.html", res); });
+    t.add("GET", R"(/dashboard/([a-z0-9_]+\.(html|css|js|svg)))", "/dashboard/{file}",
+          [](const Request& req, Response& res) { serve_asset(req.matches[1], res); });
 
     // Whether this daemon wants a token and whether the one sent is right, answered 200 either
     // way: the login page asks here, so a wrong token is no 401 in the browser's console.
-    svr.Get("/dashboard/session", [&config](const Request& req, Response& res) {
-        guarded(res, [&] {
-            const bool ok = config.token.empty() ||
-                            bearer_matches(req.get_header_value("Authorization"), config.token);
-            res.set_header("Cache-Control", "no-store");
-            send_json(res, 200, {{"token_required", !config.token.empty()}, {"authorized", ok}});
-        });
+    t.add("GET", "/dashboard/session", "/dashboard/session",
+          [&config](const Request& req, Response& res) {
+              const bool ok = config.token.empty() ||
+                              bearer_matches(req.get_header_value("Authorization"), config.token);
+              res.set_header("Cache-Control", "no-store");
+              send_json(res, 200, {{"token_required", !config.token.empty()}, {"authorized", ok}});
+          });
+
+    t.add("GET", "/v1/settings", "/v1/settings", [](const Request&, Response& res) {
+        send_json(res, 200, {{"settings", settings_rows_json()}});
     });
 
-    svr.Get("/v1/settings", [](const Request&, Response& res) {
-        guarded(res, [&] { send_json(res, 200, {{"settings", settings_rows_json()}}); });
-    });
+    t.add("GET", R"(/v1/jobs/([^/]+)/aovs)", "/v1/jobs/{id}/aovs",
+          [&config, &scheduler](const Request& req, Response& res) {
+              const JobRow row = completed_job(scheduler, job_id(req), "state");
+              Json layers = Json::array();
+              if (asked_for(row, "exr"))
+                  for (const std::string& l : exr_layers(output_path(config, row, "exr")))
+                      layers.push_back(l);
+              else if (asked_for(row, "png"))
+                  layers.push_back("beauty");
+              send_json(res, 200, {{"id", row.id}, {"aovs", layers}});
+          });
 
-    svr.Get(R"(/v1/jobs/([^/]+)/aovs)", [&config, &scheduler](const Request& req, Response& res) {
-        guarded(res, [&] {
-            const JobRow row = completed_job(scheduler, job_id(req), "state");
-            Json layers = Json::array();
-            if (asked_for(row, "exr"))
-                for (const std::string& l : exr_layers(output_path(config, row, "exr")))
-                    layers.push_back(l);
-            else if (asked_for(row, "png"))
-                layers.push_back("beauty");
-            send_json(res, 200, {{"id", row.id}, {"aovs", layers}});
-        });
-    });
-
-    svr.Get("/v1/compare", [&config, &scheduler](const Request& req, Response& res) {
-        guarded(res, [&] {
-            Json out = compare_json(compare_path(config, scheduler, req, "a"),
-                                    compare_path(config, scheduler, req, "b"));
-            out["a"] = req.get_param_value("a");
-            out["b"] = req.get_param_value("b");
-            send_json(res, 200, out);
-        });
-    });
-    svr.Get("/v1/compare/difference.png", [&config, &scheduler](const Request& req, Response& res) {
-        guarded(res, [&] {
-            send_png(res, difference_png(compare_path(config, scheduler, req, "a"),
-                                         compare_path(config, scheduler, req, "b")));
-        });
-    });
+    t.add("GET", "/v1/compare", "/v1/compare",
+          [&config, &scheduler](const Request& req, Response& res) {
+              Json out = compare_json(compare_path(config, scheduler, req, "a"),
+                                      compare_path(config, scheduler, req, "b"));
+              out["a"] = req.get_param_value("a");
+              out["b"] = req.get_param_value("b");
+              send_json(res, 200, out);
+          });
+    t.add("GET", R"(/v1/compare/difference\.png)", "/v1/compare/difference.png",
+          [&config, &scheduler](const Request& req, Response& res) {
+              send_png(res, difference_png(compare_path(config, scheduler, req, "a"),
+                                           compare_path(config, scheduler, req, "b")));
+          });
 
     // One stream for the whole job list, so a browser holds one connection, not one per job.
-    svr.Get("/v1/events", [&db, &scheduler](const Request&, Response& res) {
-        guarded(res, [&] {
-            res.set_header("Cache-Control", "no-cache");
-            auto seen = std::make_shared<std::map<std::string, std::string>>();
-            auto ticks = std::make_shared<int64_t>(0);
-            res.set_chunked_content_provider("text/event-stream", [&db, &scheduler, seen, ticks](
-                                                                      size_t,
-                                                                      httplib::DataSink& sink) {
+    t.add("GET", "/v1/events", "/v1/events", [&db, &scheduler](const Request&, Response& res) {
+        res.set_header("Cache-Control", "no-cache");
+        auto seen = std::make_shared<std::map<std::string, std::string>>();
+        auto ticks = std::make_shared<int64_t>(0);
+        res.set_chunked_content_provider(
+            "text/event-stream", [&db, &scheduler, seen, ticks](size_t, httplib::DataSink& sink) {
                 if (*ticks > 0)
                     std::this_thread::sleep_for(std::chrono::milliseconds(kEventTickMs));
                 if (!sink.is_writable() || scheduler.stopping()) return false;
@@ -256,7 +231,6 @@ void register_dashboard_routes(httplib::Server& svr, const Config& config, Datab
                 ++*ticks;
                 return msg.empty() || sink.write(msg.data(), msg.size());
             });
-        });
     });
 }
 

@@ -2,8 +2,8 @@
 /// The browser dashboard (issue 15) and the routes it needs beyond the job API: the static
 /// files at `/` and `/dashboard/`, `GET /v1/events` (every job's changes as one event stream),
 /// `GET /v1/settings` (the settings table, so forms build themselves), a job's AOV list and
-/// previews, and `GET /v1/compare` (two jobs' images compared). Registered by one call from
-/// HttpApi::routes().
+/// previews, and `GET /v1/compare` (two jobs' images compared). Its rows of the route table
+/// are added by add_dashboard_routes (routes.h).
 #include <string>
 
 #include "config.h"
@@ -11,7 +11,6 @@
 #include "scheduler.h"
 
 namespace httplib {
-class Server;
 struct Request;
 struct Response;
 }  // namespace httplib
@@ -26,13 +25,9 @@ bool is_dashboard_asset_path(const std::string& path);
 /// (after its path, header and Host checks; the body checks have nothing to check).
 bool is_token_free_dashboard_request(const httplib::Request& req);
 
-/// Registers the dashboard's routes on `svr`.
-void register_dashboard_routes(httplib::Server& svr, const Config& config, Database& db,
-                               Scheduler& scheduler);
-
 /// Answers `GET /v1/jobs/{id}/output.png?aov=...&exposure=...` (a preview rendered from the
 /// job's EXR) and returns true when the request has either parameter; false leaves the request
-/// to the plain output route.
+/// to the plain output route. Throws ApiError for a bad preview request.
 bool serve_output_preview(const httplib::Request& req, httplib::Response& res, const Config& config,
                           Scheduler& scheduler);
 
