@@ -987,7 +987,7 @@ components:
           type: object
           nullable: true
           description: >-
-            the cost estimated at submission (README, Per-job limits), checked against
+            the cost estimated at submission (docs/daemon.md, Per-job limits), checked against
             --max-job-work and --max-job-memory; work in units of about one ray or one
             microbuffer texel
           properties:

@@ -6,7 +6,7 @@ target_link_libraries(pbgi_encode_bench PRIVATE pbgi::core pbgi_warnings)
 add_executable(pbgi_gather_bench gather_bench.cpp)
 target_link_libraries(pbgi_gather_bench PRIVATE pbgi::core pbgi_warnings)
 
-# The glossy-receiver figures of the README's Materials section (formerly [.measure] tests).
+# The glossy-receiver figures of docs/materials.md (formerly [.measure] tests).
 add_executable(pbgi_glossy_measure glossy_measure.cpp
                ${PROJECT_SOURCE_DIR}/tests/support/scenes.cpp
                ${PROJECT_SOURCE_DIR}/tests/support/crop_metrics.cpp)

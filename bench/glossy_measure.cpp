@@ -1,4 +1,4 @@
-// The glossy-receiver figures quoted in the README (Materials), printed, not asserted (the
+// The glossy-receiver figures quoted in docs/materials.md, printed, not asserted (the
 // asserted versions are tests/unit/test_glossy.cpp's): PBGI's panel error against the path
 // tracer by microbuffer_res and roughness, and the per-gather cost of the convolution.
 // Usage: pbgi_glossy_measure [error|cost]   (both when no argument)

@@ -37,11 +37,11 @@ void update_file(const std::string& path, const char* begin, const char* end,
 
 CLI::App* add_settings_command(CLI::App& app, SettingsArgs& args) {
     CLI::App* cmd = app.add_subcommand("settings", "list the render settings (key, default, doc)");
-    auto* md = cmd->add_flag("--markdown", args.markdown, "as the README's settings table");
+    auto* md = cmd->add_flag("--markdown", args.markdown, "as docs/settings.md's settings table");
     auto* oa = cmd->add_flag("--openapi", args.openapi, "as api/openapi.yaml's Settings schema");
     auto* js = cmd->add_flag("--json", args.json, "as JSON rows");
     auto* up = cmd->add_option("--update-docs", args.update_docs,
-                               "rewrite the generated blocks of DIR/README.md and "
+                               "rewrite the generated blocks of DIR/docs/settings.md and "
                                "DIR/api/openapi.yaml");
     md->excludes(oa)->excludes(js)->excludes(up);
     oa->excludes(js)->excludes(up);
@@ -51,7 +51,7 @@ CLI::App* add_settings_command(CLI::App& app, SettingsArgs& args) {
 
 int run_settings_command(const SettingsArgs& args) {
     if (!args.update_docs.empty()) {
-        update_file(args.update_docs + "/README.md", kMarkdownBegin, kMarkdownEnd,
+        update_file(args.update_docs + "/docs/settings.md", kMarkdownBegin, kMarkdownEnd,
                     settings_markdown());
         update_file(args.update_docs + "/api/openapi.yaml", kOpenapiBegin, kOpenapiEnd,
                     settings_openapi_yaml());

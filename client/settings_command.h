@@ -1,7 +1,7 @@
 #pragma once
 /// `pbgi settings [--markdown | --openapi | --json | --update-docs DIR]`: the settings table, as a
-/// plain list, as the README's table, as api/openapi.yaml's Settings schema, or as JSON rows; or
-/// written into DIR/README.md and DIR/api/openapi.yaml between their markers. The committed docs
+/// plain list, as docs/settings.md's table, as api/openapi.yaml's Settings schema, or as JSON rows; or
+/// written into DIR/docs/settings.md and DIR/api/openapi.yaml between their markers. The committed docs
 /// are this command's output (a unit test compares them).
 #include <string>
 
@@ -13,10 +13,10 @@ namespace pbgi {
 
 /// What `pbgi settings` was asked.
 struct SettingsArgs {
-    bool markdown = false;    ///< the README table
+    bool markdown = false;    ///< the docs/settings.md table
     bool openapi = false;     ///< the OpenAPI Settings schema (YAML)
     bool json = false;        ///< every row as JSON
-    std::string update_docs;  ///< a source folder whose README.md and api/openapi.yaml to rewrite
+    std::string update_docs;  ///< a source folder whose docs/settings.md and api/openapi.yaml to rewrite
 };
 
 /// Registers the `settings` subcommand on `app`, parsing into `args`; returns it.

@@ -6,7 +6,7 @@ buffer. Python 3 standard library only.
 Same geometry, camera and light as examples/cornell.gltf. The floor is a rough metal (metallic 1,
 roughness 0.3, the white base), the tall block a glossy white dielectric (metallic 0, roughness
 0.2), the short block gold (metallic 1, roughness 0.15); the walls, ceiling and light stay
-diffuse (metallic 0, roughness 1: pure Lambert, see the README's Materials section).
+diffuse (metallic 0, roughness 1: pure Lambert, see docs/materials.md).
 
 Usage: python3 examples/make_glossy.py [output.gltf]
 """

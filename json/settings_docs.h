@@ -1,13 +1,13 @@
 #pragma once
 /// The settings table as documentation: the OpenAPI schema of a `settings` object and the
-/// README's table, generated from the rows (`pbgi settings --openapi / --markdown`); a unit test
-/// checks that api/openapi.yaml and README.md hold exactly this text.
+/// table in docs/settings.md, generated from the rows (`pbgi settings --openapi / --markdown`); a
+/// unit test checks that api/openapi.yaml and docs/settings.md hold exactly this text.
 #include <nlohmann/json.hpp>
 #include <string>
 
 namespace pbgi {
 
-/// The marker lines around the generated text in README.md and api/openapi.yaml (each marker is
+/// The marker lines around the generated text in docs/settings.md and api/openapi.yaml (each marker is
 /// a prefix of its line).
 inline constexpr const char* kMarkdownBegin = "<!-- settings table: generated";
 inline constexpr const char* kMarkdownEnd = "<!-- end of the settings table -->";
@@ -26,7 +26,7 @@ nlohmann::json settings_rows_json();
 /// The `Settings:` entry of api/openapi.yaml's components.schemas, indented to sit there.
 std::string settings_openapi_yaml();
 
-/// The README's settings table (markdown).
+/// docs/settings.md's settings table (markdown).
 std::string settings_markdown();
 
 }  // namespace pbgi

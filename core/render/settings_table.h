@@ -1,7 +1,7 @@
 #pragma once
 /// The settings table: one row per RenderSettings member (key, member, type, range or choices,
 /// stage, one-line doc), in the spirit of pbrt-v4's ParameterDictionary. Parsing, validation,
-/// the bake keys, describe(), the canonical typed form and the documentation (README table,
+/// the bake keys, describe(), the canonical typed form and the documentation (docs/settings.md,
 /// OpenAPI schema: `pbgi settings --markdown / --openapi`) all read it, so a setting is one row.
 #include <functional>
 #include <string>
@@ -37,7 +37,7 @@ struct SettingSpec {
     SettingStage stage = SettingStage::Camera;
     double lo = 0.0, hi = 0.0;         ///< inclusive range of Int and Double rows
     std::vector<std::string> choices;  ///< an Enum row's names, in the enum's order
-    std::string doc;                   ///< one line, for the README table and the schema
+    std::string doc;                   ///< one line, for docs/settings.md and the schema
     /// Its name in a bake key (short names keep the daemon's cache keys as they always were).
     std::string bake_name;
     std::function<SettingValue(const RenderSettings&)> get;

@@ -1,4 +1,4 @@
-"""The pbgi command line, run as a user runs it: exit codes (README: 0 on success, --help and
+"""The pbgi command line, run as a user runs it: exit codes (docs/cli.md: 0 on success, --help and
 --version; 2 for bad input, usage errors included; 3 for an internal error), the message on
 stderr, and a render that `pbgi compare` reads back. Standard library only.
 Usage: test_cli.py --pbgi PBGI --source REPO --version X.Y.Z TEST"""

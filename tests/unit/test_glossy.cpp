@@ -82,7 +82,7 @@ TEST_CASE("pbgi glossy panel against the path tracer: mean over the panel within
           "[bsdf][pbgi][glossy]") {
     // Rough metal (roughness 0.6, convolved at res 8) and a glossy one (0.3, convolved at res
     // 16; traced at res 8, alpha 0.09 > 0.075 so still convolved). Threshold 5% on the panel's
-    // mean indirect and beauty; measured figures are in the README's Materials section.
+    // mean indirect and beauty; measured figures are in docs/materials.md.
     struct Case {
         float roughness;
         int res;

@@ -1,6 +1,6 @@
 // The settings table (core/render/settings_table.h) and what derives from it: parsing and
 // validation, the bake keys by stage, the canonical typed form and its JSON, and the committed
-// docs (README table, OpenAPI schema), which must equal the generated text.
+// docs (docs/settings.md table, OpenAPI schema), which must equal the generated text.
 #include <algorithm>
 #include <catch2/catch.hpp>
 #include <fstream>
@@ -361,23 +361,23 @@ TEST_CASE("settings JSON: typed values and their text are the same settings", "[
     REQUIRE(refused_key([] { settings_from_json(Json::array()); }) == "settings");
 }
 
-TEST_CASE("settings docs: README and api/openapi.yaml hold the generated table", "[settings]") {
+TEST_CASE("settings docs: docs/settings.md and api/openapi.yaml hold the generated table", "[settings]") {
     // After changing a row: `pbgi settings --update-docs .` rewrites both blocks.
     const std::string root = PBGI_SOURCE_DIR;
-    CHECK(generated_block(root + "/README.md", kMarkdownBegin, kMarkdownEnd) ==
+    CHECK(generated_block(root + "/docs/settings.md", kMarkdownBegin, kMarkdownEnd) ==
           settings_markdown());
     CHECK(generated_block(root + "/api/openapi.yaml", kOpenapiBegin, kOpenapiEnd) ==
           settings_openapi_yaml());
     // `pbgi settings --update-docs` (replace_generated) rewrites the block and nothing else.
-    std::ifstream f(root + "/README.md");
-    std::stringstream readme;
-    readme << f.rdbuf();
-    const std::string stale = replace_generated(readme.str(), kMarkdownBegin, kMarkdownEnd,
+    std::ifstream f(root + "/docs/settings.md");
+    std::stringstream doc;
+    doc << f.rdbuf();
+    const std::string stale = replace_generated(doc.str(), kMarkdownBegin, kMarkdownEnd,
                                                 "| `old_key` | 1 | 0 to 2 | camera | gone |\n");
-    REQUIRE(stale != readme.str());
+    REQUIRE(stale != doc.str());
     REQUIRE(stale.find("`old_key`") != std::string::npos);
     REQUIRE(replace_generated(stale, kMarkdownBegin, kMarkdownEnd, settings_markdown()) ==
-            readme.str());
+            doc.str());
     REQUIRE_THROWS(replace_generated("no markers\n", kMarkdownBegin, kMarkdownEnd, "x\n"));
     // Every key is documented in both, once.
     const std::string md = settings_markdown(), yaml = settings_openapi_yaml();
