@@ -1,5 +1,7 @@
 // `pbgi wait`, `pbgi get`, `pbgi jobs` and `pbgi cancel`: a job already on pbgid.
+#include <algorithm>
 #include <cstdio>
+#include <set>
 
 #include "job_follow.h"
 #include "submit.h"
@@ -36,22 +38,36 @@ int run_get(const ServerArgs& a) {
 
 int run_jobs(const ServerArgs& a) {
     PbgidClient http(a.connection);
-    std::string path = "/v1/jobs?limit=" + std::to_string(a.limit);
+    // Pages of --page-size, following each page's `next` link to the last page or --limit rows
+    // (0 = every kept job).
+    const int page = a.limit > 0 ? std::min(a.limit, a.page_size) : a.page_size;
+    std::string path = "/v1/jobs?limit=" + std::to_string(page);
     if (!a.state.empty()) path += "&state=" + a.state;
-    HttpReply r = http.get(path);
-    if (r.status != 200) throw_reply(r, "list jobs");
     std::printf("%-32s  %-9s  %-9s  %5s  %-5s  %s\n", "JOB", "STATE", "PHASE", "DONE", "CACHE",
                 "CREATED");
-    for (const Json& j : r.json().value("jobs", Json::array())) {
-        const Json cache = j.value("cache", Json::object());
-        std::string phase =
-            j.contains("phase") && j["phase"].is_string() ? j["phase"].get<std::string>() : "-";
-        std::string hit = cache.contains("point_cloud") && cache["point_cloud"].is_string()
-                              ? cache["point_cloud"].get<std::string>()
-                              : "-";
-        std::printf("%-32s  %-9s  %-9s  %4.0f%%  %-5s  %s\n", j.value("id", "").c_str(),
-                    j.value("state", "").c_str(), phase.c_str(), 100.0 * j.value("progress", 0.0),
-                    hit.c_str(), j.value("created_at", "").c_str());
+    std::set<std::string> seen;  // a server that hands out the same link twice cannot loop us
+    int printed = 0;
+    while (!path.empty() && seen.insert(path).second) {
+        HttpReply r = http.get(path);
+        if (r.status != 200) throw_reply(r, "list jobs");
+        const Json body = r.json();
+        for (const Json& j : body.value("jobs", Json::array())) {
+            if (a.limit > 0 && printed == a.limit) break;
+            const Json cache = j.value("cache", Json::object());
+            std::string phase =
+                j.contains("phase") && j["phase"].is_string() ? j["phase"].get<std::string>() : "-";
+            std::string hit = cache.contains("point_cloud") && cache["point_cloud"].is_string()
+                                  ? cache["point_cloud"].get<std::string>()
+                                  : "-";
+            std::printf("%-32s  %-9s  %-9s  %4.0f%%  %-5s  %s\n", j.value("id", "").c_str(),
+                        j.value("state", "").c_str(), phase.c_str(),
+                        100.0 * j.value("progress", 0.0), hit.c_str(),
+                        j.value("created_at", "").c_str());
+            ++printed;
+        }
+        if (a.limit > 0 && printed == a.limit) break;
+        path = body.contains("next") && body["next"].is_string() ? body["next"].get<std::string>()
+                                                                 : "";
     }
     return 0;
 }

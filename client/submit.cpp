@@ -127,7 +127,12 @@ void add_server_commands(CLI::App& app, ServerArgs& a) {
     a.jobs = app.add_subcommand("jobs", "list pbgid's jobs, newest first");
     a.jobs->add_option("--state", a.state, "only jobs in this state")
         ->check(CLI::IsMember({"queued", "running", "completed", "failed", "canceled"}));
-    a.jobs->add_option("--limit", a.limit, "how many")->check(CLI::Range(1, 1000));
+    a.jobs->add_option("--limit", a.limit, "list at most this many (0 = all, following every page)")
+        ->check(CLI::Range(0, 100000000))
+        ->capture_default_str();
+    a.jobs->add_option("--page-size", a.page_size, "jobs per request (the daemon's most is 1000)")
+        ->check(CLI::Range(1, 1000))
+        ->capture_default_str();
     add_connection_options(a.jobs, a);
     a.cancel = app.add_subcommand("cancel", "cancel a pbgid job");
     a.cancel->add_option("job", a.job, "job id")->required();

@@ -21,7 +21,8 @@ struct ServerArgs {
     bool quiet = false;
     // jobs
     std::string state;
-    int limit = 20;
+    int limit = 0;         ///< most jobs listed; 0 = all
+    int page_size = 1000;  ///< jobs per GET /v1/jobs
 
     CLI::App* submit = nullptr;
     CLI::App* wait = nullptr;

@@ -8,6 +8,7 @@ import hashlib
 import json
 import os
 import re
+import subprocess
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -191,6 +192,30 @@ def test_jobs_cursor(make, source):
     check(d.get("/v1/jobs?limit=7").json()["next"] is None, "a full single page has no next")
     r = d.get("/v1/jobs?cursor=abc")
     check(r.status == 400 and r.json()["error"]["where"] == "cursor", "bad cursor: %r" % r)
+
+    # `pbgi jobs` follows the links too: every job once, newest first, in as many requests as
+    # pages; --limit stops early.
+    import harness
+    check(harness.CLIENT, "no pbgi client given (--client)")
+    server = ["--server", "http://127.0.0.1:%d" % d.port]
+
+    def pbgi_jobs(*args):
+        before = d.log().count("GET /v1/jobs -> ")
+        r = subprocess.run([harness.CLIENT, "jobs"] + list(args) + server, capture_output=True,
+                           text=True, timeout=60)
+        check(r.returncode == 0, "pbgi jobs %s: %s" % (args, r.stderr))
+        rows = [line.split()[0] for line in r.stdout.splitlines()[1:]]
+        return rows, d.log().count("GET /v1/jobs -> ") - before
+
+    for args, want, requests in ((("--page-size", "3"), ids[::-1], 3),
+                                 (("--page-size", "2", "--limit", "5"), ids[::-1][:5], 3),
+                                 (("--state", "completed", "--page-size", "7"), ids[::-1], 1),
+                                 ((), ids[::-1], 1),
+                                 (("--state", "queued",), [], 1)):
+        rows, n = pbgi_jobs(*args)
+        check(rows == want, "pbgi jobs %s listed %s, want %s" % (args, rows, want))
+        check(n == requests, "pbgi jobs %s made %d requests, want %d" % (args, n, requests))
+    log("pbgi jobs: 7 jobs over 3 pages of 3, 5 of them with --limit 5")
 
 
 if __name__ == "__main__":
