@@ -32,6 +32,11 @@ find_package(TinyGLTF REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 
+include(GNUInstallDirs)
+# systemd reads units from <prefix>/lib/systemd/system for /usr and /usr/local alike (no lib64).
+set(PBGI_SYSTEMD_UNIT_DIR "lib/systemd/system" CACHE STRING
+    "where `cmake --install` puts pbgid.service, relative to the prefix")
+
 add_subdirectory(core)
 add_subdirectory(json)
 add_subdirectory(client)
@@ -42,6 +47,7 @@ if(PBGI_BUILD_TESTS)
     enable_testing()
     add_subdirectory(tests)
 endif()
+include(deploy/install.cmake)  # the unit and the docs; the binaries install from their folders
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
     add_subdirectory(bench)
 endif()

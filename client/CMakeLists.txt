@@ -14,3 +14,4 @@ target_link_libraries(pbgi PRIVATE pbgi::core pbgi::json pbgi_warnings CLI11::CL
 target_compile_definitions(pbgi PRIVATE PBGI_VERSION="${PROJECT_VERSION}"
                            CPPHTTPLIB_OPENSSL_SUPPORT CPPHTTPLIB_ZLIB_SUPPORT
                            CPPHTTPLIB_BROTLI_SUPPORT)
+install(TARGETS pbgi RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -41,6 +41,25 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang" AND NOT PBGI_SANITIZE)
     target_link_options(pbgid_server_tsan PUBLIC -fsanitize=thread)
 endif()
 
+# pbgid_build_info's commit label: git_commit.h is rewritten at every build, only when the
+# commit (or the tree's dirtiness) changed, so it recompiles build_info.cpp alone.
+set(PBGI_GIT_COMMIT_H ${CMAKE_CURRENT_BINARY_DIR}/generated/git_commit.h)
+add_custom_target(pbgid_git_commit
+    COMMAND ${CMAKE_COMMAND} -DOUT=${PBGI_GIT_COMMIT_H} -DSRC=${PROJECT_SOURCE_DIR}
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/git_commit.cmake
+    BYPRODUCTS ${PBGI_GIT_COMMIT_H}
+    COMMENT "Recording the git commit for pbgid_build_info"
+    VERBATIM)
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/build_info.cpp PROPERTIES
+    COMPILE_DEFINITIONS "PBGI_BUILD_TYPE=\"${CMAKE_BUILD_TYPE}\""
+    OBJECT_DEPENDS ${PBGI_GIT_COMMIT_H})
+foreach(t pbgid_server pbgid_server_tsan)
+    if(TARGET ${t})
+        add_dependencies(${t} pbgid_git_commit)
+        target_include_directories(${t} PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+    endif()
+endforeach()
+
 include(dashboard/dashboard.cmake)  # the browser dashboard, embedded (issue 15)
 
 # The API spec, embedded the same way and served at GET /v1/openapi.yaml (issue 14).
@@ -61,4 +80,4 @@ endforeach()
 
 add_executable(pbgid main.cpp)
 target_link_libraries(pbgid PRIVATE pbgi::server pbgi_warnings)
-install(TARGETS pbgid RUNTIME DESTINATION bin)
+install(TARGETS pbgid RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -12,6 +12,9 @@ target_link_libraries(pbgi_tests PRIVATE pbgi::core pbgi::json pbgi_warnings Cat
 target_compile_definitions(pbgi_tests PRIVATE PBGI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 catch_discover_tests(pbgi_tests PROPERTIES TIMEOUT 600)
 
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/install/CMakeLists.txt)
+    add_subdirectory(install)  # cmake --install into a temporary prefix
+endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cli/CMakeLists.txt)
     add_subdirectory(cli)
 endif()
