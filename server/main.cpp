@@ -2,8 +2,6 @@
 // reuses its baked point cloud. See api/openapi.yaml.
 #include <fcntl.h>
 #include <signal.h>
-#include <spdlog/pattern_formatter.h>
-#include <spdlog/sinks/stdout_sinks.h>
 #include <spdlog/spdlog.h>
 #include <sys/file.h>
 #include <sys/stat.h>
@@ -18,6 +16,7 @@
 #include "config.h"
 #include "database.h"
 #include "http_api.h"
+#include "log_context.h"
 #include "metrics.h"
 #include "scene_store.h"
 #include "scheduler.h"
@@ -26,34 +25,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using namespace pbgi::server;
-
-// %* in the json pattern: the message as a JSON string.
-class JsonMessage : public spdlog::custom_flag_formatter {
-  public:
-    void format(const spdlog::details::log_msg& msg, const std::tm&,
-                spdlog::memory_buf_t& dest) override {
-        const std::string s = dump_json(Json(std::string(msg.payload.data(), msg.payload.size())));
-        dest.append(s.data(), s.data() + s.size());
-    }
-    std::unique_ptr<custom_flag_formatter> clone() const override {
-        return std::make_unique<JsonMessage>();
-    }
-};
-
-void setup_logging(const Config& c) {
-    auto logger = spdlog::stderr_logger_mt("pbgid");
-    if (c.log_format == "json") {
-        auto f = std::make_unique<spdlog::pattern_formatter>();
-        f->add_flag<JsonMessage>('*').set_pattern(
-            R"({"time":"%Y-%m-%dT%H:%M:%S.%e%z","level":"%l","msg":%*})");
-        logger->set_formatter(std::move(f));
-    } else {
-        logger->set_pattern("%Y-%m-%d %H:%M:%S.%e %l %v");
-    }
-    logger->set_level(spdlog::level::from_str(c.log_level));
-    logger->flush_on(spdlog::level::info);
-    spdlog::set_default_logger(logger);
-}
 
 // Temporary files of writes a crash interrupted are never read; remove them.
 void remove_temporaries(const std::string& dir) {
@@ -69,7 +40,7 @@ int main(int argc, char** argv) {
     Config config;
     int exit_code = 0;
     if (!parse_config(argc, argv, config, exit_code)) return exit_code;
-    setup_logging(config);
+    setup_logging(config.log_format, config.log_level);
     for (const std::string& w : config.warnings) spdlog::warn("{}", w);
     // The data folder holds the scenes, the images and the database of other people's jobs:
     // everything we create is ours alone (folders 0700, files 0600), whatever umask we got.

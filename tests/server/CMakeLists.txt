@@ -54,3 +54,9 @@ set_tests_properties(server.attack_disk_full_requeue PROPERTIES RUN_SERIAL ON)
 # typed settings in job views, GET /v1/openapi.yaml.
 set(PBGID_HTTP_TESTS errors etag_range job_json openapi_served jobs_cursor)
 pbgid_script_tests(test_http.py "http_" 300 ${PBGID_HTTP_TESTS})
+
+# Issue 14's metrics and logs (tests/server/test_observability.py): process_* against /proc,
+# pbgid_build_info against the source tree, the per-route request histogram counting exactly the
+# requests made, render buckets past 300 s, JSON log fields and one access line per request.
+set(PBGID_OBSERVABILITY_TESTS process build_info request_histogram json_logs)
+pbgid_script_tests(test_observability.py "observability_" 120 ${PBGID_OBSERVABILITY_TESTS})
