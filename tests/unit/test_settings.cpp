@@ -361,7 +361,8 @@ TEST_CASE("settings JSON: typed values and their text are the same settings", "[
     REQUIRE(refused_key([] { settings_from_json(Json::array()); }) == "settings");
 }
 
-TEST_CASE("settings docs: docs/settings.md and api/openapi.yaml hold the generated table", "[settings]") {
+TEST_CASE("settings docs: docs/settings.md and api/openapi.yaml hold the generated table",
+          "[settings]") {
     // After changing a row: `pbgi settings --update-docs .` rewrites both blocks.
     const std::string root = PBGI_SOURCE_DIR;
     CHECK(generated_block(root + "/docs/settings.md", kMarkdownBegin, kMarkdownEnd) ==
