@@ -4,6 +4,7 @@
 
 #include <algorithm>
 
+#include "access_log.h"
 #include "api_error.h"
 #include "auth.h"
 #include "dashboard_routes.h"
@@ -144,10 +145,17 @@ void HttpApi::answer_unrouted(const Request& req, Response& res) const {
                    ApiError(res.status, "http_error", "HTTP error " + std::to_string(res.status)));
 }
 
-void HttpApi::on_response(const Route* route, const Request& req, const Response& res) const {
-    (void)route;  // for per-route metrics (route->name)
+void HttpApi::on_response(const Route* route, const Request& req, const Response& res,
+                          double seconds) const {
+    // Labelled by the route's pattern, never the raw path: as many series as routes.
+    const std::string name = route ? route->name : "";
     metrics_.count_response(res.status);
-    spdlog::debug("{} {} -> {}", req.method, req.path, res.status);
+    metrics_.observe_request(req.method, name, seconds);
+    // A content provider's body (downloads) is not in res.body; a HEAD sends none.
+    const uint64_t bytes = req.method == "HEAD" ? 0
+                           : res.body.empty()   ? uint64_t(res.content_length_)
+                                                : uint64_t(res.body.size());
+    log_access({req.method, name, req.path, res.status, bytes, seconds, req.remote_addr});
 }
 
 }  // namespace pbgi::server

@@ -49,10 +49,12 @@ class HttpApi {
     /// The error for a request that no handler answered with a body: 405 with Allow for a known
     /// path's wrong method, 404, 416 for a malformed Range, else the status as an error body.
     void answer_unrouted(const Request& req, Response& res) const;
-    /// The one per-request hook (response counts, the debug log; an access log or per-route
-    /// histograms go here): the transport calls it once per answered request, after sending.
-    /// `route` is the route that served it, null when none did.
-    void on_response(const Route* route, const Request& req, const Response& res) const;
+    /// The one per-request hook (response counts, the per-route duration histogram, the access
+    /// log): the transport calls it once per answered request, after sending. `route` is the
+    /// route that served it, null when none did; `seconds` runs from the request's head being
+    /// read (before routing) to the response sent.
+    void on_response(const Route* route, const Request& req, const Response& res,
+                     double seconds) const;
 
   private:
     bool host_allowed(const std::string& host) const;

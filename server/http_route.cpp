@@ -1,6 +1,7 @@
 #include "http_route.h"
 
 #include "http_response.h"
+#include "log_context.h"
 
 namespace pbgi::server {
 
@@ -43,6 +44,7 @@ std::string RouteTable::allowed(const std::string& path) const {
 }
 
 void dispatch(const Route& route, const Request& req, Response& res) {
+    LogScope scope({{"route", route.name}});  // on every line the handler logs
     guarded(res, [&] { route.handler(req, res); });
 }
 

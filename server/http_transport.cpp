@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <chrono>
 #include <cstring>
 
 #include "api_error.h"
@@ -22,6 +23,8 @@ using HandlerResponse = httplib::Server::HandlerResponse;
 // The route of the request this thread serves, from the pre-routing check to the logger: the
 // library serves a connection on one thread, so these calls for one request share it.
 thread_local const Route* t_route = nullptr;
+// When this thread's request had its head read (the pre-routing check), for its duration.
+thread_local std::chrono::steady_clock::time_point t_start;
 
 // Reads an upload through the content reader with a byte cap and a minimum transfer rate, so a
 // slow-drip client cannot hold a thread for ever.
@@ -81,6 +84,7 @@ HttplibTransport::HttplibTransport(HttpApi& api)
 
     // Runs before the body is read (and again before the 100 Continue).
     auto precheck = [&api](const Request& req, Response& res) -> HandlerResponse {
+        t_start = std::chrono::steady_clock::now();
         t_route = api.routes().find(req.method, req.path);
         return api.admit(t_route, req, res) ? HandlerResponse::Handled : HandlerResponse::Unhandled;
     };
@@ -98,7 +102,12 @@ HttplibTransport::HttplibTransport(HttpApi& api)
             return HandlerResponse::Handled;
         }));
     svr.set_logger([&api](const Request& req, const Response& res) {
-        api.on_response(t_route, req, res);
+        // A request the library refused before routing (a malformed head) had no start: 0 s.
+        const bool started = t_start != std::chrono::steady_clock::time_point{};
+        const std::chrono::duration<double> seconds =
+            started ? std::chrono::steady_clock::now() - t_start : std::chrono::duration<double>(0);
+        api.on_response(t_route, req, res, seconds.count());
+        t_start = {};
         t_route = nullptr;
     });
 

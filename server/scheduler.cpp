@@ -10,6 +10,7 @@
 #include "api_error.h"
 #include "image/image.h"
 #include "image_metadata.h"
+#include "log_context.h"
 #include "render/renderer.h"
 #include "util/error.h"
 #include "util/parallel.h"
@@ -185,6 +186,7 @@ JobRow Scheduler::submit(const std::string& scene, const Json& request, const st
         queue_.emplace(-row.priority, row.seq, row.id);
     }
     work_cv_.notify_one();
+    LogScope job_scope({{"job", row.id}, {"scene", scene}});
     spdlog::info("job {} queued: scene {} priority {}", row.id, scene, row.priority);
     return row;
 }
@@ -213,6 +215,7 @@ void Scheduler::worker_loop(int index) {
             job->deadline_ms = now_ms() + int64_t(config_.max_job_seconds) * 1000;
         const JobRow before = job->row;
         lock.unlock();
+        LogScope job_scope({{"job", before.id}, {"scene", before.scene}});  // on the run's lines
         Outcome outcome = Outcome::StartNotRecorded;
         try {
             outcome = run(job);
