@@ -9,7 +9,7 @@
 # Usage: bench/suite/run.sh [--scenes a,b] [--bounces 1,4] [--presets draft,preview,final,defaults]
 #            [--quick] [--large] [--size 128] [--ref-spp 4096] [--ref-threads 2] [--repeats 3]
 #            [--build DIR | --pbgi EXE --pbgid EXE] [--compare EXE] [--no-warm] [--refs-only]
-#            [--fresh-cycles]
+#            [--fresh-cycles] [--cycles-only]
 #            [--nice 10] [--md-only]
 #   --scenes       comma-separated (default: cornell,cornell_small,bright_emitter,sun_room,
 #                  indirect,interior,glossy,caustic; examples/<name>.gltf)
@@ -22,6 +22,8 @@
 #   --no-warm      skip the daemon (warm) measurement
 #   --refs-only    only make the missing references (start them early, in the background)
 #   --fresh-cycles re-time Cycles' ladder instead of reusing cached points
+#   --cycles-only  only make the references and time Cycles' ladder (start it early, like
+#                  --refs-only; the pbgi rows come later and reuse the cached points)
 #   --nice         niceness of every render (default 10; 0 = none)
 #   --md-only      rewrite bench/results/suite.md from the CSVs
 set -euo pipefail

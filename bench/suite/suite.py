@@ -449,6 +449,8 @@ def bench_scene(a, name, bounces, daemon):
         return None
     log("%s, bounces %d (reference %s)" % (name, bounces, os.path.basename(ref)))
     cyc = cycles_points(a, name, scene, bounces, ref)
+    if a.cycles_only:
+        return None
     ladder = [p for p in cyc if p["curve"] == "spp"]
     adaptive = [p for p in cyc if p["curve"] == "adaptive"]
     d = os.path.join(a.work, "%s_b%d" % (name, bounces))
@@ -648,6 +650,7 @@ def main():
     ap.add_argument("--no-warm", action="store_true")
     ap.add_argument("--refs-only", action="store_true")
     ap.add_argument("--fresh-cycles", action="store_true")
+    ap.add_argument("--cycles-only", action="store_true")
     ap.add_argument("--nice", type=int, default=10)
     ap.add_argument("--results", default=os.path.join(ROOT, "bench", "results"))
     ap.add_argument("--md-only", action="store_true")
@@ -673,12 +676,12 @@ def main():
     for exe in (a.pbgi,) + (() if a.no_warm or a.refs_only else (a.pbgid,)):
         if not os.access(exe, os.X_OK):
             raise SystemExit("no %s: build it first (or --build DIR / --pbgi / --pbgid)" % exe)
-    daemon = None if a.no_warm or a.refs_only else Daemon(a)
+    daemon = None if a.no_warm or a.refs_only or a.cycles_only else Daemon(a)
     try:
         for name in names:
             for b in [int(x) for x in a.bounces.split(",")]:
                 bench_scene(a, name, b, daemon)
-                if not a.refs_only:
+                if not (a.refs_only or a.cycles_only):
                     write_md(a)
     finally:
         if daemon is not None:
