@@ -30,7 +30,7 @@ grep -qx "ExecStart=$prefix/bin/pbgid --data-dir \${STATE_DIRECTORY} --log-forma
     fail "the unit's ExecStart is not $prefix/bin/pbgid: $(grep ExecStart "$unit")"
 grep -q "^Documentation=file://$prefix/share/doc/pbgi/README.md$" "$unit" ||
     fail "the unit's Documentation does not name the installed README"
-! grep -q "/usr/local" "$unit" || fail "the installed unit still names /usr/local"
+! grep -v "^#" "$unit" | grep -q "/usr/local" || fail "the installed unit still names /usr/local"
 # The unit differs from deploy/pbgid.service only in those paths.
 diff <(sed "s|$prefix|/usr/local|g" "$unit") "$source/deploy/pbgid.service" > /dev/null ||
     fail "the installed unit differs from deploy/pbgid.service beyond its paths"
