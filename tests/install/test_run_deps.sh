@@ -8,18 +8,31 @@ source=$(realpath "$1") pbgi=$2 pbgid=$3
 fail() { echo "FAIL: $*" >&2; exit 1; }
 
 listed=$(bash "$source/deploy/install-deps.sh" --run --print | sort -u)
+# Each NEEDED library's path as ldd resolves it, and the path dpkg may know it by (merged /usr:
+# /lib and /usr/lib are one folder, each package names one of them).
+libs=()
+for exe in "$pbgi" "$pbgid"; do
+    for lib in $(objdump -p "$exe" | awk '$1 == "NEEDED" { print $2 }'); do
+        path=$(ldd "$exe" | awk -v l="$lib" '$1 == l { print $3 }')
+        [ -n "$path" ] && [ -e "$path" ] || fail "$exe: $lib not found by ldd"
+        libs+=("$path")
+    done
+done
+candidates=()
+for path in "${libs[@]}"; do
+    candidates+=("$path" "$(realpath "$path")" "${path#/usr}" "/usr${path#/usr}")
+done
+# One dpkg -S for all of them (it reads the whole package database each call).
+owners=$(dpkg -S "${candidates[@]}" 2>/dev/null || true)
 needed=$(
-    for exe in "$pbgi" "$pbgid"; do
-        libs=$(objdump -p "$exe" | awk '$1 == "NEEDED" { print $2 }')
-        for lib in $libs; do
-            path=$(ldd "$exe" | awk -v l="$lib" '$1 == l { print $3 }')
-            [ -n "$path" ] && [ -e "$path" ] || fail "$exe: $lib not found by ldd"
-            # dpkg knows the path it installed (/lib or /usr/lib: try both on merged /usr).
-            pkg=$(dpkg -S "$path" 2>/dev/null || dpkg -S "$(realpath "$path")" 2>/dev/null ||
-                  dpkg -S "${path#/usr}" 2>/dev/null || true)
-            [ -n "$pkg" ] || fail "no package owns $path ($lib)"
-            echo "${pkg%%:*}"
+    for path in "${libs[@]}"; do
+        pkg=""
+        for c in "$path" "$(realpath "$path")" "${path#/usr}" "/usr${path#/usr}"; do
+            pkg=$(echo "$owners" | awk -v c="$c" '$2 == c { sub(/:.*/, "", $1); print $1; exit }')
+            [ -n "$pkg" ] && break
         done
+        [ -n "$pkg" ] || fail "no package owns $path"
+        echo "$pkg"
     done | sort -u
 )
 missing=$(comm -13 <(echo "$listed") <(echo "$needed"))
