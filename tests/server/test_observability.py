@@ -111,8 +111,13 @@ def test_build_info(make, source):
     head = subprocess.run(["git", "rev-parse", "--short=12", "HEAD"], cwd=source,
                           capture_output=True, text=True)
     if head.returncode == 0:
-        check(re.match(r"^%s(-dirty)?$" % head.stdout.strip(), labels["commit"]),
-              "commit %r, the source tree is at %s" % (labels["commit"], head.stdout.strip()))
+        m = re.match(r"^([0-9a-f]{12})(-dirty)?$", labels["commit"])
+        check(m, "commit %r is not 12 hex digits [-dirty]" % labels["commit"])
+        # HEAD itself, or a commit before it when the tree moved on after the build.
+        r = subprocess.run(["git", "merge-base", "--is-ancestor", m.group(1), "HEAD"],
+                           cwd=source, capture_output=True)
+        check(r.returncode == 0, "commit %s is not in the history of the source tree's HEAD %s"
+              % (m.group(1), head.stdout.strip()))
     else:  # a source tarball: the build said so
         check(labels["commit"] == "unknown", "commit %r outside git" % labels["commit"])
     log("build info:", labels)
