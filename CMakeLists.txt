@@ -34,6 +34,7 @@ find_package(nlohmann_json 3 REQUIRED)
 
 add_subdirectory(core)
 add_subdirectory(json)
+add_subdirectory(store)  # cloud files shared by client and daemon (issue 17)
 add_subdirectory(client)
 if(PBGI_BUILD_SERVER)
     add_subdirectory(server)

@@ -8,7 +8,7 @@ find_library(PBGI_CLIENT_HTTPLIB_LIBRARY NAMES cpp-httplib REQUIRED)
 
 file(GLOB PBGI_CLIENT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(pbgi ${PBGI_CLIENT_SOURCES})
-target_link_libraries(pbgi PRIVATE pbgi::core pbgi::json pbgi_warnings CLI11::CLI11
+target_link_libraries(pbgi PRIVATE pbgi::core pbgi::json pbgi::store pbgi_warnings CLI11::CLI11
                       nlohmann_json::nlohmann_json ${PBGI_CLIENT_HTTPLIB_LIBRARY} OpenSSL::SSL
                       OpenSSL::Crypto ZLIB::ZLIB Threads::Threads)
 target_compile_definitions(pbgi PRIVATE PBGI_VERSION="${PROJECT_VERSION}"

@@ -10,6 +10,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "farm_cache.h"
 #include "image_metadata.h"
 #include "progress_reporter.h"
 #include "render/camera.h"
@@ -40,6 +41,9 @@ CLI::App* add_render_command(CLI::App& app, RenderCommandArgs& args) {
     add_render_options(cmd, args.options, true);
     cmd->add_option("--threads", args.threads, "threads (0 = all cores)")
         ->check(CLI::Range(0, 1024));
+    cmd->add_option("--cache-dir", args.cache_dir,
+                    "read and write baked point clouds in this folder, baking each once between "
+                    "processes (farm tasks; pbgid's cache format)");
     return cmd;
 }
 
@@ -71,7 +75,10 @@ int run_render(const RenderCommandArgs& args) {
 
     const double cpu_before_render = process_cpu_ms();
     t = Timer();
-    RenderResult result = render(prepared, job, nullptr, &progress);
+    FarmCloud farm;
+    if (!args.cache_dir.empty() && needs_point_cloud(job.settings))
+        farm = farm_cloud(args.cache_dir, prepared, job.settings, &progress);
+    RenderResult result = render(prepared, job, farm.cloud, &progress);
     const double render_ms = t.ms();
     const double render_cpu_ms = process_cpu_ms() - cpu_before_render;
 
@@ -111,6 +118,17 @@ int run_render(const RenderCommandArgs& args) {
         s["peak_memory_bytes"] = peak_rss_bytes();
         s["settings"] = describe(job.settings);
         s["threads"] = max_threads();
+        if (!args.cache_dir.empty())
+            s["cache"] = {{"point_cloud", farm.key.empty() ? "not_needed"
+                                          : farm.baked     ? "miss"
+                                                           : "hit"},
+                          {"key", farm.key},
+                          {"baked", farm.baked},
+                          {"waited", farm.waited},
+                          {"corrupt_found", farm.corrupt_found},
+                          {"lock_ms", farm.lock_ms},
+                          {"load_ms", farm.load_ms},
+                          {"bake_ms", farm.bake_ms}};
         std::ofstream f(o.stats_file);
         f << s.dump(2) << "\n";
         if (!f) throw OutputError(o.stats_file, "cannot write stats");

@@ -8,7 +8,8 @@ namespace pbgi {
 /// What `pbgi render` was asked: the shared options plus the thread count.
 struct RenderCommandArgs {
     RenderOptions options;
-    int threads = 0;  ///< 0 = all cores
+    int threads = 0;        ///< 0 = all cores
+    std::string cache_dir;  ///< lit-cloud files shared with other processes (farm_cache.h)
 };
 
 /// Registers the `render` subcommand on `app`, parsing into `args`; returns it.

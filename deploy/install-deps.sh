@@ -14,6 +14,8 @@ packages=(
 # tests/browser: the dashboard in a real headless browser (CTest label browser); a font, since
 # chromium only recommends one and its layout checks measure text.
 packages+=(chromium chromium-driver python3-selenium fonts-dejavu-core)
+# Issue 17: pbgid --queue postgresql:// (libpqxx), and tests/cluster's real PostgreSQL 15.
+packages+=(libpqxx-dev libpq-dev postgresql-15)
 
 if [ "$(id -u)" -eq 0 ]; then sudo=""; else sudo="sudo"; fi
 

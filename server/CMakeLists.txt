@@ -4,6 +4,9 @@ find_package(SQLite3 REQUIRED)
 find_package(OpenSSL REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(Threads REQUIRED)
+# libpqxx (Debian's libpqxx-dev, on libpq) for `--queue postgresql://...` (pg_database.cpp).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(PQXX REQUIRED IMPORTED_TARGET libpqxx)
 
 # Debian ships cpp-httplib as a compiled library without a CMake config. Its header must see the
 # same feature macros the .so was built with (pkg-config Cflags), or the class layouts differ.
@@ -18,13 +21,17 @@ target_compile_definitions(pbgi_httplib INTERFACE CPPHTTPLIB_OPENSSL_SUPPORT
 # ThreadSanitizer) link the scheduler and the cloud cache without the HTTP listener.
 file(GLOB PBGID_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 list(REMOVE_ITEM PBGID_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
+# util.cpp and cloud_file.cpp are compiled once, in pbgi::store (store/), which the client links too.
+list(REMOVE_ITEM PBGID_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/util.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/cloud_file.cpp)
 add_library(pbgid_server STATIC ${PBGID_SOURCES})
 add_library(pbgi::server ALIAS pbgid_server)
 target_include_directories(pbgid_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(pbgid_server PUBLIC PBGI_VERSION="${PROJECT_VERSION}")
 target_link_libraries(pbgid_server
-    PUBLIC pbgi::core pbgi::json spdlog::spdlog nlohmann_json::nlohmann_json
-           CLI11::CLI11 pbgi_httplib SQLite::SQLite3 OpenSSL::Crypto Threads::Threads
+    PUBLIC pbgi::core pbgi::json pbgi::store spdlog::spdlog nlohmann_json::nlohmann_json
+           CLI11::CLI11 pbgi_httplib SQLite::SQLite3 PkgConfig::PQXX OpenSSL::Crypto
+           Threads::Threads
     PRIVATE pbgi_warnings)
 
 # The same library compiled with ThreadSanitizer, for tests/server_unit's TSan run in .ci/run
@@ -34,8 +41,9 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang" AND NOT PBGI_SANITIZE)
     target_include_directories(pbgid_server_tsan PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
     target_compile_definitions(pbgid_server_tsan PUBLIC PBGI_VERSION="${PROJECT_VERSION}")
     target_link_libraries(pbgid_server_tsan
-        PUBLIC pbgi::core pbgi::json spdlog::spdlog nlohmann_json::nlohmann_json
-               CLI11::CLI11 pbgi_httplib SQLite::SQLite3 OpenSSL::Crypto Threads::Threads
+        PUBLIC pbgi::core pbgi::json pbgi::store spdlog::spdlog nlohmann_json::nlohmann_json
+               CLI11::CLI11 pbgi_httplib SQLite::SQLite3 PkgConfig::PQXX OpenSSL::Crypto
+               Threads::Threads
         PRIVATE pbgi_warnings)
     target_compile_options(pbgid_server_tsan PUBLIC -fsanitize=thread -fno-omit-frame-pointer)
     target_link_options(pbgid_server_tsan PUBLIC -fsanitize=thread)

@@ -21,6 +21,7 @@ int status_for_code(const std::string& code) {
     if (code == "canceled") return 409;
     if (code == "not_found") return 404;
     if (code == "insufficient_storage") return 503;  // the data folder is full: retry later
+    if (code == "database_unavailable") return 503;  // a cluster node lost its PostgreSQL
     return 500;
 }
 

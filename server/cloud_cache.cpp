@@ -16,78 +16,40 @@ namespace pbgi::server {
 namespace fs = std::filesystem;
 
 namespace {
-constexpr const char* kExt = ".pbpc";
+constexpr const char* kExt = CloudDir::kExt;
 }
 
 CloudCache::CloudCache(std::string dir, uint64_t max_bytes, uint64_t max_disk_bytes)
-    : dir_(std::move(dir)), max_bytes_(max_bytes), max_disk_bytes_(max_disk_bytes) {
-    fs::create_directories(dir_);
-}
+    : dir_(dir),
+      files_(std::move(dir), max_disk_bytes),
+      max_bytes_(max_bytes),
+      max_disk_bytes_(max_disk_bytes) {}
 
 CloudKeys CloudCache::keys(const std::string& geometry_digest, const std::string& lighting_digest,
                            const RenderSettings& settings) {
-    const std::string version =
-        ";format=" + std::to_string(kCloudFormatVersion) + ";pbgi=" PBGI_VERSION;
-    CloudKeys k;
-    const std::string geometry =
-        "geometry=" + geometry_digest + ";" + geometry_bake_key(settings) + version;
-    k.geometry = "geo-" + sha256_hex(geometry).substr(0, 40);
-    k.lit = "pc-" + sha256_hex(geometry + ";lighting=" + lighting_digest + ";" +
-                               lighting_bake_key(settings))
-                        .substr(0, 40);
-    return k;
+    return cloud_keys(geometry_digest, lighting_digest, settings);
 }
 
-std::string CloudCache::path_for(const std::string& key) const { return dir_ + "/" + key + kExt; }
-
 std::shared_ptr<const BakedCloud> CloudCache::load_from_disk(const std::string& key) {
-    const std::string path = path_for(key);
-    std::error_code ec;
-    if (!fs::is_regular_file(fs::symlink_status(path, ec))) {
-        // A symlink or other oddity under our name is never followed; set it aside.
-        if (fs::exists(fs::symlink_status(path, ec))) {
-            fs::rename(path, path + ".corrupt", ec);
-            std::lock_guard<std::mutex> lock(mutex_);
-            ++counters_.corrupt_files;
-        }
-        return nullptr;
-    }
-    try {
-        // Issue 7: an oversized file must not be read into memory whole (a sparse 1 TiB file was
-        // std::bad_alloc and never set aside; one near the RAM size would be read in full). No
-        // file over --cache-disk-bytes survives trim_disk(), so a bigger one is corrupt.
-        const uintmax_t size = fs::file_size(path, ec);
-        if (!ec && size > max_disk_bytes_)
-            throw CorruptCloudFile(std::to_string(size) + " bytes, over --cache-disk-bytes");
-        std::vector<uint8_t> bytes = read_file(path);
-        auto cloud = decode_cloud(bytes.data(), bytes.size(), key);
-        ::utimensat(AT_FDCWD, path.c_str(), nullptr, 0);  // disk LRU by mtime
-        return cloud;
-    } catch (const CorruptCloudFile& e) {
-        spdlog::warn("cache file {} is corrupt ({}); set aside as .corrupt, rebaking", path,
-                     e.what());
-        fs::rename(path, path + ".corrupt", ec);
+    bool corrupt = false;
+    std::string why;
+    auto cloud = files_.load(key, &corrupt, &why);
+    if (corrupt) {
+        spdlog::warn("cache file {} is corrupt ({}); set aside as .corrupt, rebaking",
+                     files_.path_for(key), why);
         std::lock_guard<std::mutex> lock(mutex_);
         ++counters_.corrupt_files;
-    } catch (const std::exception& e) {
-        spdlog::warn("cannot read cache file {}: {}; rebaking", path, e.what());
+    } else if (!cloud && !why.empty()) {
+        spdlog::warn("cannot read cache file {}: {}; rebaking", files_.path_for(key), why);
     }
-    return nullptr;
+    return cloud;
 }
 
 void CloudCache::save_to_disk(const std::string& key, const BakedCloud& baked,
                               const RenderSettings& s) {
-    CloudFileMeta meta;
-    meta.key = key;
-    meta.include_emission = s.area_lights == AreaLightMode::Surfels;
-    meta.octree.leaf_size = s.leaf_size;
-    meta.octree.cluster_sh = s.cluster_sh;
-    meta.octree.sh_tolerance = float(s.sh_tolerance);
-    meta.octree.max_lobes = s.vmf_lobes;
     try {
-        std::vector<uint8_t> bytes = encode_cloud(baked, meta);
         std::lock_guard<std::mutex> lock(disk_mutex_);
-        write_file_atomic(path_for(key), bytes.data(), bytes.size());
+        files_.save(key, baked, s);
         trim_disk();
     } catch (const std::exception& e) {
         // The render goes on from memory; only the restart reuse is lost.
@@ -283,6 +245,25 @@ CloudCache::Result CloudCache::get_or_bake(const CloudKeys& keys, const std::str
                 finish(cloud, nullptr);
                 return r;
             }
+            // Another process sharing the folder may be baking it: wait for its lock, then
+            // read what it wrote (issue 17: one bake per cloud for the whole cluster).
+            std::shared_ptr<void> held;
+            if (bake_lock_) {
+                held = bake_lock_->acquire(key, progress);
+                if (auto cloud = load_from_disk(key)) {
+                    Result r;
+                    r.cloud = cloud;
+                    r.source = Source::Disk;
+                    r.load_ms = t.ms();
+                    {
+                        std::lock_guard<std::mutex> lock(mutex_);
+                        ++counters_.hits;
+                        ++counters_.disk_hits;
+                    }
+                    finish(cloud, nullptr);
+                    return r;
+                }
+            }
             if (progress) progress->phase("baking");
             t = Timer();
             Result r;
@@ -303,6 +284,7 @@ CloudCache::Result CloudCache::get_or_bake(const CloudKeys& keys, const std::str
             // On disk before the in-flight entry goes: under memory pressure the cloud can be
             // evicted as soon as it is inserted, and a getter in between would bake it again.
             save_to_disk(key, *cloud, settings);
+            if (bake_lock_) bake_lock_->baked(key, cloud->bytes(), r.bake_ms);
             finish(cloud, nullptr);
             return r;
         } catch (...) {
@@ -360,7 +342,7 @@ void CloudCache::erase_scene(const std::string& scene_id) {
     }
     std::lock_guard<std::mutex> lock(disk_mutex_);
     std::error_code ec;
-    for (const std::string& k : drop) fs::remove(path_for(k), ec);
+    for (const std::string& k : drop) fs::remove(files_.path_for(k), ec);
 }
 
 }  // namespace pbgi::server

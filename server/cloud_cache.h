@@ -17,6 +17,8 @@
 #include <set>
 #include <string>
 
+#include "cloud_dir.h"
+#include "file_lock.h"
 #include "render/bake.h"
 #include "render/prepared_scene.h"
 #include "render/settings.h"
@@ -38,12 +40,6 @@ struct CacheStats {
     double geometry_saved_ms = 0.0;  ///< geometry bake time the hits did not spend again
 };
 
-/// The two keys of one bake.
-struct CloudKeys {
-    std::string geometry;  ///< "geo-" + 40 hex
-    std::string lit;       ///< "pc-" + 40 hex; also the cache file's name
-};
-
 class CloudCache {
   public:
     /// Where a cloud (or its geometry) came from.
@@ -61,6 +57,10 @@ class CloudCache {
     };
 
     CloudCache(std::string dir, uint64_t max_bytes, uint64_t max_disk_bytes);
+
+    /// Takes `lock` before each bake, and looks at the disk again once it holds it, so
+    /// processes sharing the folder bake a cloud once (issue 17). Set before the first job.
+    void set_bake_lock(std::shared_ptr<BakeLock> lock) { bake_lock_ = std::move(lock); }
 
     /// The cache keys for a scene with these digests (SHA-256 hex of write_geometry_bytes and
     /// write_lighting_bytes) and settings; safe as file names.
@@ -97,7 +97,6 @@ class CloudCache {
     };
     GeometryResult get_or_bake_geometry(const std::string& key, const PreparedScene& scene,
                                         const RenderSettings& settings, Progress* progress);
-    std::string path_for(const std::string& key) const;
     std::shared_ptr<const BakedCloud> load_from_disk(const std::string& key);
     void save_to_disk(const std::string& key, const BakedCloud& baked, const RenderSettings& s);
     void insert_locked(const std::string& key, Entry entry);
@@ -105,6 +104,8 @@ class CloudCache {
     void trim_disk();
 
     std::string dir_;
+    CloudDir files_;
+    std::shared_ptr<BakeLock> bake_lock_;
     uint64_t max_bytes_, max_disk_bytes_;
     std::mutex mutex_;
     std::map<std::string, Entry> entries_;  ///< both levels; the key's prefix tells which

@@ -188,6 +188,23 @@ bool parse_config(int argc, char** argv, Config& c, int& exit_code) {
         ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}))
         ->capture_default_str();
     app.add_option("--port-file", c.port_file, "write the bound port to this file once listening");
+    // Issue 17: a cluster of nodes (docs/cluster.md).
+    app.add_option("--queue", c.queue,
+                   "postgresql://... : jobs, scenes and cloud records in this PostgreSQL "
+                   "database, shared with other nodes (default: SQLite in the data folder)")
+        ->envname("PBGID_QUEUE");
+    app.add_option("--shared-dir", c.shared_dir,
+                   "scenes, baked clouds and outputs in this (shared) folder instead of the data "
+                   "folder")
+        ->envname("PBGID_SHARED_DIR");
+    app.add_option("--lease-seconds", c.lease_seconds,
+                   "with --queue: a run's lease, renewed every third of it; a node silent this "
+                   "long loses its jobs to the others")
+        ->envname("PBGID_LEASE_SECONDS")
+        ->check(CLI::Range(1, 3600))
+        ->capture_default_str();
+    app.add_option("--node", c.node, "with --queue: this node's name in leases (default host-pid)")
+        ->envname("PBGID_NODE");
     app.footer(
         "Limits (fixed): path 256 bytes, target 2048 bytes, 64 headers, job JSON 64 KiB and 64 "
         "levels deep, glTF JSON 128 levels deep, uploads below 16 KiB/s are cut after 10 s.");

@@ -46,6 +46,12 @@ struct Config {
     std::string log_format = "text";       ///< text | json
     std::string log_level = "info";
     std::string port_file;  ///< where to write the bound port (for tests and supervisors)
+    std::string queue;       ///< postgresql://... : the cluster's database (pg_database.h)
+    std::string shared_dir;  ///< scenes, clouds and outputs live here when set
+    int lease_seconds = 10;  ///< with queue: a run's lease
+    std::string node;        ///< with queue: this node's name; default host-pid
+    /// Where scenes, cloud files and outputs live: the shared folder, else the data folder.
+    const std::string& store_dir() const { return shared_dir.empty() ? data_dir : shared_dir; }
     std::vector<std::string> warnings;  ///< found while parsing, logged once logging is set up
 };
 

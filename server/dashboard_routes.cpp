@@ -99,7 +99,7 @@ bool asked_for(const JobRow& row, const std::string& format) {
 }
 
 std::string output_path(const Config& config, const JobRow& row, const std::string& format) {
-    return config.data_dir + "/outputs/" + row.id + "." + format;
+    return config.store_dir() + "/outputs/" + row.id + "." + format;
 }
 
 // The file compare reads for a job: the linear EXR when there is one, else the PNG.

@@ -102,7 +102,7 @@ SceneRow read_scene(const Stmt& s) {
 
 }  // namespace
 
-Database::Database(const std::string& path) {
+SqliteDatabase::SqliteDatabase(const std::string& path) {
     if (sqlite3_open_v2(path.c_str(), &db_,
                         SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_FULLMUTEX,
                         nullptr) != SQLITE_OK) {
@@ -137,9 +137,9 @@ Database::Database(const std::string& path) {
                                  "; this pbgid knows " + std::to_string(kSchemaVersion));
 }
 
-Database::~Database() { sqlite3_close(db_); }
+SqliteDatabase::~SqliteDatabase() { sqlite3_close(db_); }
 
-void Database::exec(const char* sql) {
+void SqliteDatabase::exec(const char* sql) {
     char* err = nullptr;
     const int rc = sqlite3_exec(db_, sql, nullptr, nullptr, &err);
     if (rc != SQLITE_OK) {
@@ -148,7 +148,7 @@ void Database::exec(const char* sql) {
     }
 }
 
-void Database::put_scene(const SceneRow& row) {
+void SqliteDatabase::put_scene(const SceneRow& row) {
     std::lock_guard<std::mutex> lock(mutex_);
     Stmt s(
         db_,
@@ -157,7 +157,7 @@ void Database::put_scene(const SceneRow& row) {
     s.bind(5, row.created_ms).step();
 }
 
-std::optional<SceneRow> Database::get_scene(const std::string& id) {
+std::optional<SceneRow> SqliteDatabase::get_scene(const std::string& id) {
     std::lock_guard<std::mutex> lock(mutex_);
     Stmt s(db_, "SELECT id, format, bytes, info, created_ms FROM scenes WHERE id = ?");
     s.bind(1, id);
@@ -165,7 +165,7 @@ std::optional<SceneRow> Database::get_scene(const std::string& id) {
     return read_scene(s);
 }
 
-std::vector<SceneRow> Database::list_scenes() {
+std::vector<SceneRow> SqliteDatabase::list_scenes() {
     std::lock_guard<std::mutex> lock(mutex_);
     Stmt s(db_, "SELECT id, format, bytes, info, created_ms FROM scenes ORDER BY created_ms, id");
     std::vector<SceneRow> out;
@@ -173,13 +173,13 @@ std::vector<SceneRow> Database::list_scenes() {
     return out;
 }
 
-void Database::delete_scene(const std::string& id) {
+void SqliteDatabase::delete_scene(const std::string& id) {
     std::lock_guard<std::mutex> lock(mutex_);
     Stmt s(db_, "DELETE FROM scenes WHERE id = ?");
     s.bind(1, id).step();
 }
 
-JobRow Database::insert_job(JobRow row, bool* replayed) {
+JobRow SqliteDatabase::insert_job(JobRow row, bool* replayed) {
     std::lock_guard<std::mutex> lock(mutex_);
     *replayed = false;
     exec("BEGIN IMMEDIATE");
@@ -229,7 +229,7 @@ JobRow Database::insert_job(JobRow row, bool* replayed) {
     return row;
 }
 
-std::optional<JobRow> Database::get_job(const std::string& id) {
+std::optional<JobRow> SqliteDatabase::get_job(const std::string& id) {
     std::lock_guard<std::mutex> lock(mutex_);
     Stmt s(db_, (std::string("SELECT ") + kJobColumns + " FROM jobs WHERE id = ?").c_str());
     s.bind(1, id);
@@ -237,7 +237,7 @@ std::optional<JobRow> Database::get_job(const std::string& id) {
     return read_job(s);
 }
 
-std::optional<JobRow> Database::find_job_by_key(const std::string& key) {
+std::optional<JobRow> SqliteDatabase::find_job_by_key(const std::string& key) {
     std::lock_guard<std::mutex> lock(mutex_);
     Stmt s(db_, (std::string("SELECT ") + kJobColumns + " FROM jobs WHERE idem_key = ?").c_str());
     s.bind(1, key);
@@ -245,7 +245,7 @@ std::optional<JobRow> Database::find_job_by_key(const std::string& key) {
     return read_job(s);
 }
 
-std::vector<JobRow> Database::list_jobs(const std::string& state, int limit, int64_t before_seq) {
+std::vector<JobRow> SqliteDatabase::list_jobs(const std::string& state, int limit, int64_t before_seq) {
     std::lock_guard<std::mutex> lock(mutex_);
     // seq is the primary order and unique: a page ends at a seq, the next starts below it (a
     // keyset cursor, stable while jobs are added or deleted).
@@ -262,7 +262,7 @@ std::vector<JobRow> Database::list_jobs(const std::string& state, int limit, int
     return out;
 }
 
-std::vector<JobRow> Database::jobs_in_state(const std::string& state) {
+std::vector<JobRow> SqliteDatabase::jobs_in_state(const std::string& state) {
     std::lock_guard<std::mutex> lock(mutex_);
     Stmt s(db_, (std::string("SELECT ") + kJobColumns +
                  " FROM jobs WHERE state = ? ORDER BY priority DESC, seq ASC")
@@ -273,7 +273,7 @@ std::vector<JobRow> Database::jobs_in_state(const std::string& state) {
     return out;
 }
 
-void Database::update_job(const JobRow& row) {
+void SqliteDatabase::update_job(const JobRow& row) {
     std::lock_guard<std::mutex> lock(mutex_);
     Stmt s(db_,
            "UPDATE jobs SET state = ?, priority = ?, attempt = ?, result = ?, error = ?, "
@@ -288,7 +288,7 @@ void Database::update_job(const JobRow& row) {
     s.step();
 }
 
-std::map<std::string, int64_t> Database::count_jobs_by_state() {
+std::map<std::string, int64_t> SqliteDatabase::count_jobs_by_state() {
     std::lock_guard<std::mutex> lock(mutex_);
     std::map<std::string, int64_t> out = {
         {"queued", 0}, {"running", 0}, {"completed", 0}, {"failed", 0}, {"canceled", 0}};
@@ -297,7 +297,7 @@ std::map<std::string, int64_t> Database::count_jobs_by_state() {
     return out;
 }
 
-std::vector<std::string> Database::prunable_jobs(int64_t keep, int64_t before_ms) {
+std::vector<std::string> SqliteDatabase::prunable_jobs(int64_t keep, int64_t before_ms) {
     std::lock_guard<std::mutex> lock(mutex_);
     std::vector<std::string> out;
     const char* finished = "state IN ('completed', 'failed', 'canceled')";
@@ -319,13 +319,13 @@ std::vector<std::string> Database::prunable_jobs(int64_t keep, int64_t before_ms
     return out;
 }
 
-void Database::delete_job(const std::string& id) {
+void SqliteDatabase::delete_job(const std::string& id) {
     std::lock_guard<std::mutex> lock(mutex_);
     Stmt s(db_, "DELETE FROM jobs WHERE id = ?");
     s.bind(1, id).step();
 }
 
-int64_t Database::delete_scene_if_unused(const std::string& id) {
+int64_t SqliteDatabase::delete_scene_if_unused(const std::string& id) {
     std::lock_guard<std::mutex> lock(mutex_);
     exec("BEGIN IMMEDIATE");
     try {
@@ -351,7 +351,7 @@ int64_t Database::delete_scene_if_unused(const std::string& id) {
     }
 }
 
-int64_t Database::active_jobs_for_scene(const std::string& scene) {
+int64_t SqliteDatabase::active_jobs_for_scene(const std::string& scene) {
     std::lock_guard<std::mutex> lock(mutex_);
     Stmt s(db_, "SELECT COUNT(*) FROM jobs WHERE scene = ? AND state IN ('queued', 'running')");
     s.bind(1, scene);

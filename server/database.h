@@ -1,7 +1,5 @@
 #pragma once
-/// Durable state: jobs and scene records in SQLite (WAL, synchronous=FULL), so a job that got a
-/// 202 survives a crash or `kill -9`. One connection behind a mutex; every call is one statement
-/// or one transaction.
+/// Durable state: jobs and scene records, so a job that got a 202 survives a crash or `kill -9`.
 #include <cstdint>
 #include <map>
 #include <mutex>
@@ -43,42 +41,79 @@ struct JobRow {
     }
 };
 
-/// The SQLite database in the data folder.
+/// Durable state behind one interface: SQLite in the data folder (the default, SqliteDatabase)
+/// or PostgreSQL shared by a cluster of nodes (PgDatabase, `--queue postgresql://...`).
 class Database {
   public:
-    explicit Database(const std::string& path);
-    ~Database();
-    Database(const Database&) = delete;
-    Database& operator=(const Database&) = delete;
+    virtual ~Database() = default;
 
-    void put_scene(const SceneRow& row);
-    std::optional<SceneRow> get_scene(const std::string& id);
-    std::vector<SceneRow> list_scenes();
-    void delete_scene(const std::string& id);
+    virtual void put_scene(const SceneRow& row) = 0;
+    virtual std::optional<SceneRow> get_scene(const std::string& id) = 0;
+    virtual std::vector<SceneRow> list_scenes() = 0;
+    virtual void delete_scene(const std::string& id) = 0;
 
     /// Inserts a job and assigns its seq, in one transaction with the check that its scene is
     /// stored (else throws pbgi::Error not_found). When the idempotency key is already taken,
     /// inserts nothing and returns the existing job with `*replayed = true`.
-    JobRow insert_job(JobRow row, bool* replayed);
-    std::optional<JobRow> get_job(const std::string& id);
-    std::optional<JobRow> find_job_by_key(const std::string& idempotency_key);
+    virtual JobRow insert_job(JobRow row, bool* replayed) = 0;
+    virtual std::optional<JobRow> get_job(const std::string& id) = 0;
+    virtual std::optional<JobRow> find_job_by_key(const std::string& idempotency_key) = 0;
     /// Jobs, newest first; `state` empty = all; `before_seq` > 0: only jobs older than it.
-    std::vector<JobRow> list_jobs(const std::string& state, int limit, int64_t before_seq = 0);
+    virtual std::vector<JobRow> list_jobs(const std::string& state, int limit,
+                                          int64_t before_seq = 0) = 0;
     /// Jobs in `state`, in run order (priority desc, seq asc).
-    std::vector<JobRow> jobs_in_state(const std::string& state);
-    void update_job(const JobRow& row);
-    std::map<std::string, int64_t> count_jobs_by_state();
+    virtual std::vector<JobRow> jobs_in_state(const std::string& state) = 0;
+    virtual void update_job(const JobRow& row) = 0;
+    /// Records that a run of `row` (its attempt already counted) starts. A shared queue checks
+    /// that this node still holds the run's lease and throws when not.
+    virtual void start_job(const JobRow& row) { update_job(row); }
+    /// Records how the run of attempt `attempt` ended. A shared queue writes it only while this
+    /// node holds that attempt's lease (the fence: a node back from a long pause cannot
+    /// overwrite another's run) and returns false when refused.
+    virtual bool finish_job(const JobRow& row, int attempt) {
+        (void)attempt;
+        update_job(row);
+        return true;
+    }
+    virtual std::map<std::string, int64_t> count_jobs_by_state() = 0;
     /// Finished jobs (completed, failed, canceled) beyond the newest `keep` by finish time
     /// (keep 0: none by count), plus those finished before `before_ms` (0: none by age).
-    std::vector<std::string> prunable_jobs(int64_t keep, int64_t before_ms);
+    virtual std::vector<std::string> prunable_jobs(int64_t keep, int64_t before_ms) = 0;
     /// Deletes a job's row.
-    void delete_job(const std::string& id);
+    virtual void delete_job(const std::string& id) = 0;
     /// Deletes a scene's record unless a queued or running job uses it, in one transaction (so a
     /// concurrent insert_job cannot slip between the check and the delete). Returns 0 when
     /// deleted, the number of such jobs when not, -1 when there is no such scene.
-    int64_t delete_scene_if_unused(const std::string& id);
+    virtual int64_t delete_scene_if_unused(const std::string& id) = 0;
     /// Queued or running jobs of a scene.
-    int64_t active_jobs_for_scene(const std::string& scene);
+    virtual int64_t active_jobs_for_scene(const std::string& scene) = 0;
+};
+
+/// The SQLite database in the data folder: WAL, synchronous=FULL, one connection behind a mutex;
+/// every call is one statement or one transaction.
+class SqliteDatabase final : public Database {
+  public:
+    explicit SqliteDatabase(const std::string& path);
+    ~SqliteDatabase() override;
+    SqliteDatabase(const SqliteDatabase&) = delete;
+    SqliteDatabase& operator=(const SqliteDatabase&) = delete;
+
+    void put_scene(const SceneRow& row) override;
+    std::optional<SceneRow> get_scene(const std::string& id) override;
+    std::vector<SceneRow> list_scenes() override;
+    void delete_scene(const std::string& id) override;
+    JobRow insert_job(JobRow row, bool* replayed) override;
+    std::optional<JobRow> get_job(const std::string& id) override;
+    std::optional<JobRow> find_job_by_key(const std::string& idempotency_key) override;
+    std::vector<JobRow> list_jobs(const std::string& state, int limit,
+                                  int64_t before_seq = 0) override;
+    std::vector<JobRow> jobs_in_state(const std::string& state) override;
+    void update_job(const JobRow& row) override;
+    std::map<std::string, int64_t> count_jobs_by_state() override;
+    std::vector<std::string> prunable_jobs(int64_t keep, int64_t before_ms) override;
+    void delete_job(const std::string& id) override;
+    int64_t delete_scene_if_unused(const std::string& id) override;
+    int64_t active_jobs_for_scene(const std::string& scene) override;
 
   private:
     void exec(const char* sql);

@@ -813,7 +813,7 @@ void HttpApi::routes() {
             if (row->state != "completed")
                 throw ApiError(409, "not_completed", "job is " + row->state + "; no output yet",
                                "state");
-            send_file(req, res, ranges, config_.data_dir + "/outputs/" + id + "." + format,
+            send_file(req, res, ranges, config_.store_dir() + "/outputs/" + id + "." + format,
                       content_type_for(format), id + "." + format, recorded_output(*row, format));
         });
     });
@@ -852,7 +852,7 @@ void HttpApi::routes() {
         res.set_header(
             "X-Pbgi-Cache",
             row.result.value("cache", Json::object()).value("point_cloud", "not_needed"));
-        send_file(req, res, ranges, config_.data_dir + "/outputs/" + row.id + "." + format,
+        send_file(req, res, ranges, config_.store_dir() + "/outputs/" + row.id + "." + format,
                   content_type_for(format), row.id + "." + format, recorded_output(row, format));
     };
     svr.Post("/v1/render", [this, render_once](const Request& req, Response& res,

@@ -19,6 +19,8 @@
 #include "database.h"
 #include "http_api.h"
 #include "metrics.h"
+#include "pg_cluster.h"
+#include "pg_database.h"
 #include "scene_store.h"
 #include "scheduler.h"
 
@@ -84,10 +86,13 @@ int main(int argc, char** argv) {
     ::signal(SIGPIPE, SIG_IGN);
 
     try {
-        for (const char* sub : {"", "/scenes", "/outputs", "/cache"})
-            fs::create_directories(config.data_dir + sub);
+        fs::create_directories(config.data_dir);
         for (const char* sub : {"/scenes", "/outputs", "/cache"})
-            remove_temporaries(config.data_dir + sub);
+            fs::create_directories(config.store_dir() + sub);
+        // A shared folder's temporaries may be other nodes' writes in progress: left alone.
+        if (config.shared_dir.empty())
+            for (const char* sub : {"/scenes", "/outputs", "/cache"})
+                remove_temporaries(config.data_dir + sub);
     } catch (const std::exception& e) {
         spdlog::critical("cannot prepare data folder {}: {}", config.data_dir, e.what());
         return 1;
@@ -101,22 +106,43 @@ int main(int argc, char** argv) {
     }
 
     try {
-        const std::string db_path = config.data_dir + "/pbgid.sqlite";
-        Database db(db_path);
-        // A database created by an older pbgid under a laxer umask is tightened too.
-        for (const char* suffix : {"", "-wal", "-shm"}) {
-            std::error_code ec;
-            if (fs::exists(db_path + suffix, ec))
-                fs::permissions(db_path + suffix, fs::perms::owner_read | fs::perms::owner_write,
-                                ec);
+        // --queue: the cluster's PostgreSQL (issue 17); else SQLite in the data folder.
+        std::unique_ptr<Database> db_owner;
+        PgDatabase* pg = nullptr;
+        if (!config.queue.empty()) {
+            auto p = std::make_unique<PgDatabase>(config.queue, cluster_node_name(config));
+            pg = p.get();
+            db_owner = std::move(p);
+            spdlog::info("cluster node {}: jobs in PostgreSQL, lease {} s", pg->node(),
+                         config.lease_seconds);
+        } else {
+            const std::string db_path = config.data_dir + "/pbgid.sqlite";
+            db_owner = std::make_unique<SqliteDatabase>(db_path);
+            // A database created by an older pbgid under a laxer umask is tightened too.
+            for (const char* suffix : {"", "-wal", "-shm"}) {
+                std::error_code ec;
+                if (fs::exists(db_path + suffix, ec))
+                    fs::permissions(db_path + suffix,
+                                    fs::perms::owner_read | fs::perms::owner_write, ec);
+            }
         }
+        Database& db = *db_owner;
         Metrics metrics;
-        CloudCache cache(config.data_dir + "/cache", config.cache_bytes, config.cache_disk_bytes);
+        CloudCache cache(config.store_dir() + "/cache", config.cache_bytes,
+                         config.cache_disk_bytes);
+        // One bake per cloud among the processes sharing the folder: an advisory lock in the
+        // cluster's database, else a lock file beside the cloud file.
+        if (pg)
+            cache.set_bake_lock(pg->bake_lock());
+        else if (!config.shared_dir.empty())
+            cache.set_bake_lock(std::make_shared<FileBakeLock>(config.store_dir() + "/cache"));
         pbgi::LoadLimits limits;
         limits.max_file_bytes = config.max_upload_bytes;
-        SceneStore scenes(config.data_dir + "/scenes", db, limits, size_t(config.prepared_scenes));
+        SceneStore scenes(config.store_dir() + "/scenes", db, limits,
+                          size_t(config.prepared_scenes));
         scenes.set_budgets(config.prepared_bytes, config.scene_store_bytes);
         Scheduler scheduler(config, db, scenes, cache, metrics);
+        if (pg) scheduler.set_shared_queue(pg, int64_t(config.lease_seconds) * 1000);
         HttpApi api(config, db, scenes, cache, scheduler, metrics);
 
         const int port = api.bind();
@@ -131,6 +157,8 @@ int main(int argc, char** argv) {
         }
         scheduler.start();
         api.set_ready(true);
+        // In a cluster, ready follows the database: not ready while it is unreachable.
+        ReadinessProbe probe(pg, [&](bool ready) { api.set_ready(ready); });
         spdlog::info("pbgid {} listening on {}:{} (data {}, {} workers x {} threads{})",
                      PBGI_VERSION, config.host, port, config.data_dir, config.workers,
                      config.threads, config.token.empty() ? "" : ", token required");
@@ -139,6 +167,7 @@ int main(int argc, char** argv) {
             int sig = 0;
             sigwait(&signals, &sig);
             spdlog::info("signal {}: stopping", sig);
+            probe.stop();
             api.set_ready(false);
             // Workers first: an interrupted render goes back to queued, and requests waiting on
             // a job (POST /v1/render, event streams) end, so the HTTP pool can drain.
@@ -148,6 +177,7 @@ int main(int argc, char** argv) {
         signal_thread.detach();
 
         const bool ok = api.serve();
+        probe.stop();
         api.set_ready(false);
         scheduler.stop();
         spdlog::info("pbgid stopped");

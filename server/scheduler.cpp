@@ -84,6 +84,7 @@ Scheduler::Scheduler(const Config& config, Database& db, SceneStore& scenes, Clo
 Scheduler::~Scheduler() { stop(); }
 
 void Scheduler::start() {
+    if (shared_) return start_cluster();  // the queue is the cluster's database (issue 17)
     // A job still marked running was interrupted by a crash: rerun it, unless it has already
     // had all its attempts (then it probably crashes the daemon: fail it with the reason).
     for (JobRow row : db_.jobs_in_state("running")) {
@@ -136,6 +137,7 @@ void Scheduler::stop() {
     for (std::thread& t : workers_) t.join();
     workers_.clear();
     if (watchdog_.joinable()) watchdog_.join();
+    if (lease_thread_.joinable()) lease_thread_.join();
 }
 
 JobRow Scheduler::submit(const std::string& scene, const Json& request, const std::string& idem_key,
@@ -177,6 +179,7 @@ JobRow Scheduler::submit(const std::string& scene, const Json& request, const st
     row.created_ms = now_ms();
     row = db_.insert_job(row, replayed);
     if (*replayed) return same_request(row);
+    if (shared_) return row;  // claimed from the database by any node (NOTIFY wakes them)
     auto a = std::make_shared<Active>();
     a->row = row;
     {
@@ -315,9 +318,10 @@ Scheduler::Outcome Scheduler::run(const std::shared_ptr<Active>& a) {
         a->row.error = nullptr;
         row = a->row;
     }
+    const int attempt = row.attempt;  // the run a shared queue's fence checks at the end
     // Written before any work, so a crash during this run counts as an attempt.
     try {
-        db_.update_job(row);
+        db_.start_job(row);
     } catch (const std::exception& e) {
         spdlog::error("job {} could not be recorded as running: {}", row.id, e.what());
         return Outcome::StartNotRecorded;
@@ -391,7 +395,7 @@ Scheduler::Outcome Scheduler::run(const std::shared_ptr<Active>& a) {
             EncodeReport report;
             std::vector<unsigned char> bytes = encode_image(rendered.image, enc, &report);
             const std::string path =
-                config_.data_dir + "/outputs/" + row.id + "." + o.get<std::string>();
+                config_.store_dir() + "/outputs/" + row.id + "." + o.get<std::string>();
             write_file_atomic(path, bytes.data(), bytes.size());
             // The digest is checked on every download, so a file changed on disk is never
             // served as this job's image.
@@ -446,7 +450,7 @@ Scheduler::Outcome Scheduler::run(const std::shared_ptr<Active>& a) {
     if (row.state != "queued") row.finished_ms = now_ms();
     bool recorded = true;
     try {
-        db_.update_job(row);
+        if (!db_.finish_job(row, attempt)) return Outcome::Recorded;  // fenced out: not ours
     } catch (const std::exception& e) {
         // Kept in memory (the API shows the final state) and written by record_pending.
         spdlog::error("cannot record job {} as {} yet: {}", row.id, row.state, e.what());
@@ -473,7 +477,7 @@ void Scheduler::prune_jobs() {
         for (const std::string& id : db_.prunable_jobs(config_.job_retention_count, before)) {
             std::error_code ec;
             for (const char* ext : {".png", ".exr"})
-                std::filesystem::remove(config_.data_dir + "/outputs/" + id + ext, ec);
+                std::filesystem::remove(config_.store_dir() + "/outputs/" + id + ext, ec);
             db_.delete_job(id);
             spdlog::debug("job {} pruned (--job-retention)", id);
         }
@@ -501,6 +505,10 @@ Json Scheduler::view_locked(const JobRow& row, const Active* active) {
         progress = overall_progress(phase, active->progress.current_fraction(), baked);
         for (const auto& [k, v] : active->live.items()) result[k] = v;
         result["phases"] = phases;
+    } else if (!row.terminal() && result.contains("live")) {
+        // Running on another node of a cluster: what its last lease renewal stored.
+        phase = result["live"].value("phase", "");
+        progress = result["live"].value("progress", 0.0);
     }
     j["phase"] = phase.empty() ? Json(nullptr) : Json(phase);
     j["progress"] = progress;
@@ -593,6 +601,7 @@ Json Scheduler::cancel(const std::string& id) {
             done_cv_.wait_for(lock, std::chrono::seconds(3), [&] { return !active_.count(id); });
         }
     }
+    if (shared_) return cluster_cancel(id);  // queued, or running on another node
     auto row = db_.get_job(id);
     if (!row) throw ApiError(404, "not_found", "job " + id + " not found", "id");
     if (row->state == "completed" || row->state == "failed")
@@ -601,6 +610,7 @@ Json Scheduler::cancel(const std::string& id) {
 }
 
 Json Scheduler::set_priority(const std::string& id, int priority) {
+    if (shared_) return cluster_set_priority(id, priority);
     std::unique_lock<std::mutex> lock(mutex_);
     auto it = active_.find(id);
     if (it == active_.end() || it->second->running || it->second->row.state != "queued") {
@@ -622,6 +632,7 @@ Json Scheduler::set_priority(const std::string& id, int priority) {
 }
 
 bool Scheduler::wait_terminal(const std::string& id, int timeout_ms) {
+    if (shared_) return cluster_wait_terminal(id, timeout_ms);
     std::unique_lock<std::mutex> lock(mutex_);
     return done_cv_.wait_for(lock, std::chrono::milliseconds(timeout_ms),
                              [&] { return stopping_ || !active_.count(id); });

@@ -24,6 +24,8 @@
 
 namespace pbgi::server {
 
+class PgDatabase;
+
 /// Progress sink of one running job: the current phase, its fraction, and the phases seen.
 class JobProgress : public Progress {
   public:
@@ -46,6 +48,10 @@ class Scheduler {
     Scheduler(const Config& config, Database& db, SceneStore& scenes, CloudCache& cache,
               Metrics& metrics);
     ~Scheduler();
+
+    /// Cluster mode (issue 17, pg_scheduler.cpp): the workers claim jobs from `db`'s shared
+    /// queue under leases of `lease_ms` instead of this process's queue. Call before start().
+    void set_shared_queue(PgDatabase* db, int64_t lease_ms);
 
     /// Recovers jobs left queued or running by the last process, then starts the workers.
     void start();
@@ -105,6 +111,19 @@ class Scheduler {
     /// Cancels runs past their deadline (--max-job-seconds), polled 4 times a second.
     void watchdog_loop();
     Json view_locked(const JobRow& row, const Active* active);
+
+    // Cluster mode (pg_scheduler.cpp).
+    void start_cluster();
+    void cluster_worker_loop(int index);
+    /// Renews the leases of this node's runs, stops those it lost or that were canceled
+    /// elsewhere, and requeues other nodes' expired leases.
+    void cluster_lease_loop();
+    Json cluster_cancel(const std::string& id);
+    Json cluster_set_priority(const std::string& id, int priority);
+    bool cluster_wait_terminal(const std::string& id, int timeout_ms);
+    PgDatabase* shared_ = nullptr;
+    int64_t lease_ms_ = 10000;
+    std::thread lease_thread_;
 
     const Config& config_;
     Database& db_;

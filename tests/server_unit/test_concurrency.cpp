@@ -127,7 +127,7 @@ struct Daemon {
         config.max_queue = 100000;
         for (const char* sub : {"/scenes", "/outputs", "/cache"})
             fs::create_directories(config.data_dir + sub);
-        db = std::make_unique<Database>(config.data_dir + "/pbgid.sqlite");
+        db = std::make_unique<SqliteDatabase>(config.data_dir + "/pbgid.sqlite");
         cache = std::make_unique<CloudCache>(config.data_dir + "/cache", 1ull << 30, 1ull << 30);
         scenes = std::make_unique<SceneStore>(config.data_dir + "/scenes", *db, LoadLimits{}, 4);
         scheduler = std::make_unique<Scheduler>(config, *db, *scenes, *cache, metrics);
