@@ -1,0 +1,211 @@
+// The scheduler's cluster mode (issue 17): workers claim jobs from the shared PostgreSQL queue
+// under leases instead of from this process's queue; the same run() renders them, and its
+// start and end writes go through the database's fence (PgDatabase::start_job/finish_job).
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <thread>
+
+#include "api_error.h"
+#include "pg_database.h"
+#include "scheduler.h"
+#include "util/timer.h"
+
+namespace pbgi::server {
+
+void Scheduler::set_shared_queue(PgDatabase* db, int64_t lease_ms) {
+    shared_ = db;
+    lease_ms_ = lease_ms;
+}
+
+void Scheduler::start_cluster() {
+    // Nothing to recover here: a job this node ran when it died is another node's once its
+    // lease runs out (the reaper in cluster_lease_loop, on every node).
+    std::lock_guard<std::mutex> lock(mutex_);
+    prune_jobs();
+    stopping_ = false;
+    for (int i = 0; i < std::max(1, config_.workers); ++i)
+        workers_.emplace_back([this, i] { cluster_worker_loop(i); });
+    lease_thread_ = std::thread([this] { cluster_lease_loop(); });
+    if (config_.max_job_seconds > 0) watchdog_ = std::thread([this] { watchdog_loop(); });
+}
+
+void Scheduler::cluster_worker_loop(int index) {
+    for (;;) {
+        {
+            std::unique_lock<std::mutex> lock(mutex_);
+            if (stopping_) return;
+            if (std::chrono::steady_clock::now() < retry_at_) {
+                work_cv_.wait_until(lock, retry_at_);
+                continue;
+            }
+        }
+        std::optional<JobRow> claimed;
+        Timer claim_time;
+        try {
+            claimed = shared_->claim(lease_ms_);
+        } catch (const std::exception& e) {
+            spdlog::debug("worker {}: cannot claim: {}", index, e.what());
+            std::lock_guard<std::mutex> lock(mutex_);
+            storage_failed_locked();
+            continue;
+        }
+        if (!claimed) {
+            // Idle: a NOTIFY (a new or requeued job) wakes us at once; the timeout bounds how
+            // long stop() waits and catches a notification lost in a reconnect.
+            shared_->wait_for_work(500);
+            continue;
+        }
+        spdlog::debug("worker {}: claimed job {} (attempt {}) in {:.1f} ms", index, claimed->id,
+                      claimed->attempt, claim_time.ms());
+        const int attempt = claimed->attempt;
+        auto a = std::make_shared<Active>();
+        a->row = *claimed;
+        a->row.attempt -= 1;  // run() counts the attempt; the claim already wrote it
+        a->running = true;
+        if (config_.max_job_seconds > 0)
+            a->deadline_ms = now_ms() + int64_t(config_.max_job_seconds) * 1000;
+        {
+            std::lock_guard<std::mutex> lock(mutex_);
+            active_[a->row.id] = a;
+        }
+        Outcome outcome = Outcome::StartNotRecorded;
+        try {
+            outcome = run(a);
+        } catch (const std::exception& e) {
+            spdlog::error("worker {}: job {}: {}", index, a->row.id, e.what());
+        }
+        // The end could not be written (the database is down): retry while the lease thread
+        // keeps renewing, until it is written or refused, or we stop (then the lease runs out
+        // and another node reruns the job).
+        for (auto backoff = std::chrono::milliseconds(250); outcome == Outcome::EndNotRecorded;
+             backoff = std::min<std::chrono::milliseconds>(backoff * 2, std::chrono::seconds(5))) {
+            {
+                std::unique_lock<std::mutex> lock(mutex_);
+                if (work_cv_.wait_for(lock, backoff, [&] { return stopping_; })) break;
+            }
+            JobRow row;
+            {
+                std::lock_guard<std::mutex> lock(mutex_);
+                row = a->row;
+            }
+            try {
+                shared_->finish_job(row, attempt);
+                outcome = Outcome::Recorded;
+                spdlog::info("job {} recorded as {} after the database came back", row.id,
+                             row.state);
+            } catch (const std::exception&) {
+            }
+        }
+        {
+            std::lock_guard<std::mutex> lock(mutex_);
+            active_.erase(a->row.id);
+            if (outcome == Outcome::Recorded)
+                storage_ok_locked();
+            else
+                storage_failed_locked();
+        }
+        done_cv_.notify_all();
+    }
+}
+
+void Scheduler::cluster_lease_loop() {
+    const auto period = std::chrono::milliseconds(std::max<int64_t>(100, lease_ms_ / 3));
+    std::unique_lock<std::mutex> lock(mutex_);
+    while (!stopping_) {
+        watchdog_cv_.wait_for(lock, period, [&] { return stopping_; });
+        if (stopping_) break;
+        struct Lease {
+            std::shared_ptr<Active> active;
+            std::string id;
+            int attempt;
+            Json live;
+        };
+        std::vector<Lease> leases;
+        for (auto& [id, a] : active_) {
+            if (!a->running || a->row.terminal()) continue;
+            Json live = Json::object();
+            for (const auto& [k, v] : a->live.items()) live[k] = v;
+            live["phases"] = a->progress.phases();
+            live["live"] = {{"phase", a->progress.current_phase()},
+                            {"progress", a->progress.current_fraction()},
+                            {"node", shared_->node()}};
+            leases.push_back({a, id, a->row.attempt, std::move(live)});
+        }
+        lock.unlock();
+        for (Lease& l : leases) {
+            LeaseState state;
+            try {
+                state = shared_->renew(l.id, l.attempt, lease_ms_, l.live);
+            } catch (const std::exception&) {
+                continue;  // the database is down: keep rendering, renew when it is back
+            }
+            if (state == LeaseState::Held) continue;
+            std::lock_guard<std::mutex> relock(mutex_);
+            if (state == LeaseState::Lost) {
+                // Another node has the job now (we were paused or cut off past the lease): stop;
+                // the fence refuses whatever this run would still write.
+                spdlog::warn("job {}: lease of attempt {} lost; stopping this run", l.id,
+                             l.attempt);
+                l.active->shutdown = true;
+            }
+            l.active->progress.cancel();
+        }
+        try {
+            shared_->reap_expired(config_.max_attempts);
+        } catch (const std::exception&) {
+        }
+        lock.lock();
+    }
+}
+
+Json Scheduler::cluster_cancel(const std::string& id) {
+    auto conflict_or_view = [&](const JobRow& row) {
+        if (row.state == "completed" || row.state == "failed")
+            throw ApiError(409, "conflict", "job " + id + " already " + row.state, "state");
+        return view_of(row);
+    };
+    auto row = db_.get_job(id);
+    if (!row) throw ApiError(404, "not_found", "job " + id + " not found", "id");
+    if (row->terminal()) return conflict_or_view(*row);
+    shared_->request_cancel(id);
+    // The node running it sees the request at its next renewal (a third of the lease).
+    for (int i = 0; i < 30; ++i) {
+        row = db_.get_job(id);
+        if (!row || row->terminal()) break;
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    if (!row) throw ApiError(404, "not_found", "job " + id + " not found", "id");
+    return conflict_or_view(*row);
+}
+
+Json Scheduler::cluster_set_priority(const std::string& id, int priority) {
+    if (!shared_->set_priority_if_queued(id, priority)) {
+        auto row = db_.get_job(id);
+        if (!row) throw ApiError(404, "not_found", "job " + id + " not found", "id");
+        throw ApiError(409, "conflict",
+                       "only a queued job's priority can change; this one is " + row->state,
+                       "state");
+    }
+    auto row = db_.get_job(id);
+    if (!row) throw ApiError(404, "not_found", "job " + id + " not found", "id");
+    return view_of(*row);
+}
+
+bool Scheduler::cluster_wait_terminal(const std::string& id, int timeout_ms) {
+    // The job may run on any node: poll the database (10 times a second).
+    const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
+    for (;;) {
+        if (stopping()) return true;
+        try {
+            auto row = db_.get_job(id);
+            if (!row || row->terminal()) return true;
+        } catch (const std::exception&) {
+        }
+        if (std::chrono::steady_clock::now() >= until) return false;
+        std::unique_lock<std::mutex> lock(mutex_);
+        done_cv_.wait_for(lock, std::chrono::milliseconds(100));
+    }
+}
+
+}  // namespace pbgi::server
