@@ -282,8 +282,8 @@ std::vector<JobRow> PgDatabase::list_jobs(const std::string& state, int limit, i
     return with_connection([&](pqxx::connection& c) {
         pqxx::nontransaction n(c);
         auto r = n.exec_params(std::string("SELECT ") + kJobColumns +
-                                   " FROM jobs WHERE ($1 = '' OR state = $1) AND ($2 <= 0 OR seq "
-                                   "< $2) ORDER BY seq DESC LIMIT $3",
+                                   " FROM jobs WHERE ($1::text = '' OR state = $1::text) AND "
+                                   "($2::bigint <= 0 OR seq < $2::bigint) ORDER BY seq DESC LIMIT $3",
                                state, before_seq, int64_t(limit));
         std::vector<JobRow> out;
         for (const auto& row : r) out.push_back(read_job(row));
@@ -362,7 +362,7 @@ std::optional<JobRow> PgDatabase::claim(int64_t lease_ms) {
         // SKIP LOCKED: nodes claiming at once each take a different row, never wait on another.
         auto r = w.exec_params(
             std::string("UPDATE jobs SET state = 'running', attempt = attempt + 1, owner = $1, "
-                        "lease_until = now() + $2 * interval '1 millisecond', "
+                        "lease_until = now() + $2::bigint * interval '1 millisecond', "
                         "cancel_requested = false WHERE id = (SELECT id FROM jobs WHERE state = "
                         "'queued' ORDER BY priority DESC, seq LIMIT 1 FOR UPDATE SKIP LOCKED) "
                         "RETURNING ") +
@@ -379,7 +379,7 @@ LeaseState PgDatabase::renew(const std::string& id, int attempt, int64_t lease_m
     return with_connection([&](pqxx::connection& c) {
         pqxx::work w(c);
         auto r = w.exec_params(
-            "UPDATE jobs SET lease_until = now() + $1 * interval '1 millisecond', result = $2 "
+            "UPDATE jobs SET lease_until = now() + $1::bigint * interval '1 millisecond', result = $2 "
             "WHERE id = $3 AND attempt = $4 AND owner = $5 AND state = 'running' "
             "RETURNING cancel_requested",
             lease_ms, dump_json(live), id, attempt, node_);
@@ -400,7 +400,7 @@ int PgDatabase::reap_expired(int max_attempts) {
         auto r = w.exec_params(
             "UPDATE jobs SET state = CASE WHEN attempt >= $1 THEN 'failed' ELSE 'queued' END, "
             "error = CASE WHEN attempt >= $1 THEN $2 ELSE error END, "
-            "finished_ms = CASE WHEN attempt >= $1 THEN $3 ELSE 0 END, "
+            "finished_ms = CASE WHEN attempt >= $1 THEN $3::bigint ELSE 0 END, "
             "owner = NULL, lease_until = NULL WHERE id IN (SELECT id FROM jobs WHERE "
             "state = 'running' AND lease_until < now() FOR UPDATE SKIP LOCKED) "
             "RETURNING id, state, attempt",

@@ -153,7 +153,8 @@ void Scheduler::cluster_lease_loop() {
         }
         try {
             shared_->reap_expired(config_.max_attempts);
-        } catch (const std::exception&) {
+        } catch (const std::exception& e) {
+            spdlog::debug("cannot requeue expired leases: {}", e.what());
         }
         lock.lock();
     }
