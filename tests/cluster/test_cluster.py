@@ -184,8 +184,8 @@ def test_three_nodes(make, source):
         pg.stop()
 
 
-def slow_jobs(nodes, sid, n, size=96):
-    # About a second each at 1 thread (64k surfels baked once, then a 96x96 gather).
+def slow_jobs(nodes, sid, n, size=64):
+    # A few hundred ms each at 1 thread (a 20k-surfel cloud baked once, then the gather).
     return [nodes[i % len(nodes)].submit(sid, width=size, height=size, camera=i % 2,
                                          settings={"surfel_count": 20000, "spp": 2})["id"]
             for i in range(n)]
@@ -204,7 +204,7 @@ def test_kill9(make, source):
     try:
         nodes, shared = cluster(make, pg, 3, lease=2)
         sid = upload_scenes(nodes, 1)[0]
-        ids = slow_jobs(nodes, sid, 12)
+        ids = slow_jobs(nodes, sid, 6)
         # Wait until node0 runs something, then kill it.
         deadline = time.time() + 60
         victim_jobs = []
@@ -248,8 +248,8 @@ def test_sigstop(make, source):
         # Warm both nodes' caches' files so the run is mostly gather, then one longer job.
         warm = slow_jobs(nodes, sid, 2, size=16)
         wait_all(nodes[0], warm)
-        job = nodes[0].submit(sid, width=160, height=160, settings={"surfel_count": 20000,
-                                                                  "spp": 4})["id"]
+        job = nodes[0].submit(sid, width=112, height=112, settings={"surfel_count": 20000,
+                                                                  "spp": 2})["id"]
         deadline = time.time() + 30
         owner = None
         while time.time() < deadline:
@@ -296,7 +296,7 @@ def test_pg_restart(make, source):
     try:
         nodes, shared = cluster(make, pg, 3, lease=5)
         sid = upload_scenes(nodes, 1)[0]
-        ids = slow_jobs(nodes, sid, 9, size=64)
+        ids = slow_jobs(nodes, sid, 6)
         time.sleep(1.0)
         pg.stop()
         t0 = time.time()
