@@ -1,0 +1,114 @@
+"""Cluster figures for docs/cluster.md (issue 17): throughput in jobs/min with 1, 2 and 3 nodes at
+one thread each (warm: one scene whose cloud is baked; cold: every job a new scene, so every job
+bakes), the claim latency the nodes log, one node on SQLite against one on PostgreSQL for the
+database's cost on a tiny job, and pgbench claims/s on the jobs table.
+
+    python3 tests/cluster/bench_cluster.py --pbgid build/server/pbgid --client build/client/pbgi \
+        --source . [--jobs 60]
+Run under `nice -n 19` on a shared machine; figures are medians of what it prints.
+"""
+import argparse
+import os
+import re
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.join(HERE, "..", "server"))
+sys.path.insert(0, HERE)
+import harness  # noqa: E402
+import pg_harness  # noqa: E402
+import scenes  # noqa: E402
+from test_cluster import wait_all  # noqa: E402
+
+TINY = {"surfel_count": 3000}
+
+
+def run_mix(pbgid, work, pg, n_nodes, n_jobs, cold, tag):
+    shared = os.path.join(work, "shared-" + tag)
+    os.makedirs(shared)
+    nodes = []
+    for i in range(n_nodes):
+        args = ["--workers", "1", "--log-level", "debug"]
+        if pg:
+            args += ["--queue", pg.url, "--shared-dir", shared, "--node", "%s-%d" % (tag, i)]
+        nodes.append(harness.Daemon(pbgid, work, args, "%s-node%d" % (tag, i)).start())
+    try:
+        if cold:
+            sids = [nodes[i % n_nodes].upload(scenes.box_glb(emission=2.0 + 0.01 * i)).json()["id"]
+                    for i in range(n_jobs)]
+        else:
+            sid = nodes[0].upload(scenes.box_glb()).json()["id"]
+            wait_all(nodes[0], [nodes[0].submit(sid, width=24, height=24, settings=TINY)["id"]])
+            for d in nodes[1:]:  # each node's memory cache warm too
+                wait_all(d, [d.submit(sid, width=24, height=24, settings=TINY)["id"]])
+            sids = [sid] * n_jobs
+        t0 = time.time()
+        ids = [nodes[i % n_nodes].submit(sids[i], width=24, height=24, camera=i % 2,
+                                         settings=TINY)["id"] for i in range(n_jobs)]
+        done = wait_all(nodes[0], ids, timeout=600)
+        wall = time.time() - t0
+        assert all(j["state"] == "completed" for j in done.values())
+        queued = statistics.median(j["timings_ms"]["queued"] for j in done.values())
+        total = statistics.median(j["timings_ms"]["total"] for j in done.values())
+        claims = []
+        for d in nodes:
+            with open(d.log_path) as f:
+                claims += [float(m) for m in re.findall(r"claimed job \w+ \(attempt \d+\) in "
+                                                        r"([0-9.]+) ms", f.read())]
+        return {"jobs_per_min": 60.0 * n_jobs / wall, "median_run_ms": total,
+                "median_queued_ms": queued,
+                "median_claim_ms": statistics.median(claims) if claims else None}
+    finally:
+        for d in nodes:
+            d.stop()
+
+
+def pgbench_claims(pg, work, rows=20000, clients=8, seconds=10):
+    pg.sql("INSERT INTO jobs (id, scene, state, priority, attempt, request, result, created_ms, "
+           "started_ms, finished_ms) SELECT 'bench' || g, 's', 'queued', 50, 0, '{}', '{}', 0, 0, 0"
+           " FROM generate_series(1, %d) g" % rows)
+    script = os.path.join(work, "claim.sql")
+    with open(script, "w") as f:
+        f.write("UPDATE jobs SET state = 'running', attempt = attempt + 1, owner = 'bench', "
+                "lease_until = now() + interval '10 s' WHERE id = (SELECT id FROM jobs WHERE "
+                "state = 'queued' ORDER BY priority DESC, seq LIMIT 1 FOR UPDATE SKIP LOCKED) "
+                "RETURNING id;\n")
+    r = subprocess.run([os.path.join(pg_harness.PG_BIN, "pgbench"), "-n", "-h", "127.0.0.1", "-p",
+                        str(pg.port), "-U", "pbgi", "-c", str(clients), "-j", "2", "-T",
+                        str(seconds), "-f", script, "pbgi"], capture_output=True, text=True)
+    m = re.search(r"tps = ([0-9.]+)", r.stdout)
+    pg.sql("DELETE FROM jobs WHERE id LIKE 'bench%'")
+    return float(m.group(1)) if m else r.stdout + r.stderr
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--pbgid", required=True)
+    ap.add_argument("--client", default="")
+    ap.add_argument("--source", default=".")
+    ap.add_argument("--jobs", type=int, default=60)
+    ap.add_argument("--nodes", default="1,2,3")
+    a = ap.parse_args()
+    work = tempfile.mkdtemp(prefix="pbgi-bench-cluster-")
+    pg = pg_harness.Postgres(work).start()
+    try:
+        print("sqlite 1 node warm:", run_mix(a.pbgid, work, None, 1, a.jobs, False, "sq"),
+              flush=True)
+        for n in [int(x) for x in a.nodes.split(",")]:
+            for cold in (False, True):
+                r = run_mix(a.pbgid, work, pg, n, a.jobs, cold, "pg%d%s" % (n, "c" if cold else "w"))
+                print("postgres %d node(s) %s:" % (n, "cold" if cold else "warm"), r, flush=True)
+        sizes = [os.path.getsize(os.path.join(dp, f)) for dp, _, fs in os.walk(work) for f in fs
+                 if f.endswith(".pbpc")]
+        print("cloud file bytes (median):", statistics.median(sizes) if sizes else None)
+        print("pgbench claims/s (8 clients):", pgbench_claims(pg, work), flush=True)
+    finally:
+        pg.stop()
+
+
+if __name__ == "__main__":
+    main()
