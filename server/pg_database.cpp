@@ -79,9 +79,7 @@ SceneRow read_scene(const pqxx::row& r) {
 
 std::string error_text(const Json& e) { return e.is_null() ? std::string() : dump_json(e); }
 
-std::string sql(const std::string& head, const char* tail = "") {
-    return head + tail;
-}
+std::string sql(const std::string& head, const char* tail = "") { return head + tail; }
 
 // A lost or terminated connection (SQLSTATE classes 08 and 57: a restart, an admin shutdown)
 // is retried after a reconnect; any other SQL error is a bug of ours.
@@ -153,9 +151,9 @@ auto PgDatabase::with_connection(Fn&& fn) {
         } catch (const std::exception& e) {
             retry_at_ = std::chrono::steady_clock::now() + backoff_;
             backoff_ = std::min<std::chrono::milliseconds>(backoff_ * 2, std::chrono::seconds(5));
-            throw pbgi::Error("database_unavailable", "database",
-                              std::string("the job database is unreachable (") + e.what() +
-                                  "); retry later");
+            throw pbgi::Error(
+                "database_unavailable", "database",
+                std::string("the job database is unreachable (") + e.what() + "); retry later");
         }
     }
     try {
@@ -167,9 +165,9 @@ auto PgDatabase::with_connection(Fn&& fn) {
         if (healthy_.exchange(false)) spdlog::warn("database connection lost: {}", e.what());
         conn_.reset();
         retry_at_ = std::chrono::steady_clock::now() + backoff_;
-        throw pbgi::Error("database_unavailable", "database",
-                          std::string("the job database connection was lost (") + e.what() +
-                              "); retry later");
+        throw pbgi::Error(
+            "database_unavailable", "database",
+            std::string("the job database connection was lost (") + e.what() + "); retry later");
     }
 }
 
@@ -200,8 +198,8 @@ void PgDatabase::put_scene(const SceneRow& row) {
 std::optional<SceneRow> PgDatabase::get_scene(const std::string& id) {
     return with_connection([&](pqxx::connection& c) -> std::optional<SceneRow> {
         pqxx::nontransaction n(c);
-        auto r = n.exec_params("SELECT id, format, bytes, info, created_ms FROM scenes WHERE id = $1",
-                               id);
+        auto r = n.exec_params(
+            "SELECT id, format, bytes, info, created_ms FROM scenes WHERE id = $1", id);
         if (r.empty()) return std::nullopt;
         return read_scene(r[0]);
     });
@@ -211,8 +209,8 @@ std::vector<SceneRow> PgDatabase::list_scenes() {
     return with_connection([&](pqxx::connection& c) {
         pqxx::nontransaction n(c);
         std::vector<SceneRow> out;
-        for (const auto& row :
-             n.exec("SELECT id, format, bytes, info, created_ms FROM scenes ORDER BY created_ms, id"))
+        for (const auto& row : n.exec(
+                 "SELECT id, format, bytes, info, created_ms FROM scenes ORDER BY created_ms, id"))
             out.push_back(read_scene(row));
         return out;
     });
@@ -244,9 +242,9 @@ JobRow PgDatabase::insert_job(JobRow row, bool* replayed) {
             row.started_ms, row.finished_ms);
         if (r.empty()) {
             // Another node took the key first (or it was used before): answer with its job.
-            auto e = w.exec_params(std::string("SELECT ") + kJobColumns +
-                                       " FROM jobs WHERE idem_key = $1",
-                                   row.idempotency_key);
+            auto e = w.exec_params(
+                std::string("SELECT ") + kJobColumns + " FROM jobs WHERE idem_key = $1",
+                row.idempotency_key);
             w.commit();
             *replayed = true;
             return read_job(e[0]);
@@ -281,10 +279,11 @@ std::optional<JobRow> PgDatabase::find_job_by_key(const std::string& key) {
 std::vector<JobRow> PgDatabase::list_jobs(const std::string& state, int limit, int64_t before_seq) {
     return with_connection([&](pqxx::connection& c) {
         pqxx::nontransaction n(c);
-        auto r = n.exec_params(std::string("SELECT ") + kJobColumns +
-                                   " FROM jobs WHERE ($1::text = '' OR state = $1::text) AND "
-                                   "($2::bigint <= 0 OR seq < $2::bigint) ORDER BY seq DESC LIMIT $3",
-                               state, before_seq, int64_t(limit));
+        auto r =
+            n.exec_params(std::string("SELECT ") + kJobColumns +
+                              " FROM jobs WHERE ($1::text = '' OR state = $1::text) AND "
+                              "($2::bigint <= 0 OR seq < $2::bigint) ORDER BY seq DESC LIMIT $3",
+                          state, before_seq, int64_t(limit));
         std::vector<JobRow> out;
         for (const auto& row : r) out.push_back(read_job(row));
         return out;
@@ -340,9 +339,10 @@ bool PgDatabase::finish_job(const JobRow& row, int attempt) {
             row.state, row.attempt, dump_json(row.result), error_text(row.error), row.started_ms,
             row.finished_ms, row.id, attempt, node_);
         const bool ok = r.affected_rows() == 1;
-        w.exec_params("INSERT INTO runs (job, attempt, node, state, accepted, finished_ms) "
-                      "VALUES ($1, $2, $3, $4, $5, $6)",
-                      row.id, attempt, node_, row.state, ok, now_ms());
+        w.exec_params(
+            "INSERT INTO runs (job, attempt, node, state, accepted, finished_ms) "
+            "VALUES ($1, $2, $3, $4, $5, $6)",
+            row.id, attempt, node_, row.state, ok, now_ms());
         if (ok && row.state == "queued") w.exec("NOTIFY pbgi_work");
         if (ok) w.exec_params("SELECT pg_notify('pbgi_jobs', $1)", row.id);
         w.commit();
@@ -379,7 +379,8 @@ LeaseState PgDatabase::renew(const std::string& id, int attempt, int64_t lease_m
     return with_connection([&](pqxx::connection& c) {
         pqxx::work w(c);
         auto r = w.exec_params(
-            "UPDATE jobs SET lease_until = now() + $1::bigint * interval '1 millisecond', result = $2 "
+            "UPDATE jobs SET lease_until = now() + $1::bigint * interval '1 millisecond', result = "
+            "$2 "
             "WHERE id = $3 AND attempt = $4 AND owner = $5 AND state = 'running' "
             "RETURNING cancel_requested",
             lease_ms, dump_json(live), id, attempt, node_);
@@ -393,10 +394,10 @@ LeaseState PgDatabase::renew(const std::string& id, int attempt, int64_t lease_m
 int PgDatabase::reap_expired(int max_attempts) {
     return with_connection([&](pqxx::connection& c) {
         pqxx::work w(c);
-        const std::string error = dump_json(Json{
-            {"code", "lease_expired"},
-            {"message", "the node running this job stopped renewing its lease " +
-                            std::to_string(max_attempts) + " times"}});
+        const std::string error =
+            dump_json(Json{{"code", "lease_expired"},
+                           {"message", "the node running this job stopped renewing its lease " +
+                                           std::to_string(max_attempts) + " times"}});
         auto r = w.exec_params(
             "UPDATE jobs SET state = CASE WHEN attempt >= $1 THEN 'failed' ELSE 'queued' END, "
             "error = CASE WHEN attempt >= $1 THEN $2 ELSE error END, "
@@ -425,9 +426,10 @@ bool PgDatabase::request_cancel(const std::string& id) {
             now_ms(), error, id);
         bool found = q.affected_rows() == 1;
         if (!found)
-            found = w.exec_params("UPDATE jobs SET cancel_requested = true WHERE id = $1 AND "
-                                  "state = 'running'",
-                                  id)
+            found = w.exec_params(
+                         "UPDATE jobs SET cancel_requested = true WHERE id = $1 AND "
+                         "state = 'running'",
+                         id)
                         .affected_rows() == 1;
         w.commit();
         return found;
@@ -437,8 +439,8 @@ bool PgDatabase::request_cancel(const std::string& id) {
 bool PgDatabase::set_priority_if_queued(const std::string& id, int priority) {
     return with_connection([&](pqxx::connection& c) {
         pqxx::work w(c);
-        auto r = w.exec_params(
-            "UPDATE jobs SET priority = $1 WHERE id = $2 AND state = 'queued'", priority, id);
+        auto r = w.exec_params("UPDATE jobs SET priority = $1 WHERE id = $2 AND state = 'queued'",
+                               priority, id);
         w.commit();
         return r.affected_rows() == 1;
     });
@@ -496,15 +498,15 @@ std::vector<std::string> PgDatabase::prunable_jobs(int64_t keep, int64_t before_
         std::vector<std::string> out;
         const char* finished = "state IN ('completed', 'failed', 'canceled')";
         if (keep > 0)
-            for (const auto& row : n.exec_params(
-                     std::string("SELECT id FROM jobs WHERE ") + finished +
-                         " ORDER BY finished_ms DESC, seq DESC OFFSET $1",
-                     keep))
+            for (const auto& row :
+                 n.exec_params(std::string("SELECT id FROM jobs WHERE ") + finished +
+                                   " ORDER BY finished_ms DESC, seq DESC OFFSET $1",
+                               keep))
                 out.push_back(text(row[0]));
         if (before_ms > 0)
-            for (const auto& row : n.exec_params(std::string("SELECT id FROM jobs WHERE ") +
-                                                     finished + " AND finished_ms < $1",
-                                                 before_ms))
+            for (const auto& row : n.exec_params(
+                     std::string("SELECT id FROM jobs WHERE ") + finished + " AND finished_ms < $1",
+                     before_ms))
                 out.push_back(text(row[0]));
         std::sort(out.begin(), out.end());
         out.erase(std::unique(out.begin(), out.end()), out.end());
@@ -524,9 +526,10 @@ int64_t PgDatabase::delete_scene_if_unused(const std::string& id) {
     return with_connection([&](pqxx::connection& c) -> int64_t {
         pqxx::work w(c);
         if (w.exec_params("SELECT 1 FROM scenes WHERE id = $1 FOR UPDATE", id).empty()) return -1;
-        const int64_t n = w.exec_params("SELECT COUNT(*) FROM jobs WHERE scene = $1 AND state IN "
-                                        "('queued', 'running')",
-                                        id)[0][0]
+        const int64_t n = w.exec_params(
+                               "SELECT COUNT(*) FROM jobs WHERE scene = $1 AND state IN "
+                               "('queued', 'running')",
+                               id)[0][0]
                               .as<int64_t>();
         if (n == 0) w.exec_params("DELETE FROM scenes WHERE id = $1", id);
         w.commit();
@@ -537,9 +540,11 @@ int64_t PgDatabase::delete_scene_if_unused(const std::string& id) {
 int64_t PgDatabase::active_jobs_for_scene(const std::string& scene) {
     return with_connection([&](pqxx::connection& c) {
         pqxx::nontransaction n(c);
-        return n.exec_params("SELECT COUNT(*) FROM jobs WHERE scene = $1 AND state IN "
-                             "('queued', 'running')",
-                             scene)[0][0]
+        return n
+            .exec_params(
+                "SELECT COUNT(*) FROM jobs WHERE scene = $1 AND state IN "
+                "('queued', 'running')",
+                scene)[0][0]
             .as<int64_t>();
     });
 }
@@ -590,6 +595,8 @@ class PgBakeLock : public BakeLock {
 
 }  // namespace
 
-std::shared_ptr<BakeLock> PgDatabase::bake_lock() { return std::make_shared<PgBakeLock>(*this, conninfo_); }
+std::shared_ptr<BakeLock> PgDatabase::bake_lock() {
+    return std::make_shared<PgBakeLock>(*this, conninfo_);
+}
 
 }  // namespace pbgi::server

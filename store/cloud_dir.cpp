@@ -26,8 +26,7 @@ CloudKeys cloud_keys(const std::string& geometry_digest, const std::string& ligh
     return k;
 }
 
-void scene_digests(const Scene& scene, std::string* geometry_digest,
-                   std::string* lighting_digest) {
+void scene_digests(const Scene& scene, std::string* geometry_digest, std::string* lighting_digest) {
     Sha256 geometry, lighting;
     write_geometry_bytes(scene, [&](const void* p, size_t n) { geometry.update(p, n); });
     write_lighting_bytes(scene, [&](const void* p, size_t n) { lighting.update(p, n); });

@@ -27,8 +27,7 @@ CloudKeys cloud_keys(const std::string& geometry_digest, const std::string& ligh
                      const RenderSettings& settings);
 
 /// The geometry and lighting digests of a scene, as pbgid's scene store computes them.
-void scene_digests(const Scene& scene, std::string* geometry_digest,
-                   std::string* lighting_digest);
+void scene_digests(const Scene& scene, std::string* geometry_digest, std::string* lighting_digest);
 
 /// What a cloud file records besides the cloud, for these settings.
 CloudFileMeta cloud_meta(const std::string& key, const RenderSettings& settings);

@@ -32,7 +32,7 @@ def run_mix(pbgid, work, pg, n_nodes, n_jobs, cold, tag):
     os.makedirs(shared)
     nodes = []
     for i in range(n_nodes):
-        args = ["--workers", "1", "--log-level", "debug"]
+        args = ["--workers", "1"]
         if pg:
             args += ["--queue", pg.url, "--shared-dir", shared, "--node", "%s-%d" % (tag, i)]
         nodes.append(harness.Daemon(pbgid, work, args, "%s-node%d" % (tag, i)).start())
@@ -67,22 +67,54 @@ def run_mix(pbgid, work, pg, n_nodes, n_jobs, cold, tag):
             d.stop()
 
 
-def pgbench_claims(pg, work, rows=20000, clients=8, seconds=10):
+def pgbench(pg, work, name, text, clients, seconds=10, rows=30000):
+    """pgbench over `text` against a jobs table holding `rows` queued jobs: (tps, ms/execution)."""
+    pg.sql("DELETE FROM jobs WHERE id LIKE 'bench%'")
     pg.sql("INSERT INTO jobs (id, scene, state, priority, attempt, request, result, created_ms, "
            "started_ms, finished_ms) SELECT 'bench' || g, 's', 'queued', 50, 0, '{}', '{}', 0, 0, 0"
            " FROM generate_series(1, %d) g" % rows)
-    script = os.path.join(work, "claim.sql")
+    script = os.path.join(work, name + ".sql")
     with open(script, "w") as f:
-        f.write("UPDATE jobs SET state = 'running', attempt = attempt + 1, owner = 'bench', "
-                "lease_until = now() + interval '10 s' WHERE id = (SELECT id FROM jobs WHERE "
-                "state = 'queued' ORDER BY priority DESC, seq LIMIT 1 FOR UPDATE SKIP LOCKED) "
-                "RETURNING id;\n")
+        f.write(text)
     r = subprocess.run([os.path.join(pg_harness.PG_BIN, "pgbench"), "-n", "-h", "127.0.0.1", "-p",
-                        str(pg.port), "-U", "pbgi", "-c", str(clients), "-j", "2", "-T",
+                        str(pg.port), "-U", "pbgi", "-M", "extended", "-c", str(clients), "-j", "2", "-T",
                         str(seconds), "-f", script, "pbgi"], capture_output=True, text=True)
-    m = re.search(r"tps = ([0-9.]+)", r.stdout)
+    tps = re.search(r"tps = ([0-9.]+)", r.stdout)
+    lat = re.search(r"latency average = ([0-9.]+) ms", r.stdout)
     pg.sql("DELETE FROM jobs WHERE id LIKE 'bench%'")
-    return float(m.group(1)) if m else r.stdout + r.stderr
+    pg.sql("DELETE FROM runs WHERE job LIKE 'bench%'")
+    if not tps:
+        return r.stdout + r.stderr
+    return float(tps.group(1)), float(lat.group(1)) if lat else None
+
+
+# The statements of one claim, and of a whole tiny job's life as a node runs them (claim, start,
+# finish with its run record and NOTIFY; a tiny job ends before its first renewal).
+CLAIM = ("UPDATE jobs SET state = 'running', attempt = attempt + 1, owner = 'bench', "
+         "lease_until = now() + interval '10 s' WHERE id = (SELECT id FROM jobs WHERE "
+         "state = 'queued' ORDER BY priority DESC, seq LIMIT 1 FOR UPDATE SKIP LOCKED) "
+         "RETURNING id \\gset\n")
+LIFECYCLE = (CLAIM +
+             "UPDATE jobs SET started_ms = 1, result = '{}' WHERE id = :id AND attempt = 1 "
+             "AND owner = 'bench' AND state = 'running';\n"
+             "BEGIN;\n"
+             "UPDATE jobs SET state = 'completed', result = '{}', finished_ms = 2, owner = NULL, "
+             "lease_until = NULL WHERE id = :id AND attempt = 1 AND owner = 'bench' AND "
+             "state = 'running';\n"
+             "INSERT INTO runs VALUES (:id, 1, 'bench', 'completed', true, 2);\n"
+             "SELECT pg_notify('pbgi_jobs', :id);\n"
+             "COMMIT;\n")
+
+
+def run_nodes(a, work, pg):
+    print("sqlite 1 node warm:", run_mix(a.pbgid, work, None, 1, a.jobs, False, "sq"), flush=True)
+    for n in [int(x) for x in a.nodes.split(",")]:
+        for cold in (False, True):
+            r = run_mix(a.pbgid, work, pg, n, a.jobs, cold, "pg%d%s" % (n, "c" if cold else "w"))
+            print("postgres %d node(s) %s:" % (n, "cold" if cold else "warm"), r, flush=True)
+    sizes = [os.path.getsize(os.path.join(dp, f)) for dp, _, fs in os.walk(work) for f in fs
+             if f.endswith(".pbpc")]
+    print("cloud file bytes (median):", statistics.median(sizes) if sizes else None, flush=True)
 
 
 def main():
@@ -92,20 +124,20 @@ def main():
     ap.add_argument("--source", default=".")
     ap.add_argument("--jobs", type=int, default=60)
     ap.add_argument("--nodes", default="1,2,3")
+    ap.add_argument("--pgbench-only", action="store_true")
     a = ap.parse_args()
     work = tempfile.mkdtemp(prefix="pbgi-bench-cluster-")
     pg = pg_harness.Postgres(work).start()
     try:
-        print("sqlite 1 node warm:", run_mix(a.pbgid, work, None, 1, a.jobs, False, "sq"),
-              flush=True)
-        for n in [int(x) for x in a.nodes.split(",")]:
-            for cold in (False, True):
-                r = run_mix(a.pbgid, work, pg, n, a.jobs, cold, "pg%d%s" % (n, "c" if cold else "w"))
-                print("postgres %d node(s) %s:" % (n, "cold" if cold else "warm"), r, flush=True)
-        sizes = [os.path.getsize(os.path.join(dp, f)) for dp, _, fs in os.walk(work) for f in fs
-                 if f.endswith(".pbpc")]
-        print("cloud file bytes (median):", statistics.median(sizes) if sizes else None)
-        print("pgbench claims/s (8 clients):", pgbench_claims(pg, work), flush=True)
+        if not a.pgbench_only:
+            run_nodes(a, work, pg)
+        else:  # a node creates the tables
+            harness.Daemon(a.pbgid, work, ["--queue", pg.url], "schema").start().stop()
+        for clients in (1, 8):
+            print("pgbench claim, %d clients (tps, ms):" % clients,
+                  pgbench(pg, work, "claim", CLAIM, clients), flush=True)
+            print("pgbench tiny-job database life, %d clients (tps, ms):" % clients,
+                  pgbench(pg, work, "life", LIFECYCLE, clients), flush=True)
     finally:
         pg.stop()
 
