@@ -134,6 +134,36 @@ def test_farm_cache(make, source):
 
 
 @test
+def test_shared_dir(make, source):
+    """Two SQLite daemons (no --queue) on one --shared-dir: a scene uploaded to both is one file,
+    jobs of it on both bake its cloud once (a lock file beside the cloud), and the cloud and
+    image files are whole (written through a temporary file and a rename)."""
+    shared = os.path.join(os.path.dirname(make(dname="shared-root").dir), "shared")
+    nodes = [make(["--shared-dir", shared], dname="sq%d" % i).start() for i in range(2)]
+    glb = scenes.box_glb()
+    sids = [d.upload(glb).json()["id"] for d in nodes]
+    check(sids[0] == sids[1], "one scene id")
+    check(len(os.listdir(os.path.join(shared, "scenes"))) == 1, "one scene file")
+    settings = {"surfel_count": 30000}
+    jobs = [d.submit(sids[0], width=24, height=24, camera=i, settings=settings)["id"]
+            for i, d in enumerate(nodes)]
+    done = [wait_all(d, [j])[j] for d, j in zip(nodes, jobs)]
+    check(all(j["state"] == "completed" for j in done), "states")
+    bakes = [metric(d, "pbgid_cache_bakes_total") for d in nodes]
+    log("bakes by daemon %s, sources %s" % (bakes, [j["cache"]["source"] for j in done]))
+    check(sum(bakes) == 1, "one bake between the two daemons, got %s" % bakes)
+    clouds = [f for f in os.listdir(os.path.join(shared, "cache")) if f.endswith(".pbpc")]
+    check(len(clouds) == 1, "one cloud file: %s" % clouds)
+    leftovers = [f for sub in ("cache", "outputs", "scenes")
+                 for f in os.listdir(os.path.join(shared, sub)) if ".tmp." in f]
+    check(not leftovers, "temporary files left: %s" % leftovers)
+    for d, j in zip(nodes, jobs):
+        r = d.get("/v1/jobs/%s/output.png" % j)
+        # The download checks the file against the SHA-256 its job recorded.
+        check(r.status == 200 and r.body[:8] == b"\x89PNG\r\n\x1a\n", "output of %s: %r" % (j, r))
+
+
+@test
 def test_three_nodes(make, source):
     """Jobs over several scenes submitted to three nodes: each completes exactly once, each cloud
     is baked once cluster-wide, every output downloads from every node."""
