@@ -278,8 +278,8 @@ def test_sigstop(make, source):
         # Warm both nodes' caches' files so the run is mostly gather, then one longer job.
         warm = slow_jobs(nodes, sid, 2, size=16)
         wait_all(nodes[0], warm)
-        job = nodes[0].submit(sid, width=112, height=112, settings={"surfel_count": 20000,
-                                                                  "spp": 2})["id"]
+        job = nodes[0].submit(sid, width=80, height=80,
+                              settings={"surfel_count": 20000, "spp": 2})["id"]
         deadline = time.time() + 30
         owner = None
         while time.time() < deadline:
