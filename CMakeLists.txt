@@ -39,6 +39,7 @@ set(PBGI_SYSTEMD_UNIT_DIR "lib/systemd/system" CACHE STRING
 
 add_subdirectory(core)
 add_subdirectory(json)
+add_subdirectory(store)  # cloud files shared by client and daemon (issue 17)
 add_subdirectory(client)
 if(PBGI_BUILD_SERVER)
     add_subdirectory(server)

@@ -11,6 +11,7 @@ set -euo pipefail
 run=(
     libc6 libgcc-s1 libstdc++6 libembree3-3 libtbb12 libopenexr-3-1-30
     libspdlog1.10 libfmt9 libcpp-httplib0.11 libsqlite3-0 libssl3 zlib1g libstb0 libtinygltf2d
+    libpqxx-6.4
 )
 # Compilers, CMake and the headers and libraries the build links.
 build=(
@@ -18,14 +19,16 @@ build=(
     libembree-dev libtinygltf-dev libstb-dev libopenexr-dev
     libglm-dev libspdlog-dev libfmt-dev catch2 libtbb-dev libcli11-dev
     libcpp-httplib-dev nlohmann-json3-dev libsqlite3-dev libnanoflann-dev
+    libpqxx-dev libpq-dev
 )
 # The tests: curl and Python drive the daemon (python3-yaml reads the spec), systemd-analyze
 # checks the unit, clang with its runtime builds the fuzzers, wrk loads /livez; tests/browser
 # runs the dashboard in headless chromium (a font, since chromium only recommends one and its
-# layout checks measure text).
+# layout checks measure text); tests/cluster starts a real PostgreSQL 15 (issue 17).
 test=(
     curl python3 python3-yaml systemd clang libclang-rt-14-dev wrk
     chromium chromium-driver python3-selenium fonts-dejavu-core
+    postgresql-15
 )
 
 choice=all print=0

@@ -183,7 +183,7 @@ void check_budget(ApiContext& c, Json& request, const Json& scene_info) {
 
 void send_job_output(ApiContext& c, const Request& req, Response& res,
                      const httplib::Ranges& ranges, const JobRow& row, const std::string& format) {
-    send_file(req, res, ranges, c.config.data_dir + "/outputs/" + row.id + "." + format,
+    send_file(req, res, ranges, c.config.store_dir() + "/outputs/" + row.id + "." + format,
               content_type_for(format), row.id + "." + format, recorded_output(row, format));
 }
 
