@@ -52,7 +52,8 @@ std::string idempotency_key(const httplib::Request& req) {
 
 void check_free_disk(const Config& config, uint64_t incoming) {
     struct statvfs st {};
-    if (::statvfs(config.data_dir.c_str(), &st) != 0) return;
+    // Where uploads and images go: the shared folder with --shared-dir.
+    if (::statvfs(config.store_dir().c_str(), &st) != 0) return;
     const uint64_t free_bytes = uint64_t(st.f_bavail) * uint64_t(st.f_frsize);
     if (free_bytes < config.min_free_disk + incoming)
         throw ApiError(503, "insufficient_storage",
