@@ -518,6 +518,7 @@ void PgDatabase::delete_job(const std::string& id) {
     with_connection([&](pqxx::connection& c) {
         pqxx::work w(c);
         w.exec_params("DELETE FROM jobs WHERE id = $1", id);
+        w.exec_params("DELETE FROM runs WHERE job = $1", id);  // pruned with its job
         w.commit();
     });
 }
