@@ -10,6 +10,7 @@ Run under `nice -n 19` on a shared machine; figures are medians of what it print
 import argparse
 import os
 import re
+import shutil
 import statistics
 import subprocess
 import sys
@@ -140,6 +141,7 @@ def main():
                   pgbench(pg, work, "life", LIFECYCLE, clients), flush=True)
     finally:
         pg.stop()
+        shutil.rmtree(work, ignore_errors=True)
 
 
 if __name__ == "__main__":
