@@ -130,7 +130,10 @@ void Gatherer::rasterize(const Vec3& p, const Vec3& n, GatherStats* stats) {
             Color radiance = octree_.gathered_radiance(cloud_, i);
             while (glossy < cloud_.glossy.size() && cloud_.glossy[glossy] < i) ++glossy;
             if (glossy < cloud_.glossy.size() && cloud_.glossy[glossy] == i)
-                radiance += cloud_.lobe_radiance(glossy, -q / qd);  // its HRA towards p
+                // Its HRA towards p, over the surfel's footprint: a lobe sharper than the
+                // surfels' spacing seen from p, taken at centres only, missed or hit its peak.
+                radiance += cloud_.lobe_radiance(glossy, -q / qd,
+                                                 vmf_disk_spread(cloud_.areas[i], qd2, cos_e));
             const float r = std::sqrt(area * kInvPi);
             const bool exact = qd < kExactDiskDistance * r || area > kExactDiskSolidAngle * qd2;
             // Depth tolerance: the surfel's own size plus how far its surface recedes across one

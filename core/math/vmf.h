@@ -27,6 +27,23 @@ inline Color vmf_eval(const VmfLobe& lobe, const Vec3& w) {
     return lobe.amplitude * vmf_density(lobe.sharpness, glm::dot(lobe.mean, w));
 }
 
+/// The lobe's mean over directions spread about w with angular variance `spread2` (rad^2 per
+/// axis): a vMF is near a Gaussian of variance 1 / kappa per axis, so the mean is the lobe with
+/// 1 / kappa + spread2 (amplitude kept). spread2 = 0 is vmf_eval exactly.
+inline Color vmf_eval_spread(const VmfLobe& lobe, const Vec3& w, float spread2) {
+    const float kappa = lobe.sharpness / (1.0f + lobe.sharpness * spread2);
+    return lobe.amplitude * vmf_density(kappa, glm::dot(lobe.mean, w));
+}
+
+/// Angular spread (rad^2) for a lobe on a disk of `area` seen by a receiver at squared distance
+/// dist2 and cosine cos_e: the footprint's mean squared angular radius, r^2 (1 + cos_e^2) /
+/// (2 dist2), four times the disk's own per-axis variance. Summed over a tiling of such surfels, a
+/// lobe spread this wide integrates to within 1% (tests/unit/test_nondiffuse.cpp); the disk's
+/// variance alone still leaves 46% aliasing, the centres alone 355%.
+inline float vmf_disk_spread(float area, float dist2, float cos_e) {
+    return area * kInvPi * (1.0f + cos_e * cos_e) / (2.0f * dist2);
+}
+
 /// Mean resultant length A(kappa) = coth(kappa) - 1/kappa of a vMF: |E[w]|, in [0, 1).
 float vmf_mean_resultant(float kappa);
 

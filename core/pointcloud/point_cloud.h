@@ -37,10 +37,12 @@ struct PointCloud {
     bool has_glossy() const { return !glossy.empty(); }
     /// Index g into `glossy` of the first glossy surfel at or after surfel i.
     size_t first_glossy_at(uint32_t i) const;
-    /// The glossy lobes' radiance towards unit w for glossy entry g.
-    Color lobe_radiance(size_t g, const Vec3& w) const {
+    /// The glossy lobes' radiance towards unit w for glossy entry g, averaged over directions of
+    /// angular variance spread2 about w (vmf_eval_spread: the surfel's footprint; 0 = at w).
+    Color lobe_radiance(size_t g, const Vec3& w, float spread2 = 0.0f) const {
         Color l(0.0f);
-        for (uint32_t j = lobe_offset[g]; j < lobe_offset[g + 1]; ++j) l += vmf_eval(lobes[j], w);
+        for (uint32_t j = lobe_offset[g]; j < lobe_offset[g + 1]; ++j)
+            l += vmf_eval_spread(lobes[j], w, spread2);
         return l;
     }
     void resize(size_t n);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "math/sobol.h"
 #include "math/warp.h"
 #include "render/sampling.h"
 
@@ -45,8 +46,8 @@ Color GlossyShading::glossy_direct(const SurfaceHit& hit, const Vec3& wo, const 
 }
 
 void GlossyShading::shade(const SurfaceHit& hit, const Vec3& wo, const Bsdf& bsdf, uint32_t stream,
-                          GatherStats* stats, Color& l_direct, Color& l_indirect,
-                          const Color* diffuse_indirect) const {
+                          const SequenceSample& sequence, GatherStats* stats, Color& l_direct,
+                          Color& l_indirect, const Color* diffuse_indirect) const {
     const Vec3 p = hit.position, n = hit.shading_normal;
     l_indirect = Color(0.0f);
     if (!smooth(bsdf)) {
@@ -54,7 +55,7 @@ void GlossyShading::shade(const SurfaceHit& hit, const Vec3& wo, const Bsdf& bsd
         if (gatherer) l_indirect = gatherer->reflected(p, n, wo, bsdf, stats);
         return;
     }
-    const int rays = std::max(1, specular_rays);
+    const int rays = specular_rays_for(bsdf.alpha(), specular_rays);
     // Emitters by light sampling too, MIS-weighted against the traced rays below: a narrow lobe
     // finds a large emitter by its rays, a wider one a small emitter by its points, and neither
     // leaves the fireflies of one strategy alone. Punctual lights are exact.
@@ -69,20 +70,18 @@ void GlossyShading::shade(const SurfaceHit& hit, const Vec3& wo, const Bsdf& bsd
 
     const Frame frame = Frame::from_normal(n);
     const Vec3 wo_local = frame.to_local(wo);
-    // The rays are stratified over the lobe (a k x m grid in the warp's square, jittered per
-    // cell). A gather at every hit would cost `rays` gathers, so one ray, picked at random,
-    // carries the gathered bounces (weighted by `rays`: still unbiased) and every ray the direct
-    // light at its hit, which is where the lobe's detail (shadows, bright walls) is.
-    int k = std::max(1, int(std::sqrt(float(rays))));
-    while (rays % k != 0) --k;  // k x m = rays exactly, so every cell gets its ray
-    const int m = rays / k;
+    // The rays are points of the pixel's Owen-scrambled Sobol sequence (kSobolGlossy), so the
+    // rays of all the pixel's samples, adaptive prefixes included, stratify the lobe together;
+    // hashed jitter per sample left grain on the wider lobes. A gather at every hit would cost
+    // `rays` gathers, so one ray, picked at random, carries the gathered bounces (weighted by
+    // `rays`: still unbiased) and every ray the direct light at its hit, which is where the
+    // lobe's detail (shadows, bright walls) is.
     const uint32_t base = hash_u32(stream ^ 0x5BD1E995u);
     const int gathered = bounces >= 2 ? int(hash_u32(base ^ 0x2C1B3C6Du) % uint32_t(rays)) : -1;
     const float inv_rays = 1.0f / float(rays);
     for (int j = 0; j < rays; ++j) {
-        const uint32_t h = hash_u32(base + uint32_t(j) * 0x9E3779B9u);
-        const Vec2 u((float(j % k) + u32_to_unit(h)) / float(k),
-                     (float(j / k) + u32_to_unit(hash_u32(h + 0x27D4EB2Fu))) / float(m));
+        const Vec2 u = sobol_2d(sequence.index * uint32_t(rays) + uint32_t(j), sequence.seed,
+                                kSobolGlossy);
         const BsdfSample s = bsdf.sample_specular(wo_local, u);
         if (!(s.pdf > 0.0f)) continue;
         const Vec3 wi = glm::normalize(frame.to_world(s.wi));

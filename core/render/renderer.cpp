@@ -82,7 +82,7 @@ RenderResult render(const PreparedScene& prepared, const RenderJob& job,
         if (gather) gatherer = std::make_unique<Gatherer>(baked->octree, baked->cloud, gopt);
         const GlossyShading glossy{
             scene,           tracer,         lights,
-            direct,          gatherer.get(), kSmoothAlphaPerRes / float(gopt.microbuffer_res),
+            direct,          gatherer.get(), traced_alpha(gopt.microbuffer_res),
             settings.bounces};
         ScreenIrradiance cache(settings.gather_spacing, float(settings.gather_tolerance));
         const bool cached = gather && settings.gather_spacing > 1;
@@ -153,8 +153,9 @@ RenderResult render(const PreparedScene& prepared, const RenderJob& job,
                             Frame::from_normal(n).to_local(-ray.direction), e, e5);
                     }
                     const int64_t after_diffuse = gstats->gathers;
-                    glossy.shade(hit, -ray.direction, bsdf, stream, gstats, l_direct, l_indirect,
-                                 anchored_diffuse ? &diffuse : nullptr);
+                    glossy.shade(hit, -ray.direction, bsdf, stream,
+                                 SequenceSample{sequence, uint32_t(s)}, gstats, l_direct,
+                                 l_indirect, anchored_diffuse ? &diffuse : nullptr);
                     if (gstats->gathers > after_diffuse && after_diffuse == before)
                         ++tile_direct_gathers[tile];
                     px.sum.add(emitted, l_direct, l_indirect, m.albedo, n, hit.t);
