@@ -15,6 +15,7 @@
 #include "support/bsdf_quadrature.h"
 #include "support/crop_metrics.h"
 #include "support/scenes.h"
+#include "util/parallel.h"
 
 using namespace pbgi;
 using namespace pbgi::test;
@@ -80,9 +81,9 @@ TEST_CASE("gather: a Lambertian lobe through reflected() is albedo / pi x irradi
 
 TEST_CASE("pbgi glossy panel against the path tracer: mean over the panel within 5%",
           "[bsdf][pbgi][glossy]") {
-    // Rough metal (roughness 0.6, convolved at res 8) and a glossy one (0.3, convolved at res
-    // 16; traced at res 8, alpha 0.09 > 0.075 so still convolved). Threshold 5% on the panel's
-    // mean indirect and beauty; measured figures are in the README's Materials section.
+    // Rough metal (roughness 0.6, alpha 0.36: convolved) and glossy ones (0.3 and 0.15, alpha
+    // 0.09 and 0.023 < kTracedAlpha: traced). Threshold 5% on the panel's mean indirect and
+    // beauty; measured figures are in docs/glossy.md.
     struct Case {
         float roughness;
         int res;
@@ -102,11 +103,13 @@ TEST_CASE("pbgi glossy panel against the path tracer: mean over the panel within
 
 TEST_CASE("pbgi glossy floor under an area light against the path tracer: lower half within 5%",
           "[bsdf][pbgi][glossy]") {
-    // The box's floor fills the lower half of the image. Roughness 0.3 is convolved; 0.1 is a
-    // smooth receiver (alpha 0.01 < 0.075), whose traced rays meet the emitter, so emitter
-    // handling is checked too (direct AOV = emitter via the rays and light points by MIS, plus
-    // its diffuse part).
-    for (float roughness : {0.3f, 0.1f}) {
+    // The box's floor fills the lower half of the image. Roughness 0.5 (alpha 0.25) is
+    // convolved; 0.3 and 0.1 (alpha 0.09, 0.01 < kTracedAlpha) are traced, and their rays meet
+    // the emitter, so emitter handling is checked too (direct AOV = emitter via the rays and
+    // light points by MIS, plus its diffuse part).
+    REQUIRE(0.25f > traced_alpha(8));
+    REQUIRE(0.09f < traced_alpha(8));
+    for (float roughness : {0.5f, 0.3f, 0.1f}) {
         for (float metallic : {1.0f, 0.0f}) {
             const Scene scene = glossy_floor_box(metallic, roughness);
             const int size = 24;
@@ -154,7 +157,7 @@ TEST_CASE("pbgi smooth metal floor under an area light: no fireflies, bounded pi
     RenderSettings s = glossy_pbgi_settings(6);
     s.spp = 8;
     s.direct_samples = 1;
-    REQUIRE(0.09f < kSmoothAlphaPerRes / 6.0f);  // the floor is traced, not convolved
+    REQUIRE(0.09f < traced_alpha(6));  // the floor is traced, not convolved
     const Image img = render_scene(scene, glossy_floor_camera(), size, size, s).image;
     REQUIRE(image_finite(img));
     double sum_sq = 0.0, sum_ref = 0.0;
@@ -174,6 +177,53 @@ TEST_CASE("pbgi smooth metal floor under an area light: no fireflies, bounded pi
     REQUIRE(fireflies == 0);
     REQUIRE(rms < 0.25);
     REQUIRE(blocks.worst < 0.08);
+}
+
+TEST_CASE("pbgi glossy floor at final's and draft's microbuffer_res: traced, no grain, no fireflies",
+          "[bsdf][pbgi][glossy]") {
+    // The roughness-0.3 metal floor (alpha 0.09) under the box's small bright lamp, at res 8
+    // (preset final; convolved by a full gather per camera sample before kTracedAlpha) and res 4
+    // (draft), 16 spp: specular_rays_for(0.09) = 16 Sobol rays per sample. Metric against a
+    // 1024-spp path-traced reference: the floor's (rows below the middle) mean, the worst 8x8
+    // block's relative error, fireflies (image/metrics.h); and bit-identical images at 1 and 2
+    // threads. Thresholds from the measured values with margin: res 8 mean -0.5%, worst block
+    // 3.2% (p90 2.8%); res 4 -0.9%, 2.5%; no fireflies.
+    const int size = 32;
+    const Scene scene = glossy_floor_box(1.0f, 0.3f);
+    const Image ref =
+        render_scene(scene, glossy_floor_camera(), size, size, glossy_reference_settings(1024))
+            .image;
+    REQUIRE(specular_rays_for(0.09f) == 16);
+    auto floor_mean = [&](const Image& im) {
+        double sum = 0.0;
+        for (int y = size / 2 + 2; y < size; ++y)
+            for (int x = 0; x < size; ++x) sum += double(luminance(im.at(x, y)));
+        return sum;
+    };
+    for (int res : {8, 4}) {
+        RenderSettings s = glossy_pbgi_settings(res);
+        s.spp = 16;
+        s.direct_samples = 1;
+        REQUIRE(0.09f < traced_alpha(res));
+        Image one, two;
+        {
+            ThreadLimit limit(1);
+            one = render_scene(scene, glossy_floor_camera(), size, size, s).image;
+        }
+        {
+            ThreadLimit limit(2);
+            two = render_scene(scene, glossy_floor_camera(), size, size, s).image;
+        }
+        REQUIRE(image_finite(one));
+        REQUIRE(one.pixels == two.pixels);
+        const double mean = floor_mean(one) / floor_mean(ref) - 1.0;
+        const BlockMetrics blocks = block_metrics(one, ref, 8);
+        const int64_t fireflies = count_fireflies(one, ref);
+        CAPTURE(res, mean, blocks.worst, blocks.worst_x, blocks.worst_y, blocks.p90, fireflies);
+        REQUIRE(fireflies == 0);
+        REQUIRE(std::abs(mean) < 0.03);
+        REQUIRE(blocks.worst < 0.06);
+    }
 }
 
 TEST_CASE("glossy direct light by MIS: light points plus a GGX ray average to the exact value",

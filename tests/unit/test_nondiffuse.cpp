@@ -306,3 +306,66 @@ TEST_CASE("nondiffuse: bounces refit glossy lobes to the gathered light", "[vmf]
     CAPTURE(energy[0], energy[1]);
     REQUIRE(energy[1] > 1.02 * energy[0]);
 }
+
+TEST_CASE("nondiffuse: a sharp lobe over a tiled panel of surfels sends its integral",
+          "[vmf][nondiffuse]") {
+    // A 1 x 1 panel (z = 0, normal +z) tiled by n x n square surfels, every one with the same
+    // sharp lobe whose mean points from x0 on the panel to the receiver p: the highlight at x0.
+    // The receiver's irradiance, sum over surfels of L(w_i) cos_i cos_p / r_i^2 h^2 (what the
+    // gather splats), against the continuous integral over the panel on a 1600^2 grid around
+    // x0. Metric: relative error, worst over highlights on a surfel centre, a quarter and half a
+    // surfel off it, at 24 and 40 surfels per side. Threshold 2% for PointCloud::lobe_radiance
+    // over the footprint (vmf_disk_spread; measured 0.5%); the centres alone were 355% off.
+    const Vec3 p(0.3f, 0.1f, 1.0f);
+    for (float kappa : {2.0e4f, 5.0e3f}) {
+        double worst = 0.0, worst_centre = 0.0;
+        for (int n : {40, 24}) {
+            const float h = 1.0f / float(n);
+            PointCloud cloud;
+            cloud.glossy = {0};
+            cloud.lobe_offset = {0, 1};
+            cloud.lobes.resize(1);
+            for (float ox : {0.0f, 0.25f, 0.5f}) {
+                for (float oy : {0.0f, 0.5f}) {
+                    const Vec3 x0(-0.5f + h * (10.5f + ox), -0.5f + h * (12.5f + oy), 0.0f);
+                    VmfLobe& lobe = cloud.lobes[0];
+                    lobe.amplitude = Color(1.0f);
+                    lobe.mean = glm::normalize(p - x0);
+                    lobe.sharpness = kappa;
+                    const int m = 1600;
+                    const double win = 0.12, dx = 2.0 * win / m;
+                    double ref = 0.0;
+                    for (int i = 0; i < m; ++i)
+                        for (int j = 0; j < m; ++j) {
+                            const Vec3 x(float(x0.x - win + (i + 0.5) * dx),
+                                         float(x0.y - win + (j + 0.5) * dx), 0.0f);
+                            const Vec3 d = p - x;
+                            const float r2 = glm::dot(d, d);
+                            const Vec3 w = d / std::sqrt(r2);
+                            ref += double(vmf_eval(lobe, w).x * w.z * w.z / r2) * dx * dx;
+                        }
+                    double spread = 0.0, centre = 0.0;
+                    for (int i = 0; i < n; ++i)
+                        for (int j = 0; j < n; ++j) {
+                            const Vec3 c(-0.5f + h * (float(i) + 0.5f),
+                                         -0.5f + h * (float(j) + 0.5f), 0.0f);
+                            const Vec3 d = p - c;
+                            const float r2 = glm::dot(d, d);
+                            const Vec3 w = d / std::sqrt(r2);
+                            const double g = double(w.z * w.z / r2 * h * h);
+                            spread +=
+                                cloud.lobe_radiance(0, w, vmf_disk_spread(h * h, r2, w.z)).x * g;
+                            centre += cloud.lobe_radiance(0, w).x * g;
+                        }
+                    CAPTURE(kappa, n, ox, oy, ref, spread, centre);
+                    REQUIRE(ref > 0.5);  // the highlight lies inside the window
+                    worst = std::max(worst, std::abs(spread / ref - 1.0));
+                    worst_centre = std::max(worst_centre, std::abs(centre / ref - 1.0));
+                }
+            }
+        }
+        CAPTURE(kappa, worst, worst_centre);
+        REQUIRE(worst < 0.02);
+        if (kappa > 1.0e4f) REQUIRE(worst_centre > 0.5);  // what the footprint fixes
+    }
+}
