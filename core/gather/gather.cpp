@@ -100,8 +100,11 @@ void Gatherer::rasterize(const Vec3& p, const Vec3& n, GatherStats* stats) {
                                  Color(0.0f));
                 }
             }
-            // NDPBGI: a cluster over glossy surfels adds its lobes towards the receiver.
-            if (!octree_.node_lobes.empty()) radiance += octree_.lobe_radiance(k, w);
+            // NDPBGI: a cluster over glossy surfels adds its lobes towards the receiver, over
+            // its angular extent (radius / d), as a surfel over its footprint: sharp merged
+            // lobes taken at the centre alone banded the gold block's caustic on the ceiling.
+            if (!octree_.node_lobes.empty())
+                radiance += octree_.lobe_radiance(k, w, node.radius * node.radius / d2);
             if (projected > 0.0f) {
                 // Everything the splat pass needs, while the node is in cache.
                 splats_.push_back({d, k, uint8_t(node.model == ClusterModel::Disk ? 0 : 3),

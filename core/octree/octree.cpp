@@ -333,7 +333,7 @@ void Octree::update_lobes(const PointCloud& cloud) {
                         lobe_sh.size() * sizeof(std::array<Sh9, 3>);
 }
 
-Color Octree::lobe_radiance(uint32_t k, const Vec3& w) const {
+Color Octree::lobe_radiance(uint32_t k, const Vec3& w, float spread2) const {
     if (node_lobes.empty() || node_lobes[k] < 0) return Color(0.0f);
     const size_t set = size_t(node_lobes[k]);
     const LobeSet& ls = lobe_sets[set];
@@ -346,7 +346,7 @@ Color Octree::lobe_radiance(uint32_t k, const Vec3& w) const {
                      Color(0.0f));
     } else {
         for (uint32_t j = ls.first; j < ls.first + ls.count; ++j)
-            l += vmf_eval(cluster_lobes[j], w);
+            l += vmf_eval_spread(cluster_lobes[j], w, spread2);
     }
     return l / nodes[k].area;
 }

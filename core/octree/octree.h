@@ -102,7 +102,8 @@ class Octree {
     static constexpr float kLobeMergeTolerance = 0.3f;
 
     /// The glossy part of node k's radiance towards unit w (its lobes / area); 0 without lobes.
-    Color lobe_radiance(uint32_t k, const Vec3& w) const;
+    /// spread2: the lobes' mean over directions of that angular variance (vmf_eval_spread).
+    Color lobe_radiance(uint32_t k, const Vec3& w, float spread2 = 0.0f) const;
 
     const OctreeStats& stats() const { return stats_; }
     const OctreeOptions& options() const { return options_; }

@@ -73,11 +73,15 @@ void GlossyShading::shade(const SurfaceHit& hit, const Vec3& wo, const Bsdf& bsd
     // The rays are points of the pixel's Owen-scrambled Sobol sequence (kSobolGlossy), so the
     // rays of all the pixel's samples, adaptive prefixes included, stratify the lobe together;
     // hashed jitter per sample left grain on the wider lobes. A gather at every hit would cost
-    // `rays` gathers, so one ray, picked at random, carries the gathered bounces (weighted by
-    // `rays`: still unbiased) and every ray the direct light at its hit, which is where the
-    // lobe's detail (shadows, bright walls) is.
-    const uint32_t base = hash_u32(stream ^ 0x5BD1E995u);
-    const int gathered = bounces >= 2 ? int(hash_u32(base ^ 0x2C1B3C6Du) % uint32_t(rays)) : -1;
+    // `rays` gathers, so one ray carries the gathered bounces (weighted by `rays`) and every
+    // ray the direct light at its hit, which is where the lobe's detail (shadows, bright walls)
+    // is. The gathered ray takes the samples' rays in turn from a per-pixel offset (was: one at
+    // random), so `rays` samples gather each part of the lobe once; each Owen-scrambled point
+    // alone is uniform over the square, so this stays unbiased.
+    const int gathered =
+        bounces >= 2 ? int((sequence.index + hash_u32(sequence.seed ^ 0x2C1B3C6Du)) %
+                           uint32_t(rays))
+                     : -1;
     const float inv_rays = 1.0f / float(rays);
     for (int j = 0; j < rays; ++j) {
         const Vec2 u = sobol_2d(sequence.index * uint32_t(rays) + uint32_t(j), sequence.seed,

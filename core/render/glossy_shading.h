@@ -65,9 +65,9 @@ struct GlossyShading {
 
     /// Direct and indirect radiance towards wo (unit, world) at `hit`. Rough lobes convolve the
     /// microbuffer; smooth ones take the diffuse part from it and trace specular_rays_for(alpha)
-    /// low-discrepancy GGX rays for the specular part, each shaded at its hit with direct light, one
-    /// of them (at random, weighted to stay unbiased) plus a PBGI gather at bounces >= 2; no
-    /// further tracing. Emitters count as direct light, by those rays and by light sampling,
+    /// low-discrepancy GGX rays for the specular part, each shaded at its hit with direct light,
+    /// one of them (in turn over the samples, weighted to stay unbiased) plus a PBGI gather at
+    /// bounces >= 2; no further tracing. Emitters count as direct light, by those rays and by light sampling,
     /// combined by MIS (DirectLighting::area_reflected_mis). At bounces >= 2 the gather there
     /// sees the cloud's B - 1 bounces, one more than the receiver's own gather would (the cloud
     /// holds no B - 2 level), a slight excess that vanishes as B grows.
