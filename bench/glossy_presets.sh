@@ -6,7 +6,8 @@
 # `pbgi render`), relMSE, worst 8x8 / 16x16 block, p90 8x8 block, fireflies.
 #
 # Usage: bench/glossy_presets.sh [build-dir] [size] [reference-spp] [scenes...]
-#   REF_DIR=dir keeps the references between runs (made once per scene/size/spp; 2 threads).
+#   REF_DIR=dir keeps the references between runs (made once per scene/size/spp; 2 threads);
+#   REF_SEEDS=N averages N path-traced seeds of reference-spp each (oiiotool).
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 build="${1:-$here/../build}"
@@ -22,10 +23,20 @@ trap 'rm -rf "$out"' EXIT
 mkdir -p "$ref_dir"
 for scene in "${scenes[@]}"; do
     gltf="$here/../examples/$scene.gltf"
-    ref="$ref_dir/${scene}_${size}_b1_${ref_spp}.exr"
+    ref="$ref_dir/${scene}_${size}_b1_${ref_spp}x${REF_SEEDS:-1}.exr"
     if [ ! -f "$ref" ]; then
-        "$pbgi" render "$gltf" -o "$ref" --width "$size" --height "$size" --threads 2 -q \
-            --method pathtrace --spp "$ref_spp" --set bounces=1 --set seed=7
+        # REF_SEEDS seeds of ref_spp each, averaged (a render takes at most 2^26 samples: 4096
+        # spp at 128^2; docs/glossy.md's glossy reference is REF_SEEDS=4).
+        parts=()
+        for ((k = 0; k < ${REF_SEEDS:-1}; ++k)); do
+            "$pbgi" render "$gltf" -o "$out/ref_$k.exr" --width "$size" --height "$size" \
+                --threads 2 -q --method pathtrace --spp "$ref_spp" --set bounces=1 \
+                --set seed=$((7 + k))
+            parts+=("$out/ref_$k.exr")
+            [ "$k" -gt 0 ] && parts+=(--add)
+        done
+        oiiotool "${parts[@]}" --mulc "$(python3 -c "print(1 / ${REF_SEEDS:-1})")" -d float \
+            -o "$ref"
     fi
     for preset in draft preview final; do
         img="$out/${scene}_$preset.exr"
