@@ -79,13 +79,13 @@ void GlossyShading::shade(const SurfaceHit& hit, const Vec3& wo, const Bsdf& bsd
     // random), so `rays` samples gather each part of the lobe once; each Owen-scrambled point
     // alone is uniform over the square, so this stays unbiased.
     const int gathered =
-        bounces >= 2 ? int((sequence.index + hash_u32(sequence.seed ^ 0x2C1B3C6Du)) %
-                           uint32_t(rays))
-                     : -1;
+        bounces >= 2
+            ? int((sequence.index + hash_u32(sequence.seed ^ 0x2C1B3C6Du)) % uint32_t(rays))
+            : -1;
     const float inv_rays = 1.0f / float(rays);
     for (int j = 0; j < rays; ++j) {
-        const Vec2 u = sobol_2d(sequence.index * uint32_t(rays) + uint32_t(j), sequence.seed,
-                                kSobolGlossy);
+        const Vec2 u =
+            sobol_2d(sequence.index * uint32_t(rays) + uint32_t(j), sequence.seed, kSobolGlossy);
         const BsdfSample s = bsdf.sample_specular(wo_local, u);
         if (!(s.pdf > 0.0f)) continue;
         const Vec3 wi = glm::normalize(frame.to_world(s.wi));

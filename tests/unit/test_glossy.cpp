@@ -179,8 +179,9 @@ TEST_CASE("pbgi smooth metal floor under an area light: no fireflies, bounded pi
     REQUIRE(blocks.worst < 0.08);
 }
 
-TEST_CASE("pbgi glossy floor at final's and draft's microbuffer_res: traced, no grain, no fireflies",
-          "[bsdf][pbgi][glossy]") {
+TEST_CASE(
+    "pbgi glossy floor at final's and draft's microbuffer_res: traced, no grain, no fireflies",
+    "[bsdf][pbgi][glossy]") {
     // The roughness-0.3 metal floor (alpha 0.09) under the box's small bright lamp, at res 8
     // (preset final; convolved by a full gather per camera sample before kTracedAlpha) and res 4
     // (draft), 16 spp: specular_rays_for(0.09) = 16 Sobol rays per sample. Metric against a
