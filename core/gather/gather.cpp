@@ -100,8 +100,11 @@ void Gatherer::rasterize(const Vec3& p, const Vec3& n, GatherStats* stats) {
                                  Color(0.0f));
                 }
             }
-            // NDPBGI: a cluster over glossy surfels adds its lobes towards the receiver.
-            if (!octree_.node_lobes.empty()) radiance += octree_.lobe_radiance(k, w);
+            // NDPBGI: a cluster over glossy surfels adds its lobes towards the receiver, over
+            // its angular extent (radius / d), as a surfel over its footprint: sharp merged
+            // lobes taken at the centre alone banded the gold block's caustic on the ceiling.
+            if (!octree_.node_lobes.empty())
+                radiance += octree_.lobe_radiance(k, w, node.radius * node.radius / d2);
             if (projected > 0.0f) {
                 // Everything the splat pass needs, while the node is in cache.
                 splats_.push_back({d, k, uint8_t(node.model == ClusterModel::Disk ? 0 : 3),
@@ -130,7 +133,10 @@ void Gatherer::rasterize(const Vec3& p, const Vec3& n, GatherStats* stats) {
             Color radiance = octree_.gathered_radiance(cloud_, i);
             while (glossy < cloud_.glossy.size() && cloud_.glossy[glossy] < i) ++glossy;
             if (glossy < cloud_.glossy.size() && cloud_.glossy[glossy] == i)
-                radiance += cloud_.lobe_radiance(glossy, -q / qd);  // its HRA towards p
+                // Its HRA towards p, over the surfel's footprint: a lobe sharper than the
+                // surfels' spacing seen from p, taken at centres only, missed or hit its peak.
+                radiance += cloud_.lobe_radiance(glossy, -q / qd,
+                                                 vmf_disk_spread(cloud_.areas[i], qd2, cos_e));
             const float r = std::sqrt(area * kInvPi);
             const bool exact = qd < kExactDiskDistance * r || area > kExactDiskSolidAngle * qd2;
             // Depth tolerance: the surfel's own size plus how far its surface recedes across one
