@@ -70,8 +70,9 @@ std::string job_id(const Request& req) {
 JobRow completed_job(Scheduler& scheduler, const std::string& id, const char* where) {
     auto row = scheduler.row(id);
     if (!row) throw ApiError(404, "not_found", "job " + id + " not found", where);
-    if (row->state != "completed")
-        throw ApiError(409, "not_completed", "job is " + row->state + "; no output yet", where);
+    if (row->state != JobState::Completed)
+        throw ApiError(409, "not_completed",
+                       std::string("job is ") + state_name(row->state) + "; no output yet", where);
     return *row;
 }
 
@@ -211,8 +212,11 @@ void add_dashboard_routes(RouteTable& t, ApiContext& c) {
                     std::this_thread::sleep_for(std::chrono::milliseconds(kEventTickMs));
                 if (!sink.is_writable() || scheduler.stopping()) return false;
                 std::map<std::string, JobRow> rows;
-                for (const char* state : {"", "running", "queued"})
-                    for (JobRow& r : db.list_jobs(state, state[0] ? kEventActive : kEventWindow))
+                // The newest jobs, and every running and queued one.
+                for (const std::optional<JobState> state :
+                     {std::optional<JobState>(), std::optional(JobState::Running),
+                      std::optional(JobState::Queued)})
+                    for (JobRow& r : db.list_jobs(state, state ? kEventActive : kEventWindow))
                         rows.emplace(r.id, std::move(r));
                 std::string msg;
                 for (const auto& [id, r] : rows) {

@@ -77,7 +77,8 @@ JobRow read_job(const Stmt& s) {
     r.id = s.text(0);
     r.seq = s.integer(1);
     r.scene = s.text(2);
-    r.state = s.text(3);
+    // Only this code writes the column; a name it does not know is a job that must not run.
+    r.state = parse_job_state(s.text(3)).value_or(JobState::Failed);
     r.priority = int(s.integer(4));
     r.attempt = int(s.integer(5));
     r.request = parse_or(s.text(6), Json::object());
@@ -149,7 +150,7 @@ void Database::exec(const char* sql) {
 }
 
 void Database::put_scene(const SceneRow& row) {
-    std::lock_guard<std::mutex> lock(mutex_);
+    MutexLock lock(mutex_);
     Stmt s(
         db_,
         "INSERT OR REPLACE INTO scenes (id, format, bytes, info, created_ms) VALUES (?,?,?,?,?)");
@@ -158,7 +159,7 @@ void Database::put_scene(const SceneRow& row) {
 }
 
 std::optional<SceneRow> Database::get_scene(const std::string& id) {
-    std::lock_guard<std::mutex> lock(mutex_);
+    MutexLock lock(mutex_);
     Stmt s(db_, "SELECT id, format, bytes, info, created_ms FROM scenes WHERE id = ?");
     s.bind(1, id);
     if (!s.step()) return std::nullopt;
@@ -166,7 +167,7 @@ std::optional<SceneRow> Database::get_scene(const std::string& id) {
 }
 
 std::vector<SceneRow> Database::list_scenes() {
-    std::lock_guard<std::mutex> lock(mutex_);
+    MutexLock lock(mutex_);
     Stmt s(db_, "SELECT id, format, bytes, info, created_ms FROM scenes ORDER BY created_ms, id");
     std::vector<SceneRow> out;
     while (s.step()) out.push_back(read_scene(s));
@@ -174,13 +175,13 @@ std::vector<SceneRow> Database::list_scenes() {
 }
 
 void Database::delete_scene(const std::string& id) {
-    std::lock_guard<std::mutex> lock(mutex_);
+    MutexLock lock(mutex_);
     Stmt s(db_, "DELETE FROM scenes WHERE id = ?");
     s.bind(1, id).step();
 }
 
 JobRow Database::insert_job(JobRow row, bool* replayed) {
-    std::lock_guard<std::mutex> lock(mutex_);
+    MutexLock lock(mutex_);
     *replayed = false;
     exec("BEGIN IMMEDIATE");
     try {
@@ -208,7 +209,7 @@ JobRow Database::insert_job(JobRow row, bool* replayed) {
         Stmt s(db_, (std::string("INSERT INTO jobs (") + kJobColumns +
                      ") VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?)")
                         .c_str());
-        s.bind(1, row.id).bind(2, row.seq).bind(3, row.scene).bind(4, row.state);
+        s.bind(1, row.id).bind(2, row.seq).bind(3, row.scene).bind(4, state_name(row.state));
         s.bind(5, int64_t(row.priority)).bind(6, int64_t(row.attempt));
         s.bind(7, dump_json(row.request)).bind(8, dump_json(row.result));
         if (row.error.is_null())
@@ -230,7 +231,7 @@ JobRow Database::insert_job(JobRow row, bool* replayed) {
 }
 
 std::optional<JobRow> Database::get_job(const std::string& id) {
-    std::lock_guard<std::mutex> lock(mutex_);
+    MutexLock lock(mutex_);
     Stmt s(db_, (std::string("SELECT ") + kJobColumns + " FROM jobs WHERE id = ?").c_str());
     s.bind(1, id);
     if (!s.step()) return std::nullopt;
@@ -238,23 +239,24 @@ std::optional<JobRow> Database::get_job(const std::string& id) {
 }
 
 std::optional<JobRow> Database::find_job_by_key(const std::string& key) {
-    std::lock_guard<std::mutex> lock(mutex_);
+    MutexLock lock(mutex_);
     Stmt s(db_, (std::string("SELECT ") + kJobColumns + " FROM jobs WHERE idem_key = ?").c_str());
     s.bind(1, key);
     if (!s.step()) return std::nullopt;
     return read_job(s);
 }
 
-std::vector<JobRow> Database::list_jobs(const std::string& state, int limit, int64_t before_seq) {
-    std::lock_guard<std::mutex> lock(mutex_);
+std::vector<JobRow> Database::list_jobs(std::optional<JobState> state, int limit,
+                                        int64_t before_seq) {
+    MutexLock lock(mutex_);
     // seq is the primary order and unique: a page ends at a seq, the next starts below it (a
     // keyset cursor, stable while jobs are added or deleted).
     std::string sql = std::string("SELECT ") + kJobColumns + " FROM jobs WHERE 1" +
-                      (state.empty() ? "" : " AND state = ?") +
-                      (before_seq > 0 ? " AND seq < ?" : "") + " ORDER BY seq DESC LIMIT ?";
+                      (state ? " AND state = ?" : "") + (before_seq > 0 ? " AND seq < ?" : "") +
+                      " ORDER BY seq DESC LIMIT ?";
     Stmt s(db_, sql.c_str());
     int i = 1;
-    if (!state.empty()) s.bind(i++, state);
+    if (state) s.bind(i++, state_name(*state));
     if (before_seq > 0) s.bind(i++, before_seq);
     s.bind(i, int64_t(limit));
     std::vector<JobRow> out;
@@ -262,23 +264,23 @@ std::vector<JobRow> Database::list_jobs(const std::string& state, int limit, int
     return out;
 }
 
-std::vector<JobRow> Database::jobs_in_state(const std::string& state) {
-    std::lock_guard<std::mutex> lock(mutex_);
+std::vector<JobRow> Database::jobs_in_state(JobState state) {
+    MutexLock lock(mutex_);
     Stmt s(db_, (std::string("SELECT ") + kJobColumns +
                  " FROM jobs WHERE state = ? ORDER BY priority DESC, seq ASC")
                     .c_str());
-    s.bind(1, state);
+    s.bind(1, state_name(state));
     std::vector<JobRow> out;
     while (s.step()) out.push_back(read_job(s));
     return out;
 }
 
 void Database::update_job(const JobRow& row) {
-    std::lock_guard<std::mutex> lock(mutex_);
+    MutexLock lock(mutex_);
     Stmt s(db_,
            "UPDATE jobs SET state = ?, priority = ?, attempt = ?, result = ?, error = ?, "
            "started_ms = ?, finished_ms = ? WHERE id = ?");
-    s.bind(1, row.state).bind(2, int64_t(row.priority)).bind(3, int64_t(row.attempt));
+    s.bind(1, state_name(row.state)).bind(2, int64_t(row.priority)).bind(3, int64_t(row.attempt));
     s.bind(4, dump_json(row.result));
     if (row.error.is_null())
         s.bind_null(5);
@@ -289,7 +291,7 @@ void Database::update_job(const JobRow& row) {
 }
 
 std::map<std::string, int64_t> Database::count_jobs_by_state() {
-    std::lock_guard<std::mutex> lock(mutex_);
+    MutexLock lock(mutex_);
     std::map<std::string, int64_t> out = {
         {"queued", 0}, {"running", 0}, {"completed", 0}, {"failed", 0}, {"canceled", 0}};
     Stmt s(db_, "SELECT state, COUNT(*) FROM jobs GROUP BY state");
@@ -298,7 +300,7 @@ std::map<std::string, int64_t> Database::count_jobs_by_state() {
 }
 
 std::vector<std::string> Database::prunable_jobs(int64_t keep, int64_t before_ms) {
-    std::lock_guard<std::mutex> lock(mutex_);
+    MutexLock lock(mutex_);
     std::vector<std::string> out;
     const char* finished = "state IN ('completed', 'failed', 'canceled')";
     if (keep > 0) {
@@ -320,13 +322,13 @@ std::vector<std::string> Database::prunable_jobs(int64_t keep, int64_t before_ms
 }
 
 void Database::delete_job(const std::string& id) {
-    std::lock_guard<std::mutex> lock(mutex_);
+    MutexLock lock(mutex_);
     Stmt s(db_, "DELETE FROM jobs WHERE id = ?");
     s.bind(1, id).step();
 }
 
 int64_t Database::delete_scene_if_unused(const std::string& id) {
-    std::lock_guard<std::mutex> lock(mutex_);
+    MutexLock lock(mutex_);
     exec("BEGIN IMMEDIATE");
     try {
         Stmt exists(db_, "SELECT 1 FROM scenes WHERE id = ?");
@@ -352,7 +354,7 @@ int64_t Database::delete_scene_if_unused(const std::string& id) {
 }
 
 int64_t Database::active_jobs_for_scene(const std::string& scene) {
-    std::lock_guard<std::mutex> lock(mutex_);
+    MutexLock lock(mutex_);
     Stmt s(db_, "SELECT COUNT(*) FROM jobs WHERE scene = ? AND state IN ('queued', 'running')");
     s.bind(1, scene);
     s.step();

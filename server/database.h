@@ -4,11 +4,12 @@
 /// or one transaction.
 #include <cstdint>
 #include <map>
-#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "job_state.h"
+#include "thread_safety.h"
 #include "util.h"
 
 struct sqlite3;
@@ -29,7 +30,7 @@ struct JobRow {
     std::string id;
     int64_t seq = 0;  ///< submission order (FIFO among equal priorities)
     std::string scene;
-    std::string state = "queued";  ///< queued, running, completed, failed, canceled
+    JobState state = JobState::Queued;
     int priority = 50;
     int attempt = 0;
     Json request;  ///< normalized request (camera, width, height, settings, outputs)
@@ -37,10 +38,6 @@ struct JobRow {
     Json error;                    ///< null or {code, message, where}
     std::string idempotency_key;
     int64_t created_ms = 0, started_ms = 0, finished_ms = 0;
-
-    bool terminal() const {
-        return state == "completed" || state == "failed" || state == "canceled";
-    }
 };
 
 /// The SQLite database in the data folder.
@@ -62,10 +59,10 @@ class Database {
     JobRow insert_job(JobRow row, bool* replayed);
     std::optional<JobRow> get_job(const std::string& id);
     std::optional<JobRow> find_job_by_key(const std::string& idempotency_key);
-    /// Jobs, newest first; `state` empty = all; `before_seq` > 0: only jobs older than it.
-    std::vector<JobRow> list_jobs(const std::string& state, int limit, int64_t before_seq = 0);
+    /// Jobs, newest first; `state` nullopt = all; `before_seq` > 0: only jobs older than it.
+    std::vector<JobRow> list_jobs(std::optional<JobState> state, int limit, int64_t before_seq = 0);
     /// Jobs in `state`, in run order (priority desc, seq asc).
-    std::vector<JobRow> jobs_in_state(const std::string& state);
+    std::vector<JobRow> jobs_in_state(JobState state);
     void update_job(const JobRow& row);
     std::map<std::string, int64_t> count_jobs_by_state();
     /// Finished jobs (completed, failed, canceled) beyond the newest `keep` by finish time
@@ -81,9 +78,9 @@ class Database {
     int64_t active_jobs_for_scene(const std::string& scene);
 
   private:
-    void exec(const char* sql);
-    sqlite3* db_ = nullptr;
-    std::mutex mutex_;
+    void exec(const char* sql) PBGI_REQUIRES(mutex_);
+    Mutex mutex_;  ///< one statement or transaction at a time on the one connection
+    sqlite3* db_ PBGI_GUARDED_BY(mutex_) = nullptr;
 };
 
 }  // namespace pbgi::server

@@ -2,7 +2,6 @@
 #include <algorithm>
 #include <chrono>
 #include <memory>
-#include <set>
 #include <thread>
 
 #include "dashboard_routes.h"
@@ -54,12 +53,11 @@ void post_job(ApiContext& c, const Request& req, Response& res) {
 }
 
 void list_jobs(ApiContext& c, const Request& req, Response& res) {
-    static const std::set<std::string> states = {"queued", "running", "completed", "failed",
-                                                 "canceled"};
     const std::string state = req.get_param_value("state");
-    if (!state.empty() && !states.count(state))
-        throw ApiError(400, "invalid_request",
-                       "state is queued, running, completed, failed or canceled", "state");
+    const std::optional<JobState> filter = state.empty() ? std::nullopt : parse_job_state(state);
+    if (!state.empty() && !filter)
+        throw ApiError(400, "invalid_request", std::string("state is ") + job_state_names(),
+                       "state");
     int limit = 100;
     if (req.has_param("limit")) {
         const std::string v = req.get_param_value("limit");
@@ -78,7 +76,7 @@ void list_jobs(ApiContext& c, const Request& req, Response& res) {
                            "cursor is the value from a previous page's next link", "cursor");
         cursor = std::stoll(v);
     }
-    std::vector<JobRow> rows = c.db.list_jobs(state, limit + 1, cursor);
+    std::vector<JobRow> rows = c.db.list_jobs(filter, limit + 1, cursor);
     const bool more = int(rows.size()) > limit;
     if (more) rows.resize(size_t(limit));
     Json list = Json::array();
@@ -137,7 +135,7 @@ void job_events(ApiContext& c, const Request& req, Response& res) {
                       {"cache", (*v)["cache"]}};
             const std::string data = dump_json(e);
             const std::string state = (*v)["state"];
-            const bool terminal = state == "completed" || state == "failed" || state == "canceled";
+            const bool terminal = is_finished(parse_job_state(state).value_or(JobState::Queued));
             if (data != *last) {
                 *last = data;
                 *idle = 0;
@@ -166,8 +164,10 @@ void job_output(ApiContext& c, const Request& req, Response& res) {
     for (const Json& o : row->request.value("outputs", Json::array())) requested |= o == format;
     if (!requested)
         throw ApiError(404, "not_found", "this job did not ask for " + format, "outputs");
-    if (row->state != "completed")
-        throw ApiError(409, "not_completed", "job is " + row->state + "; no output yet", "state");
+    if (row->state != JobState::Completed)
+        throw ApiError(409, "not_completed",
+                       std::string("job is ") + state_name(row->state) + "; no output yet",
+                       "state");
     send_job_output(c, req, res, ranges, *row, format);
 }
 

@@ -26,10 +26,10 @@ void render_once(ApiContext& c, const Request& req, Response& res) {
         return send_json(res, 202, c.scheduler.view_of(row));
     }
     row = *c.scheduler.row(row.id);
-    if (!row.terminal())
+    if (!is_finished(row.state))
         throw ApiError(503, "shutting_down",
                        "the daemon is stopping; job " + row.id + " stays queued", "", 5);
-    if (row.state != "completed") {
+    if (row.state != JobState::Completed) {
         const std::string code = row.error.value("code", "internal");
         throw ApiError(status_for_code(code), code, row.error.value("message", "render failed"),
                        row.error.value("where", ""));

@@ -4,91 +4,49 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cmath>
 #include <filesystem>
 
 #include "api_error.h"
-#include "image/image.h"
-#include "image_metadata.h"
-#include "render/renderer.h"
-#include "util/error.h"
-#include "util/parallel.h"
+#include "job_view.h"
 #include "util/timer.h"
 
 namespace pbgi::server {
 
-void JobProgress::phase(const std::string& name) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    phase_ = name;
-    phases_.push_back(name);
-    fraction_.store(0.0);
-}
-
-void JobProgress::fraction(double done) {
-    // Parallel chunks report out of order: keep the highest, so progress never goes back.
-    double seen = fraction_.load();
-    while (done > seen && !fraction_.compare_exchange_weak(seen, done)) {
+// The runner's view of the scheduler for one run: the cache status goes into the job's live
+// fields, and a cancel's reason is read from the flags stop() and the watchdog set.
+class Scheduler::Observer : public RunObserver {
+  public:
+    Observer(Scheduler& s, Active& a) : s_(s), a_(a) {}
+    void cache_known(const Json& cache) override {
+        MutexLock lock(s_.mutex_);
+        a_.live["cache"] = cache;
     }
-}
-
-std::string JobProgress::current_phase() const {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return phase_;
-}
-
-std::vector<std::string> JobProgress::phases() const {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return phases_;
-}
-
-namespace {
-
-// Overall progress from the phase and its fraction. A job that bakes spends about as long baking
-// as gathering (the README's Cornell figures), so the bake gets the first half.
-double overall_progress(const std::string& phase, double f, bool baked) {
-    f = std::clamp(f, 0.0, 1.0);
-    if (phase == "loading") return 0.02;
-    if (phase == "baking") return 0.03 + 0.47 * f;
-    if (phase == "gathering") return baked ? 0.5 + 0.45 * f : 0.05 + 0.9 * f;
-    if (phase == "encoding") return 0.96;
-    return 0.0;
-}
-
-Json map_json(const std::map<std::string, double>& m) {
-    Json j = Json::object();
-    for (const auto& [k, v] : m) j[k] = std::isfinite(v) ? Json(v) : Json(nullptr);
-    return j;
-}
-
-// Counts are whole numbers kept as doubles (RenderStats): sent as JSON integers (`59943`, not
-// `59943.0`). Also applied to rows recorded before, in view_locked.
-Json counts_json(const Json& counts) {
-    Json j = Json::object();
-    for (const auto& [k, v] : counts.items()) {
-        const double x = v.is_number() ? v.get<double>() : 0.0;
-        j[k] =
-            v.is_number_float() && std::abs(x) < 9e15 && x == std::floor(x) ? Json(int64_t(x)) : v;
+    StopReason stop_reason() override {
+        MutexLock lock(s_.mutex_);
+        if (a_.shutdown) return StopReason::Shutdown;
+        return a_.timed_out ? StopReason::Timeout : StopReason::Request;
     }
-    return j;
-}
 
-}  // namespace
+  private:
+    Scheduler& s_;
+    Active& a_;
+};
 
 Scheduler::Scheduler(const Config& config, Database& db, SceneStore& scenes, CloudCache& cache,
                      Metrics& metrics)
-    : config_(config), db_(db), scenes_(scenes), cache_(cache), metrics_(metrics) {
-    limits_.max_dimension = config.max_dimension;
-    limits_.max_samples = config.max_samples;
-}
+    : config_(config),
+      db_(db),
+      runner_{config, scenes, cache, metrics,
+              RequestLimits{config.max_dimension, config.max_samples}} {}
 
 Scheduler::~Scheduler() { stop(); }
 
 void Scheduler::start() {
     // A job still marked running was interrupted by a crash: rerun it, unless it has already
     // had all its attempts (then it probably crashes the daemon: fail it with the reason).
-    for (JobRow row : db_.jobs_in_state("running")) {
+    for (JobRow row : db_.jobs_in_state(JobState::Running)) {
         if (row.attempt >= config_.max_attempts) {
-            row.state = "failed";
+            row.state = JobState::Failed;
             row.finished_ms = now_ms();
             row.error = error_json("crash_loop",
                                    "the daemon stopped " + std::to_string(row.attempt) +
@@ -96,14 +54,15 @@ void Scheduler::start() {
                                    "")["error"];
             spdlog::warn("job {} failed after {} interrupted attempts", row.id, row.attempt);
         } else {
-            row.state = "queued";
+            row.state = JobState::Queued;
             spdlog::info("job {} was running when the daemon stopped (attempt {}); requeued",
                          row.id, row.attempt);
         }
         db_.update_job(row);
     }
-    std::lock_guard<std::mutex> lock(mutex_);
-    for (JobRow& row : db_.jobs_in_state("queued")) {
+    MutexLock stop_lock(stop_mutex_);
+    MutexLock lock(mutex_);
+    for (JobRow& row : db_.jobs_in_state(JobState::Queued)) {
         auto a = std::make_shared<Active>();
         a->row = row;
         queue_.emplace(-row.priority, row.seq, row.id);
@@ -118,9 +77,9 @@ void Scheduler::start() {
 }
 
 void Scheduler::stop() {
-    std::lock_guard<std::mutex> stop_lock(stop_mutex_);
+    MutexLock stop_lock(stop_mutex_);
     {
-        std::lock_guard<std::mutex> lock(mutex_);
+        MutexLock lock(mutex_);
         if (stopping_ && workers_.empty()) return;
         stopping_ = true;
         for (auto& [id, a] : active_) {
@@ -150,7 +109,7 @@ JobRow Scheduler::submit(const std::string& scene, const Json& request, const st
                            "Idempotency-Key");
         return existing;
     };
-    std::lock_guard<std::mutex> submit_lock(submit_mutex_);
+    MutexLock submit_lock(submit_mutex_);
     if (!idem_key.empty()) {
         // A replay is answered even when the queue is full.
         if (auto existing = db_.find_job_by_key(idem_key)) {
@@ -159,7 +118,7 @@ JobRow Scheduler::submit(const std::string& scene, const Json& request, const st
         }
     }
     {
-        std::lock_guard<std::mutex> lock(mutex_);
+        MutexLock lock(mutex_);
         if (stopping_) throw ApiError(503, "shutting_down", "the daemon is stopping", "", 5);
         if (int(queue_.size()) >= config_.max_queue)
             throw ApiError(
@@ -170,7 +129,7 @@ JobRow Scheduler::submit(const std::string& scene, const Json& request, const st
     JobRow row;
     row.id = random_hex(16);
     row.scene = scene;
-    row.state = "queued";
+    row.state = JobState::Queued;
     row.priority = request.value("priority", 50);
     row.request = request;
     row.idempotency_key = idem_key;
@@ -180,7 +139,7 @@ JobRow Scheduler::submit(const std::string& scene, const Json& request, const st
     auto a = std::make_shared<Active>();
     a->row = row;
     {
-        std::lock_guard<std::mutex> lock(mutex_);
+        MutexLock lock(mutex_);
         active_[row.id] = a;
         queue_.emplace(-row.priority, row.seq, row.id);
     }
@@ -190,19 +149,19 @@ JobRow Scheduler::submit(const std::string& scene, const Json& request, const st
 }
 
 void Scheduler::worker_loop(int index) {
-    std::unique_lock<std::mutex> lock(mutex_);
+    MutexLock lock(mutex_);
     for (;;) {
         if (stopping_) return;
         if (std::chrono::steady_clock::now() < retry_at_) {
-            work_cv_.wait_until(lock, retry_at_);
+            work_cv_.wait_until(lock.native(), retry_at_);
             continue;
         }
         if (!unrecorded_.empty()) {
-            record_pending(lock);
+            record_pending();
             continue;
         }
         if (queue_.empty()) {
-            work_cv_.wait(lock);
+            work_cv_.wait(lock.native());
             continue;
         }
         auto top = queue_.begin();
@@ -217,7 +176,7 @@ void Scheduler::worker_loop(int index) {
         try {
             outcome = run(job);
         } catch (const std::exception& e) {
-            spdlog::error("worker {}: job {}: {}", index, job->row.id, e.what());
+            spdlog::error("worker {}: job {}: {}", index, before.id, e.what());
         }
         lock.lock();
         const std::string& id = before.id;
@@ -257,10 +216,10 @@ void Scheduler::storage_ok_locked() {
     backoff_ = std::chrono::milliseconds(250);
 }
 
-void Scheduler::record_pending(std::unique_lock<std::mutex>& lock) {
+void Scheduler::record_pending() {
     std::vector<JobRow> rows;
     for (const std::string& id : unrecorded_) rows.push_back(active_.at(id)->row);
-    lock.unlock();
+    mutex_.unlock();  // the caller's MutexLock holds it again on return
     std::vector<std::string> recorded;
     bool failed = false;
     for (const JobRow& row : rows) {
@@ -268,7 +227,8 @@ void Scheduler::record_pending(std::unique_lock<std::mutex>& lock) {
             db_.update_job(row);
             recorded.push_back(row.id);
         } catch (const std::exception& e) {
-            spdlog::warn("job {} still not recorded as {}: {}", row.id, row.state, e.what());
+            spdlog::warn("job {} still not recorded as {}: {}", row.id, state_name(row.state),
+                         e.what());
             failed = true;
             break;
         }
@@ -277,7 +237,7 @@ void Scheduler::record_pending(std::unique_lock<std::mutex>& lock) {
         spdlog::info("{} jobs recorded once the database could be written again", recorded.size());
         prune_jobs();
     }
-    lock.lock();
+    mutex_.lock();
     for (const std::string& id : recorded) {
         unrecorded_.erase(id);
         active_.erase(id);
@@ -290,9 +250,9 @@ void Scheduler::record_pending(std::unique_lock<std::mutex>& lock) {
 }
 
 void Scheduler::watchdog_loop() {
-    std::unique_lock<std::mutex> lock(mutex_);
+    MutexLock lock(mutex_);
     while (!stopping_) {
-        watchdog_cv_.wait_for(lock, std::chrono::milliseconds(250));
+        watchdog_cv_.wait_for(lock.native(), std::chrono::milliseconds(250));
         const int64_t now = now_ms();
         for (auto& [id, a] : active_) {
             if (a->running && !a->timed_out && a->deadline_ms > 0 && now >= a->deadline_ms) {
@@ -308,8 +268,8 @@ void Scheduler::watchdog_loop() {
 Scheduler::Outcome Scheduler::run(const std::shared_ptr<Active>& a) {
     JobRow row;
     {
-        std::lock_guard<std::mutex> lock(mutex_);
-        a->row.state = "running";
+        MutexLock lock(mutex_);
+        a->row.state = JobState::Running;
         a->row.attempt += 1;
         a->row.started_ms = now_ms();
         a->row.error = nullptr;
@@ -324,144 +284,28 @@ Scheduler::Outcome Scheduler::run(const std::shared_ptr<Active>& a) {
     }
     spdlog::info("job {} running (attempt {})", row.id, row.attempt);
 
+    Observer observer(*this, *a);
     Timer total;
-    Json timings = {{"queued", double(row.started_ms - row.created_ms)},
-                    {"load", 0.0},
-                    {"bake", 0.0},
-                    {"gather", 0.0},
-                    {"encode", 0.0}};
-    Json result = Json::object();
-    JobProgress& progress = a->progress;
-    try {
-        ThreadLimit limit(config_.threads);
-        progress.phase("loading");
-        Timer t;
-        auto entry = scenes_.prepared(row.scene);
-        const PreparedScene& prepared = *entry->scene;
-        RenderJob job = make_render_job(row.request, prepared.scene(), limits_);
-        double load_ms = t.ms();
-        std::shared_ptr<const BakedCloud> baked;
-        Json cache = {{"point_cloud", "not_needed"}};
-        if (needs_point_cloud(job.settings)) {
-            const CloudKeys keys =
-                CloudCache::keys(entry->geometry_digest, entry->lighting_digest, job.settings);
-            CloudCache::Result r =
-                cache_.get_or_bake(keys, row.scene, prepared, job.settings, &progress);
-            baked = r.cloud;
-            static const char* sources[] = {"memory", "disk", "shared", "baked", "not_needed"};
-            const bool geometry_hit = r.geometry != CloudCache::Source::Baked;
-            cache = {{"point_cloud", r.hit() ? "hit" : "miss"},
-                     {"source", sources[int(r.source)]},
-                     {"key", keys.lit},
-                     {"geometry", r.hit()        ? "not_needed"
-                                  : geometry_hit ? "hit"
-                                                 : "miss"},
-                     {"geometry_key", keys.geometry}};
-            if (!r.hit()) cache["geometry_source"] = sources[int(r.geometry)];
-            load_ms += r.load_ms;
-            timings["bake"] = r.bake_ms;
-            if (!r.hit()) {
-                // The two stages, and what a geometry hit saved (its original geometry bake).
-                timings["bake_geometry"] = r.geometry_ms;
-                timings["bake_lighting"] = r.lighting_ms;
-                timings["bake_saved"] = r.saved_ms;
-            }
-        }
-        timings["load"] = load_ms;
-        {
-            std::lock_guard<std::mutex> lock(mutex_);
-            a->live["cache"] = cache;
-        }
-        progress.check();
-        t = Timer();
-        RenderResult rendered = render(prepared, job, baked, &progress);
-        timings["gather"] = t.ms();
-        set_render_metadata(rendered.image, job, timings["gather"].get<double>() * 1e-3, row.scene,
-                            PBGI_VERSION);
-
-        progress.phase("encoding");
-        t = Timer();
-        Json outputs = Json::object();
-        for (const Json& o : row.request.at("outputs")) {
-            progress.check();
-            EncodeOptions enc;
-            enc.format = o == "png" ? ImageFormat::Png : ImageFormat::Exr;
-            enc.half = job.settings.half_float;
-            enc.write_aovs = job.settings.aovs;
-            EncodeReport report;
-            std::vector<unsigned char> bytes = encode_image(rendered.image, enc, &report);
-            const std::string path =
-                config_.data_dir + "/outputs/" + row.id + "." + o.get<std::string>();
-            write_file_atomic(path, bytes.data(), bytes.size());
-            // The digest is checked on every download, so a file changed on disk is never
-            // served as this job's image.
-            outputs[o.get<std::string>()] = {{"bytes", bytes.size()},
-                                             {"sha256", sha256_hex(bytes.data(), bytes.size())},
-                                             {"nonfinite_replaced", report.nonfinite_replaced},
-                                             {"saturated", report.saturated}};
-        }
-        timings["encode"] = t.ms();
-        timings["total"] = total.ms();
-        result["cache"] = cache;
-        result["outputs"] = outputs;
-        result["stats"] = {{"counts", counts_json(map_json(rendered.stats.counts))},
-                           {"timings_ms", map_json(rendered.stats.timings_ms)}};
-        row.state = "completed";
-        metrics_.observe_render(total.ms() / 1000.0);
-    } catch (const Canceled&) {
-        bool shutdown, timed_out;
-        {
-            std::lock_guard<std::mutex> lock(mutex_);
-            shutdown = a->shutdown;
-            timed_out = a->timed_out;
-            if (a->live.contains("cache")) result["cache"] = a->live["cache"];
-        }
-        if (timed_out && !shutdown) {
-            row.state = "failed";
-            row.error = error_json("job_timeout",
-                                   "the run took over --max-job-seconds (" +
-                                       std::to_string(config_.max_job_seconds) +
-                                       " s); lower its settings or size",
-                                   "")["error"];
-        } else if (shutdown) {
-            // A clean stop is not the job's fault: give the attempt back and leave it queued.
-            row.state = "queued";
-            row.attempt -= 1;
-            row.started_ms = 0;
-        } else {
-            row.state = "canceled";
-            row.error = error_json("canceled", "canceled by request", "")["error"];
-        }
-    } catch (...) {
-        ApiError e = to_api_error(std::current_exception());
-        row.state = "failed";
-        row.error = error_json(e.code, e.message, e.where)["error"];
-        std::lock_guard<std::mutex> lock(mutex_);
-        if (a->live.contains("cache")) result["cache"] = a->live["cache"];
-    }
-    if (!timings.contains("total")) timings["total"] = total.ms();
-    result["timings_ms"] = timings;
-    result["phases"] = progress.phases();
-    row.result = result;
-    if (row.state != "queued") row.finished_ms = now_ms();
+    row = runner_.run(row, a->progress, observer);
     bool recorded = true;
     try {
         db_.update_job(row);
     } catch (const std::exception& e) {
         // Kept in memory (the API shows the final state) and written by record_pending.
-        spdlog::error("cannot record job {} as {} yet: {}", row.id, row.state, e.what());
+        spdlog::error("cannot record job {} as {} yet: {}", row.id, state_name(row.state),
+                      e.what());
         recorded = false;
     }
     {
-        std::lock_guard<std::mutex> lock(mutex_);
+        MutexLock lock(mutex_);
         a->row = row;
     }
-    if (recorded && row.state != "queued") prune_jobs();
-    if (row.state == "failed")
+    if (recorded && row.state != JobState::Queued) prune_jobs();
+    if (row.state == JobState::Failed)
         spdlog::warn("job {} failed: {}", row.id, row.error.value("message", ""));
     else
-        spdlog::info("job {} {} in {:.0f} ms (cache {})", row.id, row.state, total.ms(),
-                     result.value("cache", Json::object()).value("point_cloud", "-"));
+        spdlog::info("job {} {} in {:.0f} ms (cache {})", row.id, state_name(row.state), total.ms(),
+                     row.result.value("cache", Json::object()).value("point_cloud", "-"));
     return recorded ? Outcome::Recorded : Outcome::EndNotRecorded;
 }
 
@@ -483,57 +327,13 @@ void Scheduler::prune_jobs() {
 }
 
 Json Scheduler::view_locked(const JobRow& row, const Active* active) {
-    Json j;
-    j["id"] = row.id;
-    j["scene"] = row.scene;
-    j["state"] = row.state;
-    j["priority"] = row.priority;
-    j["attempt"] = row.attempt;
-    for (const char* k : {"width", "height", "camera", "settings", "outputs", "estimate"})
-        j[k] = row.request.contains(k) ? row.request[k] : Json(nullptr);
-    Json result = row.result;
-    std::string phase;
-    double progress = row.state == "completed" ? 1.0 : 0.0;
-    if (active && active->running && !row.terminal()) {
-        phase = active->progress.current_phase();
-        const std::vector<std::string> phases = active->progress.phases();
-        const bool baked = std::find(phases.begin(), phases.end(), "baking") != phases.end();
-        progress = overall_progress(phase, active->progress.current_fraction(), baked);
-        for (const auto& [k, v] : active->live.items()) result[k] = v;
-        result["phases"] = phases;
-    }
-    j["phase"] = phase.empty() ? Json(nullptr) : Json(phase);
-    j["progress"] = progress;
-    j["cache"] = result.value("cache", Json{{"point_cloud", nullptr}});
-    Json timings = result.value("timings_ms", Json::object());
-    if (!timings.contains("queued")) {
-        int64_t until = row.started_ms > 0 ? row.started_ms : now_ms();
-        timings["queued"] = double(until - row.created_ms);
-    }
-    j["timings_ms"] = timings;
-    j["phases"] = result.value("phases", Json::array());
-    if (result.contains("stats")) {
-        j["stats"] = result["stats"];
-        if (j["stats"].is_object() && j["stats"].contains("counts"))
-            j["stats"]["counts"] = counts_json(j["stats"]["counts"]);
-    }
-    j["error"] = row.error;
-    j["created_at"] = iso_time(row.created_ms);
-    j["started_at"] = row.started_ms ? Json(iso_time(row.started_ms)) : Json(nullptr);
-    j["finished_at"] = row.finished_ms ? Json(iso_time(row.finished_ms)) : Json(nullptr);
-    j["created_ms"] = row.created_ms;
-    j["started_ms"] = row.started_ms;
-    j["finished_ms"] = row.finished_ms;
-    Json links = {{"self", "/v1/jobs/" + row.id}, {"events", "/v1/jobs/" + row.id + "/events"}};
-    for (const Json& o : row.request.value("outputs", Json::array()))
-        links["output." + o.get<std::string>()] =
-            "/v1/jobs/" + row.id + "/output." + o.get<std::string>();
-    j["links"] = links;
-    return j;
+    const bool running = active && active->running;
+    return job_view(row, running ? &active->progress : nullptr,
+                    active ? active->live : Json::object());
 }
 
 Json Scheduler::view_of(const JobRow& row) {
-    std::lock_guard<std::mutex> lock(mutex_);
+    MutexLock lock(mutex_);
     auto it = active_.find(row.id);
     if (it != active_.end()) return view_locked(it->second->row, it->second.get());
     return view_locked(row, nullptr);
@@ -541,7 +341,7 @@ Json Scheduler::view_of(const JobRow& row) {
 
 std::optional<Json> Scheduler::view(const std::string& id) {
     {
-        std::lock_guard<std::mutex> lock(mutex_);
+        MutexLock lock(mutex_);
         auto it = active_.find(id);
         if (it != active_.end()) return view_locked(it->second->row, it->second.get());
     }
@@ -552,7 +352,7 @@ std::optional<Json> Scheduler::view(const std::string& id) {
 
 std::optional<JobRow> Scheduler::row(const std::string& id) {
     {
-        std::lock_guard<std::mutex> lock(mutex_);
+        MutexLock lock(mutex_);
         auto it = active_.find(id);
         if (it != active_.end()) return it->second->row;
     }
@@ -561,21 +361,22 @@ std::optional<JobRow> Scheduler::row(const std::string& id) {
 
 Json Scheduler::cancel(const std::string& id) {
     {
-        std::unique_lock<std::mutex> lock(mutex_);
+        MutexLock lock(mutex_);
         auto it = active_.find(id);
         if (it != active_.end()) {
             std::shared_ptr<Active> a = it->second;
-            if (a->row.terminal()) {
+            if (is_finished(a->row.state)) {
                 // Finished, its record still waiting for disk space (unrecorded_).
                 const JobRow row = a->row;
                 lock.unlock();
-                if (row.state != "canceled")
-                    throw ApiError(409, "conflict", "job " + id + " already " + row.state, "state");
+                if (row.state != JobState::Canceled)
+                    throw ApiError(409, "conflict",
+                                   "job " + id + " already " + state_name(row.state), "state");
                 return view_of(row);
             }
             if (!a->running) {
                 JobRow row = a->row;
-                row.state = "canceled";
+                row.state = JobState::Canceled;
                 row.finished_ms = now_ms();
                 row.error = error_json("canceled", "canceled by request", "")["error"];
                 // Recorded first (under the lock, so no worker takes it meanwhile): a failed
@@ -590,25 +391,30 @@ Json Scheduler::cancel(const std::string& id) {
             }
             a->progress.cancel();
             // The render notices within a tile; answer with the final state when it is quick.
-            done_cv_.wait_for(lock, std::chrono::seconds(3), [&] { return !active_.count(id); });
+            const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(3);
+            while (active_.count(id) &&
+                   done_cv_.wait_until(lock.native(), until) != std::cv_status::timeout) {
+            }
         }
     }
     auto row = db_.get_job(id);
     if (!row) throw ApiError(404, "not_found", "job " + id + " not found", "id");
-    if (row->state == "completed" || row->state == "failed")
-        throw ApiError(409, "conflict", "job " + id + " already " + row->state, "state");
+    if (row->state == JobState::Completed || row->state == JobState::Failed)
+        throw ApiError(409, "conflict", "job " + id + " already " + state_name(row->state),
+                       "state");
     return view_of(*row);
 }
 
 Json Scheduler::set_priority(const std::string& id, int priority) {
-    std::unique_lock<std::mutex> lock(mutex_);
+    MutexLock lock(mutex_);
     auto it = active_.find(id);
-    if (it == active_.end() || it->second->running || it->second->row.state != "queued") {
+    if (it == active_.end() || it->second->running || it->second->row.state != JobState::Queued) {
         lock.unlock();
         auto row = db_.get_job(id);
         if (!row) throw ApiError(404, "not_found", "job " + id + " not found", "id");
         throw ApiError(409, "conflict",
-                       "only a queued job's priority can change; this one is " + row->state,
+                       std::string("only a queued job's priority can change; this one is ") +
+                           state_name(row->state),
                        "state");
     }
     Active& a = *it->second;
@@ -622,23 +428,26 @@ Json Scheduler::set_priority(const std::string& id, int priority) {
 }
 
 bool Scheduler::wait_terminal(const std::string& id, int timeout_ms) {
-    std::unique_lock<std::mutex> lock(mutex_);
-    return done_cv_.wait_for(lock, std::chrono::milliseconds(timeout_ms),
-                             [&] { return stopping_ || !active_.count(id); });
+    MutexLock lock(mutex_);
+    const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
+    while (!stopping_ && active_.count(id))
+        if (done_cv_.wait_until(lock.native(), until) == std::cv_status::timeout)
+            return stopping_ || !active_.count(id);
+    return true;
 }
 
 bool Scheduler::stopping() {
-    std::lock_guard<std::mutex> lock(mutex_);
+    MutexLock lock(mutex_);
     return stopping_;
 }
 
 size_t Scheduler::queue_length() {
-    std::lock_guard<std::mutex> lock(mutex_);
+    MutexLock lock(mutex_);
     return queue_.size();
 }
 
 size_t Scheduler::running() {
-    std::lock_guard<std::mutex> lock(mutex_);
+    MutexLock lock(mutex_);
     return active_.size() - queue_.size() - unrecorded_.size();
 }
 

@@ -163,7 +163,7 @@ TEST_CASE("scheduler: many submitters, cancels and priority changes while worker
         const std::string first =
             d.scheduler->submit(d.scene_id, d.tiny_request(50), "", &replayed).id;
         REQUIRE(d.scheduler->wait_terminal(first, 60000));
-        REQUIRE(d.db->get_job(first)->state == "completed");
+        REQUIRE(d.db->get_job(first)->state == JobState::Completed);
     }
     const int submitters = 6, per = 20 * scale();
     const int total = submitters * per;
@@ -257,18 +257,19 @@ TEST_CASE("scheduler: many submitters, cancels and priority changes while worker
         auto row = d.db->get_job(id);
         REQUIRE(row);
         INFO("job " << id << " " << row->state << " " << row->error.dump());
-        REQUIRE((row->state == "completed" || row->state == "canceled"));
-        completed += row->state == "completed";
-        was_canceled += row->state == "canceled";
-        if (row->state == "completed") {
+        REQUIRE((row->state == JobState::Completed || row->state == JobState::Canceled));
+        completed += row->state == JobState::Completed;
+        was_canceled += row->state == JobState::Canceled;
+        if (row->state == JobState::Completed) {
             REQUIRE(row->attempt == 1);
             REQUIRE(fs::exists(d.config.data_dir + "/outputs/" + id + ".png"));
         }
-        if (row->state == "canceled") REQUIRE(asked.count(id) == 1);  // only when asked
-        if (canceled.count(id)) REQUIRE(row->state == "canceled");    // an answered cancel holds
+        if (row->state == JobState::Canceled) REQUIRE(asked.count(id) == 1);  // only when asked
+        if (canceled.count(id))
+            REQUIRE(row->state == JobState::Canceled);  // an answered cancel holds
     }
     REQUIRE(completed + was_canceled == total);
-    REQUIRE(d.db->list_jobs("", 100000).size() == size_t(total) + 1);
+    REQUIRE(d.db->list_jobs(std::nullopt, 100000).size() == size_t(total) + 1);
     REQUIRE(d.scheduler->queue_length() == 0);
     REQUIRE(d.scheduler->running() == 0);
     std::cout << "scheduler: " << total << " jobs from " << submitters
@@ -292,7 +293,7 @@ TEST_CASE("scheduler: the queue order follows priority, then submission", "[conc
     d.scheduler->start();
     for (const auto& j : jobs) REQUIRE(d.scheduler->wait_terminal(j.second, 60000));
     d.scheduler->stop();
-    for (const auto& j : jobs) REQUIRE(d.db->get_job(j.second)->state == "completed");
+    for (const auto& j : jobs) REQUIRE(d.db->get_job(j.second)->state == JobState::Completed);
     // Run order = priority descending, then submission order.
     std::stable_sort(jobs.begin(), jobs.end(),
                      [](const auto& a, const auto& b) { return a.first > b.first; });
