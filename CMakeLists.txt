@@ -11,10 +11,18 @@ endif()
 option(PBGI_BUILD_TESTS "Build the test suite" ON)
 option(PBGI_BUILD_SERVER "Build the pbgid daemon" ON)
 option(PBGI_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
+option(PBGI_THREAD_SAFETY_ANALYSIS
+       "Clang only: check the daemon's lock annotations (server/thread_safety.h) as errors" OFF)
 
 # Warnings live in one interface target that every pbgi target links.
 add_library(pbgi_warnings INTERFACE)
 target_compile_options(pbgi_warnings INTERFACE -Wall -Wextra -Wno-unused-parameter)
+if(PBGI_THREAD_SAFETY_ANALYSIS)
+    if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+        message(FATAL_ERROR "PBGI_THREAD_SAFETY_ANALYSIS needs Clang: -DCMAKE_CXX_COMPILER=clang++")
+    endif()
+    target_compile_options(pbgi_warnings INTERFACE -Wthread-safety -Werror=thread-safety)
+endif()
 if(PBGI_SANITIZE)
     add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
                         -fno-sanitize-recover=undefined)

@@ -41,6 +41,19 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang" AND NOT PBGI_SANITIZE)
     target_link_options(pbgid_server_tsan PUBLIC -fsanitize=thread)
 endif()
 
+# The lock annotations checked alone: `cmake --build <clang build> --target pbgid_thread_safety`
+# compiles the daemon's sources with -Wthread-safety and links nothing, so it needs no clang
+# build of core (see server/thread_safety.h).
+if(PBGI_THREAD_SAFETY_ANALYSIS)
+    add_library(pbgid_thread_safety OBJECT EXCLUDE_FROM_ALL ${PBGID_SOURCES})
+    target_include_directories(pbgid_thread_safety PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
+                               ${CMAKE_CURRENT_BINARY_DIR})
+    target_compile_definitions(pbgid_thread_safety PRIVATE PBGI_VERSION="${PROJECT_VERSION}")
+    target_link_libraries(pbgid_thread_safety
+        PRIVATE pbgi::core pbgi::json spdlog::spdlog nlohmann_json::nlohmann_json CLI11::CLI11
+                pbgi_httplib SQLite::SQLite3 OpenSSL::Crypto OpenEXR::OpenEXR pbgi_warnings)
+endif()
+
 include(dashboard/dashboard.cmake)  # the browser dashboard, embedded (issue 15)
 
 # The API spec, embedded the same way and served at GET /v1/openapi.yaml (issue 14).

@@ -47,7 +47,7 @@ std::shared_ptr<const BakedCloud> CloudCache::load_from_disk(const std::string& 
         // A symlink or other oddity under our name is never followed; set it aside.
         if (fs::exists(fs::symlink_status(path, ec))) {
             fs::rename(path, path + ".corrupt", ec);
-            std::lock_guard<std::mutex> lock(mutex_);
+            MutexLock lock(mutex_);
             ++counters_.corrupt_files;
         }
         return nullptr;
@@ -67,7 +67,7 @@ std::shared_ptr<const BakedCloud> CloudCache::load_from_disk(const std::string& 
         spdlog::warn("cache file {} is corrupt ({}); set aside as .corrupt, rebaking", path,
                      e.what());
         fs::rename(path, path + ".corrupt", ec);
-        std::lock_guard<std::mutex> lock(mutex_);
+        MutexLock lock(mutex_);
         ++counters_.corrupt_files;
     } catch (const std::exception& e) {
         spdlog::warn("cannot read cache file {}: {}; rebaking", path, e.what());
@@ -86,13 +86,13 @@ void CloudCache::save_to_disk(const std::string& key, const BakedCloud& baked,
     meta.octree.max_lobes = s.vmf_lobes;
     try {
         std::vector<uint8_t> bytes = encode_cloud(baked, meta);
-        std::lock_guard<std::mutex> lock(disk_mutex_);
+        MutexLock lock(disk_mutex_);
         write_file_atomic(path_for(key), bytes.data(), bytes.size());
         trim_disk();
     } catch (const std::exception& e) {
         // The render goes on from memory; only the restart reuse is lost.
         spdlog::warn("cannot write cache file for {}: {}", key, e.what());
-        std::lock_guard<std::mutex> lock(mutex_);
+        MutexLock lock(mutex_);
         ++counters_.disk_write_failures;
     }
 }
@@ -152,7 +152,7 @@ CloudCache::GeometryResult CloudCache::get_or_bake_geometry(const std::string& k
         std::shared_future<std::shared_ptr<const CloudGeometry>> shared;
         std::promise<std::shared_ptr<const CloudGeometry>> promise;
         {
-            std::lock_guard<std::mutex> lock(mutex_);
+            MutexLock lock(mutex_);
             auto it = entries_.find(key);
             if (it != entries_.end()) {
                 lru_.splice(lru_.begin(), lru_, it->second.lru);
@@ -172,7 +172,7 @@ CloudCache::GeometryResult CloudCache::get_or_bake_geometry(const std::string& k
                 check_canceled(progress);
             try {
                 auto geometry = shared.get();
-                std::lock_guard<std::mutex> lock(mutex_);
+                MutexLock lock(mutex_);
                 ++counters_.geometry_hits;
                 return GeometryResult{geometry, Source::Shared, wait.ms(), 0.0};
             } catch (const Canceled&) {
@@ -184,7 +184,7 @@ CloudCache::GeometryResult CloudCache::get_or_bake_geometry(const std::string& k
         try {
             auto geometry = bake_geometry(scene, settings, progress);
             const double ms = t.ms();
-            std::lock_guard<std::mutex> lock(mutex_);
+            MutexLock lock(mutex_);
             ++counters_.geometry_misses;
             Entry e;
             e.geometry = geometry;
@@ -194,7 +194,7 @@ CloudCache::GeometryResult CloudCache::get_or_bake_geometry(const std::string& k
             promise.set_value(geometry);
             return GeometryResult{geometry, Source::Baked, ms, 0.0};
         } catch (...) {
-            std::lock_guard<std::mutex> lock(mutex_);
+            MutexLock lock(mutex_);
             geometry_in_flight_.erase(key);
             promise.set_exception(std::current_exception());
             throw;
@@ -207,14 +207,14 @@ CloudCache::Result CloudCache::get_or_bake(const CloudKeys& keys, const std::str
                                            const RenderSettings& settings, Progress* progress) {
     const std::string& key = keys.lit;
     {
-        std::lock_guard<std::mutex> lock(mutex_);
+        MutexLock lock(mutex_);
         scene_keys_[scene_id].insert({keys.geometry, keys.lit});
     }
     for (;;) {
         std::shared_future<std::shared_ptr<const BakedCloud>> shared;
         std::promise<std::shared_ptr<const BakedCloud>> promise;
         {
-            std::lock_guard<std::mutex> lock(mutex_);
+            MutexLock lock(mutex_);
             auto it = entries_.find(key);
             if (it != entries_.end()) {
                 lru_.splice(lru_.begin(), lru_, it->second.lru);
@@ -240,7 +240,7 @@ CloudCache::Result CloudCache::get_or_bake(const CloudKeys& keys, const std::str
                 check_canceled(progress);
             try {
                 auto cloud = shared.get();
-                std::lock_guard<std::mutex> lock(mutex_);
+                MutexLock lock(mutex_);
                 ++counters_.hits;
                 ++counters_.shared_hits;
                 Result r;
@@ -256,7 +256,7 @@ CloudCache::Result CloudCache::get_or_bake(const CloudKeys& keys, const std::str
 
         // We own the bake for this key.
         auto finish = [&](std::shared_ptr<const BakedCloud> cloud, std::exception_ptr error) {
-            std::lock_guard<std::mutex> lock(mutex_);
+            MutexLock lock(mutex_);
             if (cloud) {
                 Entry e;
                 e.cloud = cloud;
@@ -276,7 +276,7 @@ CloudCache::Result CloudCache::get_or_bake(const CloudKeys& keys, const std::str
                 r.source = Source::Disk;
                 r.load_ms = t.ms();
                 {
-                    std::lock_guard<std::mutex> lock(mutex_);
+                    MutexLock lock(mutex_);
                     ++counters_.hits;
                     ++counters_.disk_hits;
                 }
@@ -296,7 +296,7 @@ CloudCache::Result CloudCache::get_or_bake(const CloudKeys& keys, const std::str
             r.cloud = cloud;
             r.bake_ms = t.ms();
             {
-                std::lock_guard<std::mutex> lock(mutex_);
+                MutexLock lock(mutex_);
                 ++counters_.misses;
                 ++counters_.bakes;
             }
@@ -315,7 +315,7 @@ CloudCache::Result CloudCache::get_or_bake(const CloudKeys& keys, const std::str
 CacheStats CloudCache::stats() {
     CacheStats s;
     {
-        std::lock_guard<std::mutex> lock(mutex_);
+        MutexLock lock(mutex_);
         s = counters_;
         for (const auto& [k, e] : entries_) ++(e.geometry ? s.geometry_entries : s.entries);
         s.bytes = int64_t(bytes_);
@@ -332,13 +332,13 @@ CacheStats CloudCache::stats() {
 
 void CloudCache::clear() {
     {
-        std::lock_guard<std::mutex> lock(mutex_);
+        MutexLock lock(mutex_);
         entries_.clear();
         lru_.clear();
         bytes_ = geometry_bytes_ = 0;
         scene_keys_.clear();
     }
-    std::lock_guard<std::mutex> lock(disk_mutex_);
+    MutexLock lock(disk_mutex_);
     std::error_code ec;
     for (const auto& e : fs::directory_iterator(dir_, ec)) {
         const std::string name = e.path().filename().string();
@@ -349,7 +349,7 @@ void CloudCache::clear() {
 void CloudCache::erase_scene(const std::string& scene_id) {
     std::set<std::string> drop;
     {
-        std::lock_guard<std::mutex> lock(mutex_);
+        MutexLock lock(mutex_);
         auto it = scene_keys_.find(scene_id);
         if (it == scene_keys_.end()) return;
         drop = it->second;
@@ -358,7 +358,7 @@ void CloudCache::erase_scene(const std::string& scene_id) {
             for (const std::string& k : keys) drop.erase(k);
         for (const std::string& k : drop) erase_locked(k);
     }
-    std::lock_guard<std::mutex> lock(disk_mutex_);
+    MutexLock lock(disk_mutex_);
     std::error_code ec;
     for (const std::string& k : drop) fs::remove(path_for(k), ec);
 }

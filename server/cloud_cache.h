@@ -20,6 +20,7 @@
 #include "render/bake.h"
 #include "render/prepared_scene.h"
 #include "render/settings.h"
+#include "thread_safety.h"
 #include "util.h"
 #include "util/progress.h"
 
@@ -100,22 +101,27 @@ class CloudCache {
     std::string path_for(const std::string& key) const;
     std::shared_ptr<const BakedCloud> load_from_disk(const std::string& key);
     void save_to_disk(const std::string& key, const BakedCloud& baked, const RenderSettings& s);
-    void insert_locked(const std::string& key, Entry entry);
-    void erase_locked(const std::string& key);
-    void trim_disk();
+    void insert_locked(const std::string& key, Entry entry) PBGI_REQUIRES(mutex_);
+    void erase_locked(const std::string& key) PBGI_REQUIRES(mutex_);
+    void trim_disk() PBGI_REQUIRES(disk_mutex_);
 
     std::string dir_;
     uint64_t max_bytes_, max_disk_bytes_;
-    std::mutex mutex_;
-    std::map<std::string, Entry> entries_;  ///< both levels; the key's prefix tells which
-    std::list<std::string> lru_;            ///< front = most recent
-    size_t bytes_ = 0, geometry_bytes_ = 0;
-    std::map<std::string, std::shared_future<std::shared_ptr<const BakedCloud>>> in_flight_;
+    // mutex_ and disk_mutex_ are never held together.
+    Mutex mutex_;  ///< the entries in memory, bakes in flight, counters
+    /// Both levels; the key's prefix tells which.
+    std::map<std::string, Entry> entries_ PBGI_GUARDED_BY(mutex_);
+    std::list<std::string> lru_ PBGI_GUARDED_BY(mutex_);  ///< front = most recent
+    size_t bytes_ PBGI_GUARDED_BY(mutex_) = 0;
+    size_t geometry_bytes_ PBGI_GUARDED_BY(mutex_) = 0;
+    std::map<std::string, std::shared_future<std::shared_ptr<const BakedCloud>>> in_flight_
+        PBGI_GUARDED_BY(mutex_);
     std::map<std::string, std::shared_future<std::shared_ptr<const CloudGeometry>>>
-        geometry_in_flight_;
-    std::map<std::string, std::set<std::string>> scene_keys_;  ///< scene id -> keys it used
-    CacheStats counters_;
-    std::mutex disk_mutex_;
+        geometry_in_flight_ PBGI_GUARDED_BY(mutex_);
+    /// Scene id -> keys it used.
+    std::map<std::string, std::set<std::string>> scene_keys_ PBGI_GUARDED_BY(mutex_);
+    CacheStats counters_ PBGI_GUARDED_BY(mutex_);
+    Mutex disk_mutex_;  ///< writes, trims and deletes of cache files
 };
 
 }  // namespace pbgi::server

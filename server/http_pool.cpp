@@ -9,7 +9,7 @@ ElasticTaskQueue::ElasticTaskQueue(size_t min_threads, size_t max_threads,
     : min_threads_(std::max<size_t>(1, min_threads)),
       max_threads_(std::max(max_threads, std::max<size_t>(1, min_threads))),
       idle_exit_(idle_exit) {
-    std::unique_lock<std::mutex> lock(mutex_);
+    MutexLock lock(mutex_);
     for (size_t i = 0; i < min_threads_; ++i) {
         threads_.emplace_back();
         Slot slot = std::prev(threads_.end());
@@ -21,7 +21,7 @@ ElasticTaskQueue::ElasticTaskQueue(size_t min_threads, size_t max_threads,
 ElasticTaskQueue::~ElasticTaskQueue() { shutdown(); }
 
 void ElasticTaskQueue::enqueue(std::function<void()> fn) {
-    std::unique_lock<std::mutex> lock(mutex_);
+    MutexLock lock(mutex_);
     if (shutdown_) return;
     tasks_.push_back(std::move(fn));
     if (tasks_.size() > idle_ && threads_.size() < max_threads_) {
@@ -32,24 +32,30 @@ void ElasticTaskQueue::enqueue(std::function<void()> fn) {
         peak_ = std::max(peak_, threads_.size());
     }
     cv_.notify_one();
-    reap(lock);
+    reap();
 }
 
-void ElasticTaskQueue::reap(std::unique_lock<std::mutex>& lock) {
+void ElasticTaskQueue::reap() {
     if (finished_.empty()) return;
     std::vector<std::thread> done;
     done.swap(finished_);
-    lock.unlock();
+    mutex_.unlock();  // the caller's MutexLock holds it again on return
     for (std::thread& t : done) t.join();
-    lock.lock();
+    mutex_.lock();
 }
 
 void ElasticTaskQueue::worker(Slot self) {
-    std::unique_lock<std::mutex> lock(mutex_);
+    MutexLock lock(mutex_);
     for (;;) {
         ++idle_;
-        const bool woke =
-            cv_.wait_for(lock, idle_exit_, [&] { return shutdown_ || !tasks_.empty(); });
+        // Wakes for a task or shutdown; false when idle_exit_ passed without either.
+        bool woke = true;
+        const auto until = std::chrono::steady_clock::now() + idle_exit_;
+        while (!shutdown_ && tasks_.empty())
+            if (cv_.wait_until(lock.native(), until) == std::cv_status::timeout) {
+                woke = shutdown_ || !tasks_.empty();
+                break;
+            }
         --idle_;
         if (tasks_.empty()) {
             if (shutdown_) return;  // shutdown() joins us from threads_
@@ -74,7 +80,7 @@ void ElasticTaskQueue::shutdown() {
     std::list<std::thread> running;
     std::vector<std::thread> done;
     {
-        std::lock_guard<std::mutex> lock(mutex_);
+        MutexLock lock(mutex_);
         if (shutdown_ && threads_.empty() && finished_.empty()) return;
         shutdown_ = true;
         cv_.notify_all();
@@ -87,17 +93,17 @@ void ElasticTaskQueue::shutdown() {
 }
 
 size_t ElasticTaskQueue::threads() {
-    std::lock_guard<std::mutex> lock(mutex_);
+    MutexLock lock(mutex_);
     return threads_.size();
 }
 
 size_t ElasticTaskQueue::peak() {
-    std::lock_guard<std::mutex> lock(mutex_);
+    MutexLock lock(mutex_);
     return peak_;
 }
 
 size_t ElasticTaskQueue::queued() {
-    std::lock_guard<std::mutex> lock(mutex_);
+    MutexLock lock(mutex_);
     return tasks_.size();
 }
 

@@ -12,9 +12,10 @@
 #include <deque>
 #include <functional>
 #include <list>
-#include <mutex>
 #include <thread>
 #include <vector>
+
+#include "thread_safety.h"
 
 namespace pbgi::server {
 
@@ -25,28 +26,31 @@ class ElasticTaskQueue : public httplib::TaskQueue {
     ~ElasticTaskQueue() override;
 
     /// Queues `fn`; starts a thread when every thread is busy and fewer than max_threads run.
-    void enqueue(std::function<void()> fn) override;
+    void enqueue(std::function<void()> fn) override PBGI_EXCLUDES(mutex_);
     /// Runs what is queued, then joins every thread. Later enqueues are dropped.
-    void shutdown() override;
+    void shutdown() override PBGI_EXCLUDES(mutex_);
 
-    size_t threads();  ///< threads alive now
-    size_t peak();     ///< most threads alive at once
-    size_t queued();   ///< tasks waiting for a thread
+    size_t threads() PBGI_EXCLUDES(mutex_);  ///< threads alive now
+    size_t peak() PBGI_EXCLUDES(mutex_);     ///< most threads alive at once
+    size_t queued() PBGI_EXCLUDES(mutex_);   ///< tasks waiting for a thread
 
   private:
     using Slot = std::list<std::thread>::iterator;
-    void worker(Slot self);
-    void reap(std::unique_lock<std::mutex>& lock);
+    void worker(Slot self) PBGI_EXCLUDES(mutex_);
+    /// Joins the threads that exited; lets go of mutex_ meanwhile.
+    void reap() PBGI_REQUIRES(mutex_);
 
     const size_t min_threads_, max_threads_;
     const std::chrono::milliseconds idle_exit_;
-    std::mutex mutex_;
+    Mutex mutex_;
     std::condition_variable cv_;
-    std::deque<std::function<void()>> tasks_;
-    std::list<std::thread> threads_;     ///< running or waiting
-    std::vector<std::thread> finished_;  ///< exited after idling, not yet joined
-    size_t idle_ = 0, peak_ = 0;
-    bool shutdown_ = false;
+    std::deque<std::function<void()>> tasks_ PBGI_GUARDED_BY(mutex_);
+    std::list<std::thread> threads_ PBGI_GUARDED_BY(mutex_);  ///< running or waiting
+    /// Exited after idling, not yet joined.
+    std::vector<std::thread> finished_ PBGI_GUARDED_BY(mutex_);
+    size_t idle_ PBGI_GUARDED_BY(mutex_) = 0;
+    size_t peak_ PBGI_GUARDED_BY(mutex_) = 0;
+    bool shutdown_ PBGI_GUARDED_BY(mutex_) = false;
 };
 
 }  // namespace pbgi::server

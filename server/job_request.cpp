@@ -123,7 +123,9 @@ Json job_body_from_query(const std::vector<std::pair<std::string, std::string>>&
     Json body = {{"scene", scene_id}, {"outputs", {"png"}}};
     Json settings = Json::object();
     std::set<std::string> seen;
-    for (const auto& [k, v] : params) {
+    for (const auto& param : params) {
+        const std::string& k = param.first;
+        const std::string& v = param.second;  // a lambda may not capture a binding in C++17
         if (!seen.insert(k).second) throw bad(k, "given more than once");
         auto as_int = [&](const std::string& key) {
             int64_t x = 0;

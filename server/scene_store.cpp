@@ -83,23 +83,23 @@ SceneStore::SceneStore(std::string dir, Database& db, LoadLimits limits, size_t 
 }
 
 void SceneStore::set_budgets(uint64_t prepared_bytes, uint64_t store_bytes) {
-    std::lock_guard<std::mutex> lock(mutex_);
+    MutexLock lock(mutex_);
     prepared_budget_ = prepared_bytes;
     store_budget_ = store_bytes;
 }
 
 void SceneStore::touch(const std::string& id) {
-    std::lock_guard<std::mutex> lock(mutex_);
+    MutexLock lock(mutex_);
     last_used_ms_[id] = now_ms();
 }
 
 uint64_t SceneStore::prepared_bytes() {
-    std::lock_guard<std::mutex> lock(mutex_);
+    MutexLock lock(mutex_);
     return lru_bytes_;
 }
 
 size_t SceneStore::prepared_count() {
-    std::lock_guard<std::mutex> lock(mutex_);
+    MutexLock lock(mutex_);
     return lru_.size();
 }
 
@@ -110,7 +110,7 @@ uint64_t SceneStore::stored_bytes() {
 }
 
 int64_t SceneStore::evictions() {
-    std::lock_guard<std::mutex> lock(mutex_);
+    MutexLock lock(mutex_);
     return evictions_;
 }
 
@@ -122,7 +122,7 @@ void SceneStore::make_room(const std::string& id, uint64_t bytes) {
     for (const SceneRow& r : rows) total += uint64_t(r.bytes);
     if (total + bytes <= store_budget_) return;
     auto last_use = [&](const SceneRow& r) {
-        std::lock_guard<std::mutex> lock(mutex_);
+        MutexLock lock(mutex_);
         auto it = last_used_ms_.find(r.id);
         return it != last_used_ms_.end() ? it->second : r.created_ms;
     };
@@ -140,7 +140,7 @@ void SceneStore::make_room(const std::string& id, uint64_t bytes) {
                      r.bytes);
         drop_files(r.id);
         total -= uint64_t(r.bytes);
-        std::lock_guard<std::mutex> lock(mutex_);
+        MutexLock lock(mutex_);
         ++evictions_;
     }
     if (total + bytes > store_budget_)
@@ -193,7 +193,7 @@ SceneRow SceneStore::store(const std::string& body, const std::string& format, b
     row.created_ms = now_ms();
     // Two uploads of the same bytes at once write the same file; serialize so each sees a
     // complete one.
-    std::lock_guard<std::mutex> lock(store_mutex_);
+    MutexLock lock(store_mutex_);
     if (auto existing = db_.get_scene(id)) {
         if (stored_intact(path_for(id, existing->format), body)) return *existing;
     }
@@ -209,7 +209,7 @@ std::shared_ptr<const PreparedEntry> SceneStore::prepared(const std::string& id)
     std::promise<std::shared_ptr<const PreparedEntry>> promise;
     std::shared_future<std::shared_ptr<const PreparedEntry>> wait;
     {
-        std::lock_guard<std::mutex> lock(mutex_);
+        MutexLock lock(mutex_);
         last_used_ms_[id] = now_ms();
         for (auto it = lru_.begin(); it != lru_.end(); ++it) {
             if (it->first == id) {
@@ -254,7 +254,7 @@ std::shared_ptr<const PreparedEntry> SceneStore::prepared(const std::string& id)
         entry->lighting_digest = lighting.hex();
         std::shared_ptr<const PreparedEntry> prepared = entry;
         spdlog::debug("scene {} prepared in {:.1f} ms (about {} bytes)", id, t.ms(), entry->bytes);
-        std::lock_guard<std::mutex> lock(mutex_);
+        MutexLock lock(mutex_);
         lru_.emplace_front(id, prepared);
         lru_bytes_ += prepared->bytes;
         // Keep the newest even when it alone is over budget: its jobs are running anyway.
@@ -266,7 +266,7 @@ std::shared_ptr<const PreparedEntry> SceneStore::prepared(const std::string& id)
         promise.set_value(prepared);
         return prepared;
     } catch (...) {
-        std::lock_guard<std::mutex> lock(mutex_);
+        MutexLock lock(mutex_);
         loading_.erase(id);
         promise.set_exception(std::current_exception());
         throw;
@@ -276,7 +276,7 @@ std::shared_ptr<const PreparedEntry> SceneStore::prepared(const std::string& id)
 int64_t SceneStore::remove_if_unused(const std::string& id) {
     // Under store_mutex_, so an upload of the same bytes cannot write its file between our
     // record delete and our file delete (a record without a file).
-    std::lock_guard<std::mutex> store_lock(store_mutex_);
+    MutexLock store_lock(store_mutex_);
     const int64_t n = db_.delete_scene_if_unused(id);
     if (n == 0) drop_files(id);
     return n;
@@ -284,7 +284,7 @@ int64_t SceneStore::remove_if_unused(const std::string& id) {
 
 void SceneStore::drop_files(const std::string& id) {
     {
-        std::lock_guard<std::mutex> lock(mutex_);
+        MutexLock lock(mutex_);
         for (auto it = lru_.begin(); it != lru_.end();) {
             if (it->first == id) {
                 lru_bytes_ -= it->second->bytes;

@@ -15,6 +15,7 @@
 #include "database.h"
 #include "render/prepared_scene.h"
 #include "scene/gltf_loader.h"
+#include "thread_safety.h"
 
 namespace pbgi::server {
 
@@ -64,7 +65,7 @@ class SceneStore {
 
   private:
     std::string path_for(const std::string& id, const std::string& format) const;
-    void make_room(const std::string& id, uint64_t bytes);
+    void make_room(const std::string& id, uint64_t bytes) PBGI_REQUIRES(store_mutex_);
     void touch(const std::string& id);
     /// Drops a scene's files and prepared entry (its record is already gone).
     void drop_files(const std::string& id);
@@ -74,13 +75,17 @@ class SceneStore {
     LoadLimits limits_;
     size_t slots_;
     uint64_t prepared_budget_ = 2ull << 30, store_budget_ = 0;
-    std::mutex mutex_;
-    std::list<std::pair<std::string, std::shared_ptr<const PreparedEntry>>> lru_;
-    size_t lru_bytes_ = 0;
-    std::map<std::string, std::shared_future<std::shared_ptr<const PreparedEntry>>> loading_;
-    std::map<std::string, int64_t> last_used_ms_;  ///< this process's uses; else created_ms
-    int64_t evictions_ = 0;
-    std::mutex store_mutex_;
+    // Lock order: store_mutex_ before mutex_ (and before the database's).
+    Mutex store_mutex_ PBGI_ACQUIRED_BEFORE(mutex_);  ///< one store or delete of files at a time
+    Mutex mutex_;                                     ///< the prepared scenes and use times
+    std::list<std::pair<std::string, std::shared_ptr<const PreparedEntry>>> lru_
+        PBGI_GUARDED_BY(mutex_);
+    size_t lru_bytes_ PBGI_GUARDED_BY(mutex_) = 0;
+    std::map<std::string, std::shared_future<std::shared_ptr<const PreparedEntry>>> loading_
+        PBGI_GUARDED_BY(mutex_);
+    /// This process's uses; else created_ms.
+    std::map<std::string, int64_t> last_used_ms_ PBGI_GUARDED_BY(mutex_);
+    int64_t evictions_ PBGI_GUARDED_BY(mutex_) = 0;
 };
 
 /// Checks a GLB's 12-byte header and chunk table and the nesting depth of its JSON (or of a .gltf

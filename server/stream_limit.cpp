@@ -6,7 +6,7 @@ StreamLimit::StreamLimit(int max_total, int max_per_client)
     : max_total_(max_total), max_per_client_(max_per_client) {}
 
 std::shared_ptr<void> StreamLimit::acquire(const std::string& client, bool* per_client) {
-    std::lock_guard<std::mutex> lock(mutex_);
+    MutexLock lock(mutex_);
     *per_client = false;
     if (total_ >= max_total_) return nullptr;
     int& mine = per_client_[client];
@@ -21,14 +21,14 @@ std::shared_ptr<void> StreamLimit::acquire(const std::string& client, bool* per_
 }
 
 void StreamLimit::release(const std::string& client) {
-    std::lock_guard<std::mutex> lock(mutex_);
+    MutexLock lock(mutex_);
     --total_;
     auto it = per_client_.find(client);
     if (it != per_client_.end() && --it->second <= 0) per_client_.erase(it);
 }
 
 int StreamLimit::open() {
-    std::lock_guard<std::mutex> lock(mutex_);
+    MutexLock lock(mutex_);
     return total_;
 }
 

@@ -5,8 +5,9 @@
 /// take more than --max-event-streams threads, nor one client more than its share.
 #include <map>
 #include <memory>
-#include <mutex>
 #include <string>
+
+#include "thread_safety.h"
 
 namespace pbgi::server {
 
@@ -16,16 +17,17 @@ class StreamLimit {
 
     /// A ticket that holds one stream slot until it is destroyed, or null when a cap is reached
     /// (`*per_client` then says whether it was the client's).
-    std::shared_ptr<void> acquire(const std::string& client, bool* per_client);
-    int open();  ///< streams open now
+    std::shared_ptr<void> acquire(const std::string& client, bool* per_client)
+        PBGI_EXCLUDES(mutex_);
+    int open() PBGI_EXCLUDES(mutex_);  ///< streams open now
 
   private:
-    void release(const std::string& client);
+    void release(const std::string& client) PBGI_EXCLUDES(mutex_);
 
     const int max_total_, max_per_client_;
-    std::mutex mutex_;
-    std::map<std::string, int> per_client_;
-    int total_ = 0;
+    Mutex mutex_;
+    std::map<std::string, int> per_client_ PBGI_GUARDED_BY(mutex_);
+    int total_ PBGI_GUARDED_BY(mutex_) = 0;
 };
 
 }  // namespace pbgi::server
