@@ -64,13 +64,18 @@ void gather_irradiance(const BakedCloud& baked, const GatherOptions& options,
     out.resize(size_t(n));
     parallel_for(chunks, 1, [&](int64_t cb, int64_t ce) {
         Gatherer gatherer(baked.octree, cloud, options);
+        std::vector<GatherReceiver> batch;
         for (int64_t c = cb; c < ce; ++c) {
             check_canceled(progress);
-            for (int64_t k = c * kGatherChunk; k < std::min(n, (c + 1) * kGatherChunk); ++k) {
+            // One chunk of (Morton-ordered) surfels is one batch of the gather interface.
+            const int64_t begin = c * kGatherChunk, end = std::min(n, (c + 1) * kGatherChunk);
+            batch.clear();
+            for (int64_t k = begin; k < end; ++k) {
                 const size_t i = at ? (*at)[size_t(k)] : size_t(k);
-                out[size_t(k)] = gatherer.irradiance(cloud.positions[i], cloud.normals[i],
-                                                     &per_chunk[size_t(c)]);
+                batch.push_back({cloud.positions[i], cloud.normals[i]});
             }
+            gatherer.irradiance(batch.data(), batch.size(), out.data() + begin,
+                                &per_chunk[size_t(c)]);
             stage.add(1);
         }
     });

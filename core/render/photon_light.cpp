@@ -19,8 +19,7 @@ std::vector<Color> photon_indirect(const PreparedScene& prepared, const PointClo
     options.max_hits = settings.bounces;
     options.seed = settings.seed;
     PhotonTraceStats trace;
-    const PhotonMap map =
-        trace_photons(prepared.scene(), prepared.tracer(), options, &trace, progress);
+    const PhotonMap map = trace_photons(prepared.light_set(), options, &trace, progress);
     stats.timings_ms["photon_trace"] = t.ms();
 
     t = Timer();

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "lighting/direct.h"
+#include "lighting/light_set.h"
 #include "material/bsdf.h"
 #include "math/sobol.h"
 #include "math/warp.h"
@@ -47,29 +48,30 @@ struct SpotProfile {
 // A scene light's disk for directional photons: centred on the bounds, radius covering them.
 float directional_radius(const Bounds3& b) { return 0.5f * b.diagonal() * 1.01f + 1e-6f; }
 
-// One emitter: a punctual light or an emissive triangle, with its analytic power.
+// One source of photons: a punctual light or an emissive triangle of the scene's LightSet, with
+// its analytic power.
 struct Source {
-    int light = -1;  // index into scene.lights, or -1 for a triangle
-    uint32_t triangle = 0;
+    const PunctualLight* light = nullptr;  // or null for an emitter
+    const Emitter* emitter = nullptr;
     Color power{0.0f};    // W, RGB
     double weight = 0.0;  // luminance power: the share of photons it gets
 };
 
-std::vector<Source> collect_sources(const Scene& scene) {
+// Punctual lights, then emitters (by triangle), each with power: the order photons are dealt in.
+std::vector<Source> collect_sources(const LightSet& lights) {
     std::vector<Source> out;
-    for (size_t i = 0; i < scene.lights.size(); ++i) {
+    for (const PunctualLight& l : lights.scene().lights) {
         Source s;
-        s.light = int(i);
-        s.power = punctual_power(scene.lights[i], scene.bounds);
+        s.light = &l;
+        s.power = punctual_power(l, lights.scene().bounds);
         s.weight = double(luminance(s.power));
         if (s.weight > 0.0 && std::isfinite(s.weight)) out.push_back(s);
     }
-    for (uint32_t tri : scene.emissive_triangle_indices()) {
-        const Material& m = scene.materials[scene.triangle_material[tri]];
+    for (const Emitter& em : lights.emitters()) {
         Source s;
-        s.triangle = tri;
+        s.emitter = &em;
         // Lambertian emitter: M = pi L per face.
-        s.power = m.emissive * (kPi * scene.triangle_area(tri) * (m.double_sided ? 2.0f : 1.0f));
+        s.power = em.radiance * (kPi * em.area * (em.double_sided ? 2.0f : 1.0f));
         s.weight = double(luminance(s.power));
         if (s.weight > 0.0 && std::isfinite(s.weight)) out.push_back(s);
     }
@@ -91,13 +93,13 @@ struct Emission {
 };
 
 // Photon k of `count` leaving source `s` (sequence seed `seq`).
-Emission emit(const Scene& scene, const RayTracer& tracer, const Source& s, int64_t count,
-              uint32_t k, uint32_t seq) {
+Emission emit(const LightSet& lights, const Source& s, int64_t count, uint32_t k, uint32_t seq) {
+    const Scene& scene = lights.scene();
     Emission e;
     const Vec2 u0 = sobol_2d(k, seq, kPairOrigin), u1 = sobol_2d(k, seq, kPairDirection);
     const float share = 1.0f / float(count);
-    if (s.light >= 0) {
-        const PunctualLight& l = scene.lights[size_t(s.light)];
+    if (s.light) {
+        const PunctualLight& l = *s.light;
         e.power = s.power * share;
         if (l.type == LightType::Directional) {
             const Frame f = Frame::from_normal(glm::normalize(l.direction));
@@ -122,25 +124,18 @@ Emission emit(const Scene& scene, const RayTracer& tracer, const Source& s, int6
         }
         return e;
     }
-    const Material& m = scene.materials[scene.triangle_material[s.triangle]];
-    const glm::uvec3& t = scene.triangles[s.triangle];
+    const Emitter& em = *s.emitter;
     const Vec2 b = uniform_triangle(u0);
     const float b0 = 1.0f - b.x - b.y;
-    const Vec3 p =
-        b0 * scene.positions[t.x] + b.x * scene.positions[t.y] + b.y * scene.positions[t.z];
-    Vec3 n = glm::normalize(scene.triangle_cross(s.triangle));
-    if (m.double_sided && sobol_2d(k, seq, kPairSide).x >= 0.5f) n = -n;
-    Color radiance = m.emissive;
-    if (m.emissive_texture >= 0) {
-        const Vec2 uv = b0 * scene.uvs[t.x] + b.x * scene.uvs[t.y] + b.y * scene.uvs[t.z];
-        radiance = evaluate_material(scene, s.triangle, uv).emission;
-    }
+    const Vec3 p = LightSet::point_on(em, b0, b.x, b.y);
+    Vec3 n = em.normal;
+    if (em.double_sided && sobol_2d(k, seq, kPairSide).x >= 0.5f) n = -n;
+    const Color radiance = lights.emission_at(em, b0, b.x, b.y);
     // Uniform on the area, cosine in direction: the photon carries pi L A (x 2 faces) / count.
-    e.power =
-        radiance * (kPi * scene.triangle_area(s.triangle) * (m.double_sided ? 2.0f : 1.0f) * share);
+    e.power = radiance * (kPi * em.area * (em.double_sided ? 2.0f : 1.0f) * share);
     const Frame f = Frame::from_normal(n);
     e.ray.direction = glm::normalize(f.to_world(cosine_hemisphere(u1)));
-    e.ray.origin = tracer.spawn_point(p, n, e.ray.direction);
+    e.ray.origin = lights.tracer().spawn_point(p, n, e.ray.direction);
     return e;
 }
 
@@ -162,8 +157,15 @@ Color punctual_power(const PunctualLight& light, const Bounds3& scene_bounds) {
 
 PhotonMap trace_photons(const Scene& scene, const RayTracer& tracer, const PhotonOptions& options,
                         PhotonTraceStats* stats, Progress* progress) {
+    return trace_photons(LightSet(scene, tracer), options, stats, progress);
+}
+
+PhotonMap trace_photons(const LightSet& lights, const PhotonOptions& options,
+                        PhotonTraceStats* stats, Progress* progress) {
+    const Scene& scene = lights.scene();
+    const RayTracer& tracer = lights.tracer();
     PhotonMap map;
-    const std::vector<Source> sources = collect_sources(scene);
+    const std::vector<Source> sources = collect_sources(lights);
     PhotonTraceStats st;
     st.emitters = int64_t(sources.size());
     const int64_t n = sources.empty() ? 0 : std::max<int64_t>(0, options.photons);
@@ -196,7 +198,7 @@ PhotonMap trace_photons(const Scene& scene, const RayTracer& tracer, const Photo
                 const int64_t count = first[si + 1] - first[si];
                 const uint32_t k = uint32_t(j - first[si]);
                 const uint32_t seq = hash_u32(options.seed * 0x9E3779B9u ^ hash_u32(uint32_t(si)));
-                Emission e = emit(scene, tracer, src, count, k, seq);
+                Emission e = emit(lights, src, count, k, seq);
                 chunk_power[size_t(c)] += double(luminance(e.power));
                 if (options.max_hits < 2) continue;
                 Color power = e.power;

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "lighting/light_set.h"
 #include "raytrace/raytracer.h"
 #include "scene/scene.h"
 #include "util/progress.h"
@@ -48,8 +49,12 @@ struct PhotonTraceStats {
 /// times the area of the disk that covers the scene's bounds (the disk photons leave from).
 Color punctual_power(const PunctualLight& light, const Bounds3& scene_bounds);
 
-/// Traces options.photons photons through the scene and returns the stored ones, in photon order
-/// (bit-identical for any thread count). Polls `progress` for cancellation. Throws Canceled.
+/// Traces options.photons photons from the scene's lights (punctual lights and emitters with
+/// power, in the LightSet's order) and returns the stored ones, in photon order (bit-identical
+/// for any thread count). Polls `progress` for cancellation. Throws Canceled.
+PhotonMap trace_photons(const LightSet& lights, const PhotonOptions& options,
+                        PhotonTraceStats* stats = nullptr, Progress* progress = nullptr);
+/// The same over a LightSet built here (for callers without a prepared scene).
 PhotonMap trace_photons(const Scene& scene, const RayTracer& tracer, const PhotonOptions& options,
                         PhotonTraceStats* stats = nullptr, Progress* progress = nullptr);
 
