@@ -67,6 +67,22 @@ foreach(t pbgid_server pbgid_server_tsan)
         target_include_directories(${t} PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
     endif()
 endforeach()
+# The lock annotations checked alone: `cmake --build <clang build> --target pbgid_thread_safety`
+# compiles the daemon's sources with -Wthread-safety and links nothing, so it needs no clang
+# build of core (see server/thread_safety.h).
+if(PBGI_THREAD_SAFETY_ANALYSIS)
+    add_library(pbgid_thread_safety OBJECT EXCLUDE_FROM_ALL ${PBGID_SOURCES})
+    target_include_directories(pbgid_thread_safety PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
+                               ${CMAKE_CURRENT_BINARY_DIR})
+    target_compile_definitions(pbgid_thread_safety PRIVATE PBGI_VERSION="${PROJECT_VERSION}")
+    target_link_libraries(pbgid_thread_safety
+        PRIVATE pbgi::core pbgi::json pbgi::store spdlog::spdlog nlohmann_json::nlohmann_json
+                CLI11::CLI11 pbgi_httplib SQLite::SQLite3 PkgConfig::PQXX OpenSSL::Crypto
+                OpenEXR::OpenEXR pbgi_warnings)
+    # build_info.cpp includes the generated commit header.
+    add_dependencies(pbgid_thread_safety pbgid_git_commit)
+    target_include_directories(pbgid_thread_safety PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+endif()
 
 include(dashboard/dashboard.cmake)  # the browser dashboard, embedded (issue 15)
 

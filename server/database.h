@@ -2,11 +2,12 @@
 /// Durable state: jobs and scene records, so a job that got a 202 survives a crash or `kill -9`.
 #include <cstdint>
 #include <map>
-#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "job_state.h"
+#include "thread_safety.h"
 #include "util.h"
 
 struct sqlite3;
@@ -27,7 +28,7 @@ struct JobRow {
     std::string id;
     int64_t seq = 0;  ///< submission order (FIFO among equal priorities)
     std::string scene;
-    std::string state = "queued";  ///< queued, running, completed, failed, canceled
+    JobState state = JobState::Queued;
     int priority = 50;
     int attempt = 0;
     Json request;  ///< normalized request (camera, width, height, settings, outputs)
@@ -35,10 +36,6 @@ struct JobRow {
     Json error;                    ///< null or {code, message, where}
     std::string idempotency_key;
     int64_t created_ms = 0, started_ms = 0, finished_ms = 0;
-
-    bool terminal() const {
-        return state == "completed" || state == "failed" || state == "canceled";
-    }
 };
 
 /// Durable state behind one interface: SQLite in the data folder (the default, SqliteDatabase)
@@ -58,11 +55,11 @@ class Database {
     virtual JobRow insert_job(JobRow row, bool* replayed) = 0;
     virtual std::optional<JobRow> get_job(const std::string& id) = 0;
     virtual std::optional<JobRow> find_job_by_key(const std::string& idempotency_key) = 0;
-    /// Jobs, newest first; `state` empty = all; `before_seq` > 0: only jobs older than it.
-    virtual std::vector<JobRow> list_jobs(const std::string& state, int limit,
+    /// Jobs, newest first; `state` nullopt = all; `before_seq` > 0: only jobs older than it.
+    virtual std::vector<JobRow> list_jobs(std::optional<JobState> state, int limit,
                                           int64_t before_seq = 0) = 0;
     /// Jobs in `state`, in run order (priority desc, seq asc).
-    virtual std::vector<JobRow> jobs_in_state(const std::string& state) = 0;
+    virtual std::vector<JobRow> jobs_in_state(JobState state) = 0;
     virtual void update_job(const JobRow& row) = 0;
     /// Records that a run of `row` (its attempt already counted) starts. A shared queue checks
     /// that this node still holds the run's lease and throws when not.
@@ -105,9 +102,9 @@ class SqliteDatabase final : public Database {
     JobRow insert_job(JobRow row, bool* replayed) override;
     std::optional<JobRow> get_job(const std::string& id) override;
     std::optional<JobRow> find_job_by_key(const std::string& idempotency_key) override;
-    std::vector<JobRow> list_jobs(const std::string& state, int limit,
+    std::vector<JobRow> list_jobs(std::optional<JobState> state, int limit,
                                   int64_t before_seq = 0) override;
-    std::vector<JobRow> jobs_in_state(const std::string& state) override;
+    std::vector<JobRow> jobs_in_state(JobState state) override;
     void update_job(const JobRow& row) override;
     std::map<std::string, int64_t> count_jobs_by_state() override;
     std::vector<std::string> prunable_jobs(int64_t keep, int64_t before_ms) override;
@@ -116,9 +113,9 @@ class SqliteDatabase final : public Database {
     int64_t active_jobs_for_scene(const std::string& scene) override;
 
   private:
-    void exec(const char* sql);
-    sqlite3* db_ = nullptr;
-    std::mutex mutex_;
+    void exec(const char* sql) PBGI_REQUIRES(mutex_);
+    Mutex mutex_;  ///< one statement or transaction at a time on the one connection
+    sqlite3* db_ PBGI_GUARDED_BY(mutex_) = nullptr;
 };
 
 }  // namespace pbgi::server

@@ -54,7 +54,7 @@ JobRow read_job(const pqxx::row& r) {
     j.id = text(r[0]);
     j.seq = r[1].as<int64_t>();
     j.scene = text(r[2]);
-    j.state = text(r[3]);
+    j.state = parse_job_state(text(r[3])).value_or(JobState::Failed);
     j.priority = r[4].as<int>();
     j.attempt = r[5].as<int>();
     j.request = parse_or(text(r[6]), Json::object());
@@ -237,7 +237,7 @@ JobRow PgDatabase::insert_job(JobRow row, bool* replayed) {
                 "idem_key, created_ms, started_ms, finished_ms) VALUES ($1,$2,$3,$4,$5,$6,$7,"
                 "NULLIF($8,''),NULLIF($9,''),$10,$11,$12) ON CONFLICT (idem_key) DO NOTHING "
                 "RETURNING seq"),
-            row.id, row.scene, row.state, row.priority, row.attempt, dump_json(row.request),
+            row.id, row.scene, std::string(state_name(row.state)), row.priority, row.attempt, dump_json(row.request),
             dump_json(row.result), error_text(row.error), row.idempotency_key, row.created_ms,
             row.started_ms, row.finished_ms);
         if (r.empty()) {
@@ -276,26 +276,28 @@ std::optional<JobRow> PgDatabase::find_job_by_key(const std::string& key) {
     });
 }
 
-std::vector<JobRow> PgDatabase::list_jobs(const std::string& state, int limit, int64_t before_seq) {
+std::vector<JobRow> PgDatabase::list_jobs(std::optional<JobState> state, int limit,
+                                          int64_t before_seq) {
     return with_connection([&](pqxx::connection& c) {
         pqxx::nontransaction n(c);
         auto r =
             n.exec_params(std::string("SELECT ") + kJobColumns +
                               " FROM jobs WHERE ($1::text = '' OR state = $1::text) AND "
                               "($2::bigint <= 0 OR seq < $2::bigint) ORDER BY seq DESC LIMIT $3",
-                          state, before_seq, int64_t(limit));
+                          std::string(state ? state_name(*state) : ""), before_seq,
+                          int64_t(limit));
         std::vector<JobRow> out;
         for (const auto& row : r) out.push_back(read_job(row));
         return out;
     });
 }
 
-std::vector<JobRow> PgDatabase::jobs_in_state(const std::string& state) {
+std::vector<JobRow> PgDatabase::jobs_in_state(JobState state) {
     return with_connection([&](pqxx::connection& c) {
         pqxx::nontransaction n(c);
         auto r = n.exec_params(std::string("SELECT ") + kJobColumns +
                                    " FROM jobs WHERE state = $1 ORDER BY priority DESC, seq ASC",
-                               state);
+                               std::string(state_name(state)));
         std::vector<JobRow> out;
         for (const auto& row : r) out.push_back(read_job(row));
         return out;
@@ -308,7 +310,7 @@ void PgDatabase::update_job(const JobRow& row) {
         w.exec_params(
             "UPDATE jobs SET state = $1, priority = $2, attempt = $3, result = $4, "
             "error = NULLIF($5,''), started_ms = $6, finished_ms = $7 WHERE id = $8",
-            row.state, row.priority, row.attempt, dump_json(row.result), error_text(row.error),
+            std::string(state_name(row.state)), row.priority, row.attempt, dump_json(row.result), error_text(row.error),
             row.started_ms, row.finished_ms, row.id);
         w.commit();
     });
@@ -336,14 +338,14 @@ bool PgDatabase::finish_job(const JobRow& row, int attempt) {
             "started_ms = $5, finished_ms = $6, owner = NULL, lease_until = NULL, "
             "cancel_requested = false WHERE id = $7 AND attempt = $8 AND owner = $9 AND "
             "state = 'running'",
-            row.state, row.attempt, dump_json(row.result), error_text(row.error), row.started_ms,
+            std::string(state_name(row.state)), row.attempt, dump_json(row.result), error_text(row.error), row.started_ms,
             row.finished_ms, row.id, attempt, node_);
         const bool ok = r.affected_rows() == 1;
         w.exec_params(
             "INSERT INTO runs (job, attempt, node, state, accepted, finished_ms) "
             "VALUES ($1, $2, $3, $4, $5, $6)",
-            row.id, attempt, node_, row.state, ok, now_ms());
-        if (ok && row.state == "queued") w.exec("NOTIFY pbgi_work");
+            row.id, attempt, node_, std::string(state_name(row.state)), ok, now_ms());
+        if (ok && row.state == JobState::Queued) w.exec("NOTIFY pbgi_work");
         if (ok) w.exec_params("SELECT pg_notify('pbgi_jobs', $1)", row.id);
         w.commit();
         return ok;

@@ -40,9 +40,9 @@ class PgDatabase final : public Database {
     JobRow insert_job(JobRow row, bool* replayed) override;
     std::optional<JobRow> get_job(const std::string& id) override;
     std::optional<JobRow> find_job_by_key(const std::string& idempotency_key) override;
-    std::vector<JobRow> list_jobs(const std::string& state, int limit,
+    std::vector<JobRow> list_jobs(std::optional<JobState> state, int limit,
                                   int64_t before_seq = 0) override;
-    std::vector<JobRow> jobs_in_state(const std::string& state) override;
+    std::vector<JobRow> jobs_in_state(JobState state) override;
     void update_job(const JobRow& row) override;
     void start_job(const JobRow& row) override;
     bool finish_job(const JobRow& row, int attempt) override;

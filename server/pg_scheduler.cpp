@@ -21,7 +21,7 @@ void Scheduler::set_shared_queue(PgDatabase* db, int64_t lease_ms) {
 void Scheduler::start_cluster() {
     // Nothing to recover here: a job this node ran when it died is another node's once its
     // lease runs out (the reaper in cluster_lease_loop, on every node).
-    std::lock_guard<std::mutex> lock(mutex_);
+    MutexLock lock(mutex_);
     prune_jobs();
     stopping_ = false;
     for (int i = 0; i < std::max(1, config_.workers); ++i)
@@ -33,10 +33,10 @@ void Scheduler::start_cluster() {
 void Scheduler::cluster_worker_loop(int index) {
     for (;;) {
         {
-            std::unique_lock<std::mutex> lock(mutex_);
+            MutexLock lock(mutex_);
             if (stopping_) return;
             if (std::chrono::steady_clock::now() < retry_at_) {
-                work_cv_.wait_until(lock, retry_at_);
+                work_cv_.wait_until(lock.native(), retry_at_);
                 continue;
             }
         }
@@ -46,7 +46,7 @@ void Scheduler::cluster_worker_loop(int index) {
             claimed = shared_->claim(lease_ms_);
         } catch (const std::exception& e) {
             spdlog::debug("worker {}: cannot claim: {}", index, e.what());
-            std::lock_guard<std::mutex> lock(mutex_);
+            MutexLock lock(mutex_);
             storage_failed_locked();
             continue;
         }
@@ -66,7 +66,7 @@ void Scheduler::cluster_worker_loop(int index) {
         if (config_.max_job_seconds > 0)
             a->deadline_ms = now_ms() + int64_t(config_.max_job_seconds) * 1000;
         {
-            std::lock_guard<std::mutex> lock(mutex_);
+            MutexLock lock(mutex_);
             active_[a->row.id] = a;
         }
         Outcome outcome = Outcome::StartNotRecorded;
@@ -81,24 +81,24 @@ void Scheduler::cluster_worker_loop(int index) {
         for (auto backoff = std::chrono::milliseconds(250); outcome == Outcome::EndNotRecorded;
              backoff = std::min<std::chrono::milliseconds>(backoff * 2, std::chrono::seconds(5))) {
             {
-                std::unique_lock<std::mutex> lock(mutex_);
-                if (work_cv_.wait_for(lock, backoff, [&] { return stopping_; })) break;
+                MutexLock lock(mutex_);
+                if (work_cv_.wait_for(lock.native(), backoff, [&] { return stopping_; })) break;
             }
             JobRow row;
             {
-                std::lock_guard<std::mutex> lock(mutex_);
+                MutexLock lock(mutex_);
                 row = a->row;
             }
             try {
                 shared_->finish_job(row, attempt);
                 outcome = Outcome::Recorded;
                 spdlog::info("job {} recorded as {} after the database came back", row.id,
-                             row.state);
+                             state_name(row.state));
             } catch (const std::exception&) {
             }
         }
         {
-            std::lock_guard<std::mutex> lock(mutex_);
+            MutexLock lock(mutex_);
             active_.erase(a->row.id);
             if (outcome == Outcome::Recorded)
                 storage_ok_locked();
@@ -111,9 +111,9 @@ void Scheduler::cluster_worker_loop(int index) {
 
 void Scheduler::cluster_lease_loop() {
     const auto period = std::chrono::milliseconds(std::max<int64_t>(100, lease_ms_ / 3));
-    std::unique_lock<std::mutex> lock(mutex_);
+    MutexLock lock(mutex_);
     while (!stopping_) {
-        watchdog_cv_.wait_for(lock, period, [&] { return stopping_; });
+        watchdog_cv_.wait_for(lock.native(), period, [&] { return stopping_; });
         if (stopping_) break;
         struct Lease {
             std::shared_ptr<Active> active;
@@ -123,7 +123,7 @@ void Scheduler::cluster_lease_loop() {
         };
         std::vector<Lease> leases;
         for (auto& [id, a] : active_) {
-            if (!a->running || a->row.terminal()) continue;
+            if (!a->running || is_finished(a->row.state)) continue;
             Json live = Json::object();
             for (const auto& [k, v] : a->live.items()) live[k] = v;
             live["phases"] = a->progress.phases();
@@ -141,7 +141,7 @@ void Scheduler::cluster_lease_loop() {
                 continue;  // the database is down: keep rendering, renew when it is back
             }
             if (state == LeaseState::Held) continue;
-            std::lock_guard<std::mutex> relock(mutex_);
+            MutexLock relock(mutex_);
             if (state == LeaseState::Lost) {
                 // Another node has the job now (we were paused or cut off past the lease): stop;
                 // the fence refuses whatever this run would still write.
@@ -162,18 +162,18 @@ void Scheduler::cluster_lease_loop() {
 
 Json Scheduler::cluster_cancel(const std::string& id) {
     auto conflict_or_view = [&](const JobRow& row) {
-        if (row.state == "completed" || row.state == "failed")
-            throw ApiError(409, "conflict", "job " + id + " already " + row.state, "state");
+        if (row.state == JobState::Completed || row.state == JobState::Failed)
+            throw ApiError(409, "conflict", "job " + id + " already " + state_name(row.state), "state");
         return view_of(row);
     };
     auto row = db_.get_job(id);
     if (!row) throw ApiError(404, "not_found", "job " + id + " not found", "id");
-    if (row->terminal()) return conflict_or_view(*row);
+    if (is_finished(row->state)) return conflict_or_view(*row);
     shared_->request_cancel(id);
     // The node running it sees the request at its next renewal (a third of the lease).
     for (int i = 0; i < 30; ++i) {
         row = db_.get_job(id);
-        if (!row || row->terminal()) break;
+        if (!row || is_finished(row->state)) break;
         std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
     if (!row) throw ApiError(404, "not_found", "job " + id + " not found", "id");
@@ -185,7 +185,7 @@ Json Scheduler::cluster_set_priority(const std::string& id, int priority) {
         auto row = db_.get_job(id);
         if (!row) throw ApiError(404, "not_found", "job " + id + " not found", "id");
         throw ApiError(409, "conflict",
-                       "only a queued job's priority can change; this one is " + row->state,
+                       std::string("only a queued job's priority can change; this one is ") + state_name(row->state),
                        "state");
     }
     auto row = db_.get_job(id);
@@ -200,12 +200,12 @@ bool Scheduler::cluster_wait_terminal(const std::string& id, int timeout_ms) {
         if (stopping()) return true;
         try {
             auto row = db_.get_job(id);
-            if (!row || row->terminal()) return true;
+            if (!row || is_finished(row->state)) return true;
         } catch (const std::exception&) {
         }
         if (std::chrono::steady_clock::now() >= until) return false;
-        std::unique_lock<std::mutex> lock(mutex_);
-        done_cv_.wait_for(lock, std::chrono::milliseconds(100));
+        MutexLock lock(mutex_);
+        done_cv_.wait_for(lock.native(), std::chrono::milliseconds(100));
     }
 }
 
