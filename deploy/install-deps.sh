@@ -11,6 +11,7 @@ packages=(
     curl python3 python3-yaml systemd clang libclang-rt-14-dev wrk
     libnanoflann-dev
 )
+packages+=(libboost-dev)  # Boost.Asio/Beast (header-only): pbgid's event-driven HTTP transport
 # tests/browser: the dashboard in a real headless browser (CTest label browser); a font, since
 # chromium only recommends one and its layout checks measure text.
 packages+=(chromium chromium-driver python3-selenium fonts-dejavu-core)

@@ -4,6 +4,7 @@ find_package(SQLite3 REQUIRED)
 find_package(OpenSSL REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(Threads REQUIRED)
+find_package(Boost 1.74 REQUIRED)  # Asio and Beast, header-only: the event transport
 
 # Debian ships cpp-httplib as a compiled library without a CMake config. Its header must see the
 # same feature macros the .so was built with (pkg-config Cflags), or the class layouts differ.
@@ -16,7 +17,8 @@ target_compile_definitions(pbgi_httplib INTERFACE CPPHTTPLIB_OPENSSL_SUPPORT
 
 # Everything but main() is a static library, so C++ tests (tests/server_unit, also built under
 # ThreadSanitizer) link the scheduler and the cloud cache without the HTTP listener.
-file(GLOB PBGID_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+file(GLOB PBGID_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/transport/*.cpp)
 list(REMOVE_ITEM PBGID_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
 add_library(pbgid_server STATIC ${PBGID_SOURCES})
 add_library(pbgi::server ALIAS pbgid_server)
@@ -25,6 +27,7 @@ target_compile_definitions(pbgid_server PUBLIC PBGI_VERSION="${PROJECT_VERSION}"
 target_link_libraries(pbgid_server
     PUBLIC pbgi::core pbgi::json spdlog::spdlog nlohmann_json::nlohmann_json
            CLI11::CLI11 pbgi_httplib SQLite::SQLite3 OpenSSL::Crypto Threads::Threads
+           Boost::headers
     PRIVATE pbgi_warnings)
 
 # The same library compiled with ThreadSanitizer, for tests/server_unit's TSan run in .ci/run
@@ -36,6 +39,7 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang" AND NOT PBGI_SANITIZE)
     target_link_libraries(pbgid_server_tsan
         PUBLIC pbgi::core pbgi::json spdlog::spdlog nlohmann_json::nlohmann_json
                CLI11::CLI11 pbgi_httplib SQLite::SQLite3 OpenSSL::Crypto Threads::Threads
+               Boost::headers
         PRIVATE pbgi_warnings)
     target_compile_options(pbgid_server_tsan PUBLIC -fsanitize=thread -fno-omit-frame-pointer)
     target_link_options(pbgid_server_tsan PUBLIC -fsanitize=thread)

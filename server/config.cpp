@@ -97,6 +97,34 @@ bool parse_config(int argc, char** argv, Config& c, int& exit_code) {
         ->envname("PBGID_HTTP_THREADS")
         ->check(CLI::Range(4, 1024))
         ->capture_default_str();
+    app.add_option("--http-transport", c.http_transport,
+                   "asio: one event loop holds every connection, handler threads run requests; "
+                   "httplib: cpp-httplib's thread per connection (the old transport)")
+        ->envname("PBGID_HTTP_TRANSPORT")
+        ->check(CLI::IsMember({"asio", "httplib"}))
+        ->capture_default_str();
+    app.add_option("--head-timeout", c.head_timeout_s,
+                   "seconds a request head may take from its first byte; slower ones get 408 "
+                   "(asio transport; the body gets as long again plus its size at 16 KiB/s)")
+        ->envname("PBGID_HEAD_TIMEOUT")
+        ->check(CLI::Range(1, 3600))
+        ->capture_default_str();
+    app.add_option("--keep-alive", c.keep_alive_s,
+                   "seconds an idle connection is kept between two requests (asio transport)")
+        ->envname("PBGID_KEEP_ALIVE")
+        ->check(CLI::Range(1, 3600))
+        ->capture_default_str();
+    app.add_option("--max-connections", c.max_connections,
+                   "connections open at once; more are answered 503 and closed (asio transport)")
+        ->envname("PBGID_MAX_CONNECTIONS")
+        ->check(CLI::Range(16, 1000000))
+        ->capture_default_str();
+    app.add_option("--max-connections-per-client", c.max_connections_per_client,
+                   "connections one client address may hold open; more are answered 429 and "
+                   "closed (asio transport)")
+        ->envname("PBGID_MAX_CONNECTIONS_PER_CLIENT")
+        ->check(CLI::Range(1, 1000000))
+        ->capture_default_str();
     app.add_option("--cache-bytes", cache_bytes, "in-memory point-cloud cache (K/M/G suffixes)")
         ->envname("PBGID_CACHE_BYTES")
         ->capture_default_str();
@@ -159,9 +187,10 @@ bool parse_config(int argc, char** argv, Config& c, int& exit_code) {
         ->check(CLI::Range(0, 31 * 86400))
         ->capture_default_str();
     app.add_option("--max-event-streams", c.max_event_streams,
-                   "event streams open at once (each holds an HTTP thread); more get 429")
+                   "event streams open at once; more get 429 (0: 4096 with the asio transport, "
+                   "64 with httplib, where each holds a thread)")
         ->envname("PBGID_MAX_EVENT_STREAMS")
-        ->check(CLI::Range(1, 100000))
+        ->check(CLI::Range(0, 100000))
         ->capture_default_str();
     app.add_option("--max-streams-per-client", c.max_streams_per_client,
                    "event streams one client address may hold open; more get 429")
@@ -236,6 +265,7 @@ bool parse_config(int argc, char** argv, Config& c, int& exit_code) {
         return fail("--max-upload-bytes must be in 1..4G (GLB sizes are 32-bit)");
     if (!split_listen(c.listen, c.host, c.port))
         return fail("--listen takes host:port, e.g. 127.0.0.1:8642 or [::1]:8642");
+    if (c.max_event_streams == 0) c.max_event_streams = c.http_transport == "asio" ? 4096 : 64;
     if (c.threads == 0) c.threads = int(std::max(1u, std::thread::hardware_concurrency()));
     if (!c.token_file.empty()) {
         std::ifstream f(c.token_file);

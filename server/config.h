@@ -14,6 +14,11 @@ struct Config {
     int workers = 1;  ///< renders at once
     int threads = 0;  ///< threads per render; 0 = all cores
     int http_threads = 16;
+    std::string http_transport = "asio";  ///< asio (event loop) | httplib (a thread per connection)
+    int head_timeout_s = 10;               ///< a request head must arrive within this
+    int keep_alive_s = 5;                  ///< an idle connection between requests is closed
+    int max_connections = 10000;           ///< open at once (asio transport)
+    int max_connections_per_client = 256;  ///< of those, from one client address
     uint64_t cache_bytes = 2ull << 30;       ///< in-memory point-cloud cache
     uint64_t cache_disk_bytes = 8ull << 30;  ///< point-cloud files in the data folder
     uint64_t max_upload_bytes = 256ull << 20;
@@ -28,7 +33,7 @@ struct Config {
     double max_job_work = 1e10;        ///< estimated work units of one job (job_budget.h); 0 = any
     uint64_t max_job_memory = 8ull << 30;  ///< estimated peak bytes of one job; 0 = any
     int max_job_seconds = 14400;           ///< wall-clock limit of one run; 0 = none
-    int max_event_streams = 64;            ///< /events streams open at once (a thread each)
+    int max_event_streams = 0;  ///< /events streams open at once; 0: 4096 (asio), 64 (httplib)
     int max_streams_per_client = 16;       ///< of those, from one client address
     int max_path_bytes = 256;
     int max_target_bytes = 2048;  ///< path plus query string

@@ -14,6 +14,7 @@
 #include "dashboard_assets.h"
 #include "dashboard_preview.h"
 #include "settings_docs.h"
+#include "transport/http_handlers.h"
 
 namespace pbgi::server {
 namespace {
@@ -232,8 +233,7 @@ void register_dashboard_routes(httplib::Server& svr, const Config& config, Datab
             res.set_chunked_content_provider("text/event-stream", [&db, &scheduler, seen, ticks](
                                                                       size_t,
                                                                       httplib::DataSink& sink) {
-                if (*ticks > 0)
-                    std::this_thread::sleep_for(std::chrono::milliseconds(kEventTickMs));
+                if (*ticks > 0) event_stream_wait(std::chrono::milliseconds(kEventTickMs));
                 if (!sink.is_writable() || scheduler.stopping()) return false;
                 std::map<std::string, JobRow> rows;
                 for (const char* state : {"", "running", "queued"})

@@ -27,6 +27,8 @@
 #include "job_budget.h"
 #include "job_request.h"
 #include "openapi_asset.h"
+#include "transport/asio_server.h"
+#include "transport/httplib_routes.h"
 #include "settings_json.h"
 #include "strict_json.h"
 #include "util/timer.h"
@@ -765,8 +767,8 @@ void HttpApi::routes() {
             res.set_chunked_content_provider(
                 "text/event-stream",
                 [this, id, last, idle, ticket](size_t, httplib::DataSink& sink) {
-                    // Called in a loop by the library: wait a little, send what changed.
-                    std::this_thread::sleep_for(std::chrono::milliseconds(last->empty() ? 0 : 200));
+                    // Called in a loop: wait a little, send what changed.
+                    event_stream_wait(std::chrono::milliseconds(last->empty() ? 0 : 200));
                     if (!sink.is_writable() || scheduler_.stopping()) return false;
                     auto v = scheduler_.view(id);
                     if (!v) return false;
@@ -909,6 +911,7 @@ void HttpApi::routes() {
 }
 
 int HttpApi::bind() {
+    if (config_.http_transport == "asio") return bind_asio();
     // 0.11.4's default sets SO_REUSEPORT, so a second daemon could bind our port and take half of
     // the connections; SO_REUSEADDR alone still allows a restart over TIME_WAIT sockets.
     int listen_fd = -1;
@@ -928,8 +931,59 @@ int HttpApi::bind() {
     return port_;
 }
 
-bool HttpApi::serve() { return server_->listen_after_bind(); }
+// The event transport serves server_'s routes (httplib_routes.h); /livez and /readyz are
+// answered on its loop, ahead of any queue of handler work.
+int HttpApi::bind_asio() {
+    TransportOptions o;
+    o.host = config_.host;
+    o.port = config_.port;
+    o.min_threads = size_t(std::max(4, config_.http_threads));
+    o.max_threads = std::max<size_t>(256, 16 * o.min_threads);
+    o.head_timeout = std::chrono::seconds(config_.head_timeout_s);
+    o.body_timeout = o.head_timeout;  // plus the body's size at the minimum upload rate
+    o.keep_alive = std::chrono::seconds(config_.keep_alive_s);
+    o.min_body_rate = config_.min_upload_rate;
+    o.max_head_bytes = size_t(std::max(64 << 10, config_.max_target_bytes * 4));
+    const uint64_t files = raise_open_file_limit();
+    // Keep files for the database, scenes, outputs and cache beside the connections.
+    o.max_connections = int(std::min<uint64_t>(uint64_t(config_.max_connections),
+                                               files > 256 ? files - 128 : files / 2));
+    o.max_connections_per_client = config_.max_connections_per_client;
+    auto on_loop = [this](const Request& req, Response& res) {
+        if (req.method != "GET" && req.method != "HEAD") return false;
+        if (req.path == "/livez") {
+            send_json(res, 200, {{"status", "alive"}});
+            return true;
+        }
+        if (req.path == "/readyz") {
+            if (ready_.load())
+                send_json(res, 200, {{"status", "ready"}});
+            else
+                send_error(res, ApiError(503, "not_ready", "starting or stopping", "", 2));
+            return true;
+        }
+        return false;
+    };
+    auto error = [](Response& res, int status, const std::string& code,
+                    const std::string& message, const std::string& where) {
+        send_error(res, ApiError(status, code, message, where,
+                                 status == 429 || status == 503 ? 5 : 0));
+    };
+    asio_ = std::make_unique<AsioServer>(o, handlers_from_httplib(*server_, on_loop, error));
+    port_ = asio_->bind();
+    if (port_ > 0)
+        spdlog::info("HTTP: event loop, {} connections at most ({} per client; open files {})",
+                     o.max_connections, o.max_connections_per_client, files);
+    return port_;
+}
 
-void HttpApi::stop() { server_->stop(); }
+bool HttpApi::serve() { return asio_ ? asio_->serve() : server_->listen_after_bind(); }
+
+void HttpApi::stop() {
+    if (asio_)
+        asio_->stop();
+    else
+        server_->stop();
+}
 
 }  // namespace pbgi::server

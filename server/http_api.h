@@ -19,6 +19,8 @@ class Server;
 
 namespace pbgi::server {
 
+class AsioServer;
+
 class HttpApi {
   public:
     HttpApi(const Config& config, Database& db, SceneStore& scenes, CloudCache& cache,
@@ -35,6 +37,7 @@ class HttpApi {
 
   private:
     void routes();
+    int bind_asio();
     bool host_allowed(const std::string& host) const;
 
     const Config& config_;
@@ -43,7 +46,8 @@ class HttpApi {
     CloudCache& cache_;
     Scheduler& scheduler_;
     Metrics& metrics_;
-    std::unique_ptr<httplib::Server> server_;
+    std::unique_ptr<httplib::Server> server_;  ///< the routes; also the listener with httplib
+    std::unique_ptr<AsioServer> asio_;         ///< the listener with --http-transport=asio
     StreamLimit streams_;  ///< open /events streams (--max-event-streams)
     std::atomic<bool> ready_{false};
     int64_t started_ms_ = 0;

@@ -5,10 +5,12 @@
 namespace pbgi::server {
 
 ElasticTaskQueue::ElasticTaskQueue(size_t min_threads, size_t max_threads,
-                                   std::chrono::milliseconds idle_exit)
+                                   std::chrono::milliseconds idle_exit,
+                                   std::chrono::milliseconds grow_after)
     : min_threads_(std::max<size_t>(1, min_threads)),
       max_threads_(std::max(max_threads, std::max<size_t>(1, min_threads))),
-      idle_exit_(idle_exit) {
+      idle_exit_(idle_exit),
+      grow_after_(grow_after) {
     std::unique_lock<std::mutex> lock(mutex_);
     for (size_t i = 0; i < min_threads_; ++i) {
         threads_.emplace_back();
@@ -24,15 +26,29 @@ void ElasticTaskQueue::enqueue(std::function<void()> fn) {
     std::unique_lock<std::mutex> lock(mutex_);
     if (shutdown_) return;
     tasks_.push_back(std::move(fn));
-    if (tasks_.size() > idle_ && threads_.size() < max_threads_) {
-        threads_.emplace_back();
-        Slot slot = std::prev(threads_.end());
-        // The worker takes the lock first, so it sees the assigned thread object.
-        *slot = std::thread([this, slot] { worker(slot); });
-        peak_ = std::max(peak_, threads_.size());
-    }
+    queued_at_.push_back(std::chrono::steady_clock::now());
+    maybe_grow();
     cv_.notify_one();
     reap(lock);
+}
+
+void ElasticTaskQueue::grow_if_stalled() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    if (shutdown_) return;
+    maybe_grow();
+    reap(lock);
+}
+
+void ElasticTaskQueue::maybe_grow() {
+    if (tasks_.size() <= idle_ || threads_.size() >= max_threads_) return;
+    if (grow_after_.count() > 0 &&
+        std::chrono::steady_clock::now() - queued_at_.front() < grow_after_)
+        return;
+    threads_.emplace_back();
+    Slot slot = std::prev(threads_.end());
+    // The worker takes the lock first, so it sees the assigned thread object.
+    *slot = std::thread([this, slot] { worker(slot); });
+    peak_ = std::max(peak_, threads_.size());
 }
 
 void ElasticTaskQueue::reap(std::unique_lock<std::mutex>& lock) {
@@ -63,6 +79,7 @@ void ElasticTaskQueue::worker(Slot self) {
         }
         std::function<void()> task = std::move(tasks_.front());
         tasks_.pop_front();
+        queued_at_.pop_front();
         lock.unlock();
         task();
         task = nullptr;  // release what the task holds (its socket) before waiting again

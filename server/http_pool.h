@@ -20,14 +20,20 @@ namespace pbgi::server {
 
 class ElasticTaskQueue : public httplib::TaskQueue {
   public:
+    /// `grow_after` > 0: a thread is added only once the oldest queued task has waited that
+    /// long (checked at each enqueue and grow_if_stalled()), so a burst of short tasks waits a
+    /// moment for the threads there are instead of starting one each.
     ElasticTaskQueue(size_t min_threads, size_t max_threads,
-                     std::chrono::milliseconds idle_exit = std::chrono::seconds(30));
+                     std::chrono::milliseconds idle_exit = std::chrono::seconds(30),
+                     std::chrono::milliseconds grow_after = std::chrono::milliseconds(0));
     ~ElasticTaskQueue() override;
 
     /// Queues `fn`; starts a thread when every thread is busy and fewer than max_threads run.
     void enqueue(std::function<void()> fn) override;
     /// Runs what is queued, then joins every thread. Later enqueues are dropped.
     void shutdown() override;
+    /// Adds a thread when tasks have waited past `grow_after` (call it every few ms).
+    void grow_if_stalled();
 
     size_t threads();  ///< threads alive now
     size_t peak();     ///< most threads alive at once
@@ -37,12 +43,14 @@ class ElasticTaskQueue : public httplib::TaskQueue {
     using Slot = std::list<std::thread>::iterator;
     void worker(Slot self);
     void reap(std::unique_lock<std::mutex>& lock);
+    void maybe_grow();  // mutex_ held
 
     const size_t min_threads_, max_threads_;
-    const std::chrono::milliseconds idle_exit_;
+    const std::chrono::milliseconds idle_exit_, grow_after_;
     std::mutex mutex_;
     std::condition_variable cv_;
     std::deque<std::function<void()>> tasks_;
+    std::deque<std::chrono::steady_clock::time_point> queued_at_;  ///< beside tasks_
     std::list<std::thread> threads_;     ///< running or waiting
     std::vector<std::thread> finished_;  ///< exited after idling, not yet joined
     size_t idle_ = 0, peak_ = 0;

@@ -54,3 +54,10 @@ set_tests_properties(server.attack_disk_full_requeue PROPERTIES RUN_SERIAL ON)
 # typed settings in job views, GET /v1/openapi.yaml.
 set(PBGID_HTTP_TESTS errors etag_range job_json openapi_served jobs_cursor)
 pbgid_script_tests(test_http.py "http_" 300 ${PBGID_HTTP_TESTS})
+
+# Issue 18 item 1 (tests/server/test_connections.py): the event transport holds 300 slow clients
+# and 200 event streams with /livez answering and no thread each, cuts a head or body that
+# dribbles past its deadline with 408, and refuses a client's connections over its cap. The
+# 2,000 + 1,000 run is tests/server/bench_connections.py (docs/reliability.md, Connections).
+set(PBGID_CONNECTIONS_TESTS slow_and_streams head_deadline per_client_cap)
+pbgid_script_tests(test_connections.py "connections_" 300 ${PBGID_CONNECTIONS_TESTS})

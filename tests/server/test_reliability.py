@@ -71,7 +71,8 @@ def test_slow_headers(make, source):
     listen backlog of 5 reset some before it was raised); fds come back to baseline."""
     n = env_int("SLOW_CLIENTS", 50)
     duration = env_int("SLOW_SECONDS", 12)
-    d = make(["--http-threads", "16"]).start()
+    # The event transport cuts a head at --head-timeout (10 s); these clients finish theirs later.
+    d = make(["--http-threads", "16", "--head-timeout", "60"]).start()
     livez_ms(d.port)
     base = proc_usage(d.proc.pid)
     request = ("GET /livez HTTP/1.1\r\nHost: 127.0.0.1:%d\r\nX-Slow: %s\r\n\r\n"
