@@ -45,6 +45,10 @@ class Stats:
         self.samples = []           # (threads, rss_kib, fds)
 
 
+def note(msg):
+    print("[%s] %s" % (time.strftime("%H:%M:%S"), msg), file=sys.stderr, flush=True)
+
+
 def src(base, i, n):
     return "127.0.%d.%d" % (base, 1 + i % n)
 
@@ -213,9 +217,11 @@ async def run(a, d):
                                  "model/gltf-binary"))[1])["id"]
 
     async def submit(fields):
-        s, body = await http(port, "POST", "/v1/jobs", json.dumps(dict(scene=sid, **fields)).encode())
+        s, body = await http(port, "POST", "/v1/jobs", json.dumps(dict(scene=sid, **fields)).encode(),
+                             timeout=30.0)
         if s != 202:
-            raise SystemExit("submit answered %d: %r" % (s, body[:300]))
+            note("submit answered %d: %r" % (s, body[:200]))
+            return None
         return json.loads(body)["id"]
 
     # The streamed job waits behind a blocker, so its streams stay open through the hold.
@@ -224,7 +230,8 @@ async def run(a, d):
     watched = await submit(dict(width=8, height=8, settings={"bounces": 0}))
     st, stop, stop_slow = Stats(), asyncio.Event(), asyncio.Event()
     probe_stop, probe_out = multiprocessing.Event(), multiprocessing.Queue()
-    prober = multiprocessing.Process(target=probe_livez, args=(port, probe_stop, probe_out))
+    prober = multiprocessing.Process(target=probe_livez, args=(port, probe_stop, probe_out),
+                                     daemon=True)
     prober.start()
     tasks = [asyncio.create_task(sampler(pid, st, stop))]
     base = sample(pid)
@@ -242,16 +249,24 @@ async def run(a, d):
             await asyncio.sleep(0.1)
     ramp_s = time.monotonic() - t0
     hold_t0 = time.monotonic()
+    note("ramp done in %.1f s: %d slow open, %d streams open %s" % (ramp_s, st.slow_open,
+                                                                  st.sse_open, st.sse_status))
     await asyncio.sleep(2.0)
     during = await submit(dict(width=8, height=8, settings={"bounces": 0}))
     await asyncio.sleep(a.duration)
     held = dict(slow=st.slow_open, sse=st.sse_open)
     hold_t1 = time.monotonic()
+    note("hold done: %s, threads/RSS/fds %s" % (held, st.samples[-1] if st.samples else None))
     hold_samples = list(st.samples)
     # Then the jobs must finish while the slow clients are still there.
-    states = {}
+    states, t_jobs = {}, time.monotonic()
     for name, job in (("blocker", blocker), ("watched", watched), ("during", during)):
-        states[name] = await wait_job(port, job, a.job_timeout)
+        left = a.job_timeout - (time.monotonic() - t_jobs)
+        if job is None:
+            states[name] = "submit refused"
+            continue
+        states[name] = await wait_job(port, job, left) if left > 0 else "timeout"
+        note("job %s: %s after %.0f s" % (name, states[name], time.monotonic() - t_jobs))
     await asyncio.sleep(2.0)  # the streams' terminal events
     probe_stop.set()
     probes = probe_out.get()
@@ -309,7 +324,8 @@ def main():
     ap.add_argument("--events-share", type=int, default=10,
                     help="every Nth stream on /v1/events (0: none)")
     ap.add_argument("--blocker-size", type=int, default=128)
-    ap.add_argument("--job-timeout", type=float, default=180.0)
+    ap.add_argument("--job-timeout", type=float, default=180.0,
+                    help="seconds for the three jobs together, after the hold")
     ap.add_argument("--goal-p99-ms", type=float, default=50.0)
     ap.add_argument("daemon_args", nargs="*", help="flags for pbgid (after --)")
     a = ap.parse_args()
