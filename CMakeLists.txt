@@ -32,8 +32,14 @@ find_package(TinyGLTF REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 
+include(GNUInstallDirs)
+# systemd reads units from <prefix>/lib/systemd/system for /usr and /usr/local alike (no lib64).
+set(PBGI_SYSTEMD_UNIT_DIR "lib/systemd/system" CACHE STRING
+    "where `cmake --install` puts pbgid.service, relative to the prefix")
+
 add_subdirectory(core)
 add_subdirectory(json)
+add_subdirectory(store)  # cloud files shared by client and daemon (issue 17)
 add_subdirectory(client)
 if(PBGI_BUILD_SERVER)
     add_subdirectory(server)
@@ -42,6 +48,7 @@ if(PBGI_BUILD_TESTS)
     enable_testing()
     add_subdirectory(tests)
 endif()
+include(deploy/install.cmake)  # the unit and the docs; the binaries install from their folders
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
     add_subdirectory(bench)
 endif()

@@ -5,6 +5,9 @@ find_package(OpenSSL REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(Threads REQUIRED)
 find_package(Boost 1.74 REQUIRED)  # Asio and Beast, header-only: the event transport
+# libpqxx (Debian's libpqxx-dev, on libpq) for `--queue postgresql://...` (pg_database.cpp).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(PQXX REQUIRED IMPORTED_TARGET libpqxx)
 
 # Debian ships cpp-httplib as a compiled library without a CMake config. Its header must see the
 # same feature macros the .so was built with (pkg-config Cflags), or the class layouts differ.
@@ -20,14 +23,17 @@ target_compile_definitions(pbgi_httplib INTERFACE CPPHTTPLIB_OPENSSL_SUPPORT
 file(GLOB PBGID_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp
      ${CMAKE_CURRENT_SOURCE_DIR}/transport/*.cpp)
 list(REMOVE_ITEM PBGID_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
+# util.cpp and cloud_file.cpp are compiled once, in pbgi::store (store/), which the client links too.
+list(REMOVE_ITEM PBGID_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/util.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/cloud_file.cpp)
 add_library(pbgid_server STATIC ${PBGID_SOURCES})
 add_library(pbgi::server ALIAS pbgid_server)
 target_include_directories(pbgid_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(pbgid_server PUBLIC PBGI_VERSION="${PROJECT_VERSION}")
 target_link_libraries(pbgid_server
-    PUBLIC pbgi::core pbgi::json spdlog::spdlog nlohmann_json::nlohmann_json
-           CLI11::CLI11 pbgi_httplib SQLite::SQLite3 OpenSSL::Crypto Threads::Threads
-           Boost::headers
+    PUBLIC pbgi::core pbgi::json pbgi::store spdlog::spdlog nlohmann_json::nlohmann_json
+           CLI11::CLI11 pbgi_httplib SQLite::SQLite3 PkgConfig::PQXX OpenSSL::Crypto
+           Threads::Threads Boost::headers
     PRIVATE pbgi_warnings)
 
 # The same library compiled with ThreadSanitizer, for tests/server_unit's TSan run in .ci/run
@@ -37,13 +43,32 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang" AND NOT PBGI_SANITIZE)
     target_include_directories(pbgid_server_tsan PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
     target_compile_definitions(pbgid_server_tsan PUBLIC PBGI_VERSION="${PROJECT_VERSION}")
     target_link_libraries(pbgid_server_tsan
-        PUBLIC pbgi::core pbgi::json spdlog::spdlog nlohmann_json::nlohmann_json
-               CLI11::CLI11 pbgi_httplib SQLite::SQLite3 OpenSSL::Crypto Threads::Threads
-               Boost::headers
+        PUBLIC pbgi::core pbgi::json pbgi::store spdlog::spdlog nlohmann_json::nlohmann_json
+               CLI11::CLI11 pbgi_httplib SQLite::SQLite3 PkgConfig::PQXX OpenSSL::Crypto
+               Threads::Threads Boost::headers
         PRIVATE pbgi_warnings)
     target_compile_options(pbgid_server_tsan PUBLIC -fsanitize=thread -fno-omit-frame-pointer)
     target_link_options(pbgid_server_tsan PUBLIC -fsanitize=thread)
 endif()
+
+# pbgid_build_info's commit label: git_commit.h is rewritten at every build, only when the
+# commit (or the tree's dirtiness) changed, so it recompiles build_info.cpp alone.
+set(PBGI_GIT_COMMIT_H ${CMAKE_CURRENT_BINARY_DIR}/generated/git_commit.h)
+add_custom_target(pbgid_git_commit
+    COMMAND ${CMAKE_COMMAND} -DOUT=${PBGI_GIT_COMMIT_H} -DSRC=${PROJECT_SOURCE_DIR}
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/git_commit.cmake
+    BYPRODUCTS ${PBGI_GIT_COMMIT_H}
+    COMMENT "Recording the git commit for pbgid_build_info"
+    VERBATIM)
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/build_info.cpp PROPERTIES
+    COMPILE_DEFINITIONS "PBGI_BUILD_TYPE=\"${CMAKE_BUILD_TYPE}\""
+    OBJECT_DEPENDS ${PBGI_GIT_COMMIT_H})
+foreach(t pbgid_server pbgid_server_tsan)
+    if(TARGET ${t})
+        add_dependencies(${t} pbgid_git_commit)
+        target_include_directories(${t} PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+    endif()
+endforeach()
 
 include(dashboard/dashboard.cmake)  # the browser dashboard, embedded (issue 15)
 
@@ -65,4 +90,4 @@ endforeach()
 
 add_executable(pbgid main.cpp)
 target_link_libraries(pbgid PRIVATE pbgi::server pbgi_warnings)
-install(TARGETS pbgid RUNTIME DESTINATION bin)
+install(TARGETS pbgid RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

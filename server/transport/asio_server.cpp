@@ -103,6 +103,7 @@ class Conn : public std::enable_shared_from_this<Conn> {
     /// Closes at once (loop thread); idempotent.
     void close() {
         if (closed_) return;
+        log_once();  // an answer cut short is logged too
         closed_ = true;
         alive_->store(false);
         ++gen_;
@@ -212,6 +213,7 @@ class Conn : public std::enable_shared_from_this<Conn> {
             return close();  // the client went away
         }
         ++requests_;
+        started_ = std::chrono::steady_clock::now();
         const auto& m = parser_->get();
         req_ = std::make_shared<httplib::Request>();
         httplib::Request& req = *req_;
@@ -286,6 +288,7 @@ class Conn : public std::enable_shared_from_this<Conn> {
     void answer_now(int status, const std::string& code, const std::string& message,
                     const std::string& where) {
         if (!req_) {
+            started_ = std::chrono::steady_clock::now();
             req_ = std::make_shared<httplib::Request>();
             req_->remote_addr = ip_;
             req_->remote_port = port_;
@@ -300,7 +303,7 @@ class Conn : public std::enable_shared_from_this<Conn> {
         if (closed_) return;
         httplib::Response& res = *res_;
         if (res.status == -1) res.status = 200;
-        s_.handlers.log(*req_, res);
+        responding_ = true;
         if (iequals(res.get_header_value("Connection"), "close") || s_.stopping)
             keep_alive_ = false;
         const char* reason = httplib::detail::status_message(res.status);
@@ -433,8 +436,16 @@ class Conn : public std::enable_shared_from_this<Conn> {
                               });
     }
 
+    void log_once() {
+        if (!responding_ || !req_ || !res_) return;
+        responding_ = false;
+        const std::chrono::duration<double> took = std::chrono::steady_clock::now() - started_;
+        s_.handlers.log(*req_, *res_, took.count());
+    }
+
     // The answer is out: the next request, or a close.
     void finish() {
+        log_once();
         res_.reset();
         if (!keep_alive_) return graceful_close();
         read_head(false);
@@ -471,7 +482,8 @@ class Conn : public std::enable_shared_from_this<Conn> {
     Body body_ = Body::Whole;
     unsigned gen_ = 0;
     bool closed_ = false, keep_alive_ = true, head_only_ = false, read_aborted_ = false,
-         watching_ = false;
+         watching_ = false, responding_ = false;
+    std::chrono::steady_clock::time_point started_;  ///< the request's head read
     int requests_ = 0;
     std::shared_ptr<httplib::Request> req_;
     std::shared_ptr<httplib::Response> res_;

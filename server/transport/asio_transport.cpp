@@ -56,9 +56,9 @@ AsioTransport::AsioTransport(HttpApi& api) : api_(api) {
         send_error(res, ApiError(status, code, message, where,
                                  status == 429 || status == 503 ? 5 : 0));
     };
-    h.log = [a](const Request& req, const Response& res) {
+    h.log = [a](const Request& req, const Response& res, double seconds) {
         a->on_response(req.method.empty() ? nullptr : a->routes().find(req.method, req.path), req,
-                       res);
+                       res, seconds);
     };
     server_ = std::make_unique<AsioServer>(o, std::move(h));
     spdlog::debug("HTTP: event loop, {} connections at most ({} per client; {} open files)",

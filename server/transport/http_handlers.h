@@ -24,8 +24,9 @@ struct HttpHandlers {
     std::function<void(httplib::Response&, int status, const std::string& code,
                        const std::string& message, const std::string& where)>
         error;
-    /// Called once per answer (access log, metrics), on whichever thread answered.
-    std::function<void(const httplib::Request&, const httplib::Response&)> log;
+    /// Called once per answer once it is sent (or the connection lost), on the loop thread:
+    /// the access log and metrics, with the seconds from the head read to the last byte sent.
+    std::function<void(const httplib::Request&, const httplib::Response&, double seconds)> log;
 };
 
 /// The transport's limits (config.h has the flags).

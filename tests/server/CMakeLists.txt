@@ -61,3 +61,9 @@ pbgid_script_tests(test_http.py "http_" 300 ${PBGID_HTTP_TESTS})
 # 2,000 + 1,000 run is tests/server/bench_connections.py (docs/reliability.md, Connections).
 set(PBGID_CONNECTIONS_TESTS slow_and_streams head_deadline per_client_cap)
 pbgid_script_tests(test_connections.py "connections_" 300 ${PBGID_CONNECTIONS_TESTS})
+
+# Issue 14's metrics and logs (tests/server/test_observability.py): process_* against /proc,
+# pbgid_build_info against the source tree, the per-route request histogram counting exactly the
+# requests made, render buckets past 300 s, JSON log fields and one access line per request.
+set(PBGID_OBSERVABILITY_TESTS process build_info request_histogram json_logs)
+pbgid_script_tests(test_observability.py "observability_" 120 ${PBGID_OBSERVABILITY_TESTS})
