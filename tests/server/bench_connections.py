@@ -178,6 +178,15 @@ async def stream(port, source, path, job, st, stop):
         w.close()
 
 
+def cpu_s(pid):
+    """User + system CPU seconds of a process so far."""
+    try:
+        f = open("/proc/%d/stat" % pid).read().rsplit(")", 1)[1].split()
+        return (int(f[11]) + int(f[12])) / os.sysconf("SC_CLK_TCK")
+    except (OSError, IndexError, ValueError):
+        return 0.0
+
+
 def sample(pid):
     try:
         status = open("/proc/%d/status" % pid).read()
@@ -249,6 +258,7 @@ async def run(a, d):
             await asyncio.sleep(0.1)
     ramp_s = time.monotonic() - t0
     hold_t0 = time.monotonic()
+    cpu0, own0 = cpu_s(pid), cpu_s(os.getpid())
     note("ramp done in %.1f s: %d slow open, %d streams open %s" % (ramp_s, st.slow_open,
                                                                   st.sse_open, st.sse_status))
     await asyncio.sleep(2.0)
@@ -256,6 +266,8 @@ async def run(a, d):
     await asyncio.sleep(a.duration)
     held = dict(slow=st.slow_open, sse=st.sse_open)
     hold_t1 = time.monotonic()
+    hold_cpu = dict(daemon=round(cpu_s(pid) - cpu0, 1), load_tool=round(cpu_s(os.getpid()) - own0, 1),
+                    wall=round(hold_t1 - hold_t0, 1))
     note("hold done: %s, threads/RSS/fds %s" % (held, st.samples[-1] if st.samples else None))
     hold_samples = list(st.samples)
     # Then the jobs must finish while the slow clients are still there.
@@ -298,6 +310,7 @@ async def run(a, d):
         "livez_max_ms": round(max(lat or [0]), 1),
         "hold_livez_p50_ms": round(pct(hold_livez, 50), 1),
         "hold_livez_p99_ms": round(pct(hold_livez, 99), 1),
+        "hold_cpu_s": hold_cpu, "loadavg": open("/proc/loadavg").read().split()[:3],
         "jobs": states, "threads": {"before": base[0], "peak": max(thr), "after": after[0]},
         "rss_mib": {"before": round(base[1] / 1024, 1), "peak": round(max(rss) / 1024, 1),
                     "after": round(after[1] / 1024, 1)},
