@@ -51,7 +51,7 @@ class ElasticTaskQueue : public httplib::TaskQueue {
     std::condition_variable cv_;
     std::deque<std::function<void()>> tasks_;
     std::deque<std::chrono::steady_clock::time_point> queued_at_;  ///< beside tasks_
-    std::list<std::thread> threads_;     ///< running or waiting
+    std::list<std::thread> threads_;                               ///< running or waiting
     std::vector<std::thread> finished_;  ///< exited after idling, not yet joined
     size_t idle_ = 0, peak_ = 0;
     bool shutdown_ = false;

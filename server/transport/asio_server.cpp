@@ -184,10 +184,9 @@ class Conn : public std::enable_shared_from_this<Conn> {
         }
         phase_ = Phase::Head;
         arm(s_.opt.head_timeout);
-        http::async_read_header(sock_, buf_, *parser_,
-                                [self = shared_from_this()](beast::error_code ec, size_t) {
-                                    self->on_head(ec);
-                                });
+        http::async_read_header(
+            sock_, buf_, *parser_,
+            [self = shared_from_this()](beast::error_code ec, size_t) { self->on_head(ec); });
     }
 
     void on_head(beast::error_code ec) {
@@ -195,10 +194,10 @@ class Conn : public std::enable_shared_from_this<Conn> {
         disarm();
         if (ec) {
             if (ec == http::error::header_limit)
-                return answer_now(431, "headers_too_large",
-                                  "request head over " + std::to_string(s_.opt.max_head_bytes) +
-                                      " bytes",
-                                  "request");
+                return answer_now(
+                    431, "headers_too_large",
+                    "request head over " + std::to_string(s_.opt.max_head_bytes) + " bytes",
+                    "request");
             if (ec == http::error::bad_content_length)
                 return answer_now(400, "invalid_request", "bad or repeated Content-Length",
                                   "Content-Length");
@@ -328,8 +327,8 @@ class Conn : public std::enable_shared_from_this<Conn> {
                     offset_ = uint64_t(req_->ranges[0].first);
                     end_ = uint64_t(req_->ranges[0].second) + 1;
                     head += "Content-Range: bytes " + std::to_string(offset_) + "-" +
-                            std::to_string(end_ - 1) + "/" +
-                            std::to_string(res.content_length_) + "\r\n";
+                            std::to_string(end_ - 1) + "/" + std::to_string(res.content_length_) +
+                            "\r\n";
                 }
                 head += "Content-Length: " + std::to_string(end_ - offset_) + "\r\n";
             } else {
@@ -530,9 +529,9 @@ void AsioServer::Impl::on_accept(tcp::socket sock) {
         if (counters.open >= opt.max_connections) {
             ++counters.refused_total;
             lock.unlock();
-            return refuse(sock, 503, "too_many_connections",
-                          std::to_string(opt.max_connections) +
-                              " connections are open (--max-connections)");
+            return refuse(
+                sock, 503, "too_many_connections",
+                std::to_string(opt.max_connections) + " connections are open (--max-connections)");
         }
         auto it = per_client.find(ip);
         if (it != per_client.end() && it->second >= opt.max_connections_per_client) {
@@ -560,7 +559,8 @@ void AsioServer::Impl::refuse(tcp::socket& sock, int status, const char* code,
     std::string out = "HTTP/1.1 " + std::to_string(status) + " " +
                       httplib::detail::status_message(status) + "\r\n";
     for (const auto& [k, v] : res.headers)
-        if (!iequals(k, "Content-Length") && !iequals(k, "Connection")) out += k + ": " + v + "\r\n";
+        if (!iequals(k, "Content-Length") && !iequals(k, "Connection"))
+            out += k + ": " + v + "\r\n";
     out += "Content-Length: " + std::to_string(res.body.size()) + "\r\nConnection: close\r\n\r\n" +
            res.body;
     (void)::send(sock.native_handle(), out.data(), out.size(), MSG_DONTWAIT | MSG_NOSIGNAL);
@@ -596,8 +596,8 @@ int AsioServer::bind() {
     Impl& s = *impl_;
     try {
         tcp::resolver resolver(s.ioc);
-        const auto results = resolver.resolve(s.opt.host, std::to_string(s.opt.port),
-                                              tcp::resolver::passive);
+        const auto results =
+            resolver.resolve(s.opt.host, std::to_string(s.opt.port), tcp::resolver::passive);
         if (results.empty()) return -1;
         const tcp::endpoint ep = *results.begin();
         s.acceptor.open(ep.protocol());

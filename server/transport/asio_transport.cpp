@@ -53,8 +53,8 @@ AsioTransport::AsioTransport(HttpApi& api) : api_(api) {
     };
     h.error = [](Response& res, int status, const std::string& code, const std::string& message,
                  const std::string& where) {
-        send_error(res, ApiError(status, code, message, where,
-                                 status == 429 || status == 503 ? 5 : 0));
+        send_error(res,
+                   ApiError(status, code, message, where, status == 429 || status == 503 ? 5 : 0));
     };
     h.log = [a](const Request& req, const Response& res, double seconds) {
         a->on_response(req.method.empty() ? nullptr : a->routes().find(req.method, req.path), req,

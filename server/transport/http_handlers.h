@@ -38,10 +38,10 @@ struct TransportOptions {
     /// Threads that call content providers (event streams, downloads): each call is short,
     /// and a thousand streams polled five times a second need no more.
     size_t stream_threads = 2;
-    std::chrono::milliseconds head_timeout{10000};  ///< the whole request head, from its start
-    std::chrono::milliseconds keep_alive{5000};     ///< idle between two requests
-    std::chrono::milliseconds body_timeout{10000};  ///< the body: this plus size / min_body_rate
-    double min_body_rate = 16384;                   ///< bytes per second
+    std::chrono::milliseconds head_timeout{10000};   ///< the whole request head, from its start
+    std::chrono::milliseconds keep_alive{5000};      ///< idle between two requests
+    std::chrono::milliseconds body_timeout{10000};   ///< the body: this plus size / min_body_rate
+    double min_body_rate = 16384;                    ///< bytes per second
     std::chrono::milliseconds write_timeout{30000};  ///< one write of the answer
     size_t max_head_bytes = 64 << 10;
     int max_connections = 10000;           ///< open at once, all clients
