@@ -20,6 +20,7 @@ build=(
     libglm-dev libspdlog-dev libfmt-dev catch2 libtbb-dev libcli11-dev
     libcpp-httplib-dev nlohmann-json3-dev libsqlite3-dev libnanoflann-dev
     libpqxx-dev libpq-dev
+    libboost-dev  # Boost.Asio and Beast, header-only: pbgid's event-driven HTTP transport
 )
 # The tests: curl and Python drive the daemon (python3-yaml reads the spec), systemd-analyze
 # checks the unit, clang with its runtime builds the fuzzers, wrk loads /livez; tests/browser

@@ -17,6 +17,7 @@
 #include "http_response.h"
 #include "routes.h"
 #include "settings_docs.h"
+#include "transport/http_handlers.h"
 
 namespace pbgi::server {
 namespace {
@@ -209,7 +210,7 @@ void add_dashboard_routes(RouteTable& t, ApiContext& c) {
         res.set_chunked_content_provider(
             "text/event-stream", [&db, &scheduler, seen, ticks](size_t, httplib::DataSink& sink) {
                 if (*ticks > 0)
-                    std::this_thread::sleep_for(std::chrono::milliseconds(kEventTickMs));
+                    event_stream_wait(std::chrono::milliseconds(kEventTickMs));
                 if (!sink.is_writable() || scheduler.stopping()) return false;
                 std::map<std::string, JobRow> rows;
                 // The newest jobs, and every running and queued one.

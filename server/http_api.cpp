@@ -12,6 +12,7 @@
 #include "http_request.h"
 #include "http_response.h"
 #include "http_transport.h"
+#include "transport/asio_transport.h"
 
 namespace pbgi::server {
 
@@ -26,19 +27,27 @@ HttpApi::HttpApi(const Config& config, Database& db, SceneStore& scenes, CloudCa
     add_job_routes(table_, context_);
     add_render_routes(table_, context_);
     add_dashboard_routes(table_, context_);  // `/`, previews (issue 15)
-    transport_ = std::make_unique<HttplibTransport>(*this);
+    if (config.http_transport == "asio")
+        asio_ = std::make_unique<AsioTransport>(*this);
+    else
+        transport_ = std::make_unique<HttplibTransport>(*this);
 }
 
 HttpApi::~HttpApi() = default;
 
 int HttpApi::bind() {
-    port_ = transport_->bind();
+    port_ = asio_ ? asio_->bind() : transport_->bind();
     return port_;
 }
 
-bool HttpApi::serve() { return transport_->serve(); }
+bool HttpApi::serve() { return asio_ ? asio_->serve() : transport_->serve(); }
 
-void HttpApi::stop() { transport_->stop(); }
+void HttpApi::stop() {
+    if (asio_)
+        asio_->stop();
+    else
+        transport_->stop();
+}
 
 uint64_t HttpApi::body_cap(BodyKind kind) const {
     return kind == BodyKind::Upload ? config_.max_upload_bytes : config_.max_json_bytes;

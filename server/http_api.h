@@ -2,7 +2,8 @@
 /// The HTTP API (api/openapi.yaml): the one route table (routes_*.cpp by resource), the checks
 /// every request passes before routing and before any body byte is read (admit), the answer
 /// for a request no route takes, and the one per-request hook (on_response) for metrics and
-/// logs. The transport that serves it (sockets, threads, timeouts) is http_transport.*.
+/// logs. The transport that serves it (sockets, threads, timeouts) is transport/asio_transport.*
+/// (an event loop, the default) or http_transport.* (cpp-httplib, a thread per connection).
 #include <atomic>
 #include <cstdint>
 #include <memory>
@@ -20,6 +21,7 @@
 
 namespace pbgi::server {
 
+class AsioTransport;
 class HttplibTransport;
 
 class HttpApi {
@@ -65,7 +67,8 @@ class HttpApi {
     std::atomic<bool> ready_{false};
     ApiContext context_;  ///< what the handlers work on
     RouteTable table_;
-    std::unique_ptr<HttplibTransport> transport_;
+    std::unique_ptr<HttplibTransport> transport_;  ///< --http-transport=httplib
+    std::unique_ptr<AsioTransport> asio_;          ///< --http-transport=asio (the default)
     int port_ = 0;  ///< the bound port, for the Host check (set before serving)
 };
 

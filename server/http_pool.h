@@ -21,14 +21,20 @@ namespace pbgi::server {
 
 class ElasticTaskQueue : public httplib::TaskQueue {
   public:
+    /// `grow_after` > 0: a thread is added only once the oldest queued task has waited that
+    /// long (checked at each enqueue and grow_if_stalled()), so a burst of short tasks waits a
+    /// moment for the threads there are instead of starting one each.
     ElasticTaskQueue(size_t min_threads, size_t max_threads,
-                     std::chrono::milliseconds idle_exit = std::chrono::seconds(30));
+                     std::chrono::milliseconds idle_exit = std::chrono::seconds(30),
+                     std::chrono::milliseconds grow_after = std::chrono::milliseconds(0));
     ~ElasticTaskQueue() override;
 
     /// Queues `fn`; starts a thread when every thread is busy and fewer than max_threads run.
     void enqueue(std::function<void()> fn) override PBGI_EXCLUDES(mutex_);
     /// Runs what is queued, then joins every thread. Later enqueues are dropped.
     void shutdown() override PBGI_EXCLUDES(mutex_);
+    /// Adds a thread when tasks have waited past `grow_after` (call it every few ms).
+    void grow_if_stalled() PBGI_EXCLUDES(mutex_);
 
     size_t threads() PBGI_EXCLUDES(mutex_);  ///< threads alive now
     size_t peak() PBGI_EXCLUDES(mutex_);     ///< most threads alive at once
@@ -39,12 +45,15 @@ class ElasticTaskQueue : public httplib::TaskQueue {
     void worker(Slot self) PBGI_EXCLUDES(mutex_);
     /// Joins the threads that exited; lets go of mutex_ meanwhile.
     void reap() PBGI_REQUIRES(mutex_);
+    void maybe_grow() PBGI_REQUIRES(mutex_);
 
     const size_t min_threads_, max_threads_;
-    const std::chrono::milliseconds idle_exit_;
+    const std::chrono::milliseconds idle_exit_, grow_after_;
     Mutex mutex_;
     std::condition_variable cv_;
     std::deque<std::function<void()>> tasks_ PBGI_GUARDED_BY(mutex_);
+    std::deque<std::chrono::steady_clock::time_point> queued_at_
+        PBGI_GUARDED_BY(mutex_);  ///< beside tasks_
     std::list<std::thread> threads_ PBGI_GUARDED_BY(mutex_);  ///< running or waiting
     /// Exited after idling, not yet joined.
     std::vector<std::thread> finished_ PBGI_GUARDED_BY(mutex_);

@@ -12,6 +12,7 @@
 #include "routes.h"
 #include "settings_json.h"
 #include "strict_json.h"
+#include "transport/http_handlers.h"
 
 namespace pbgi::server {
 namespace {
@@ -122,8 +123,9 @@ void job_events(ApiContext& c, const Request& req, Response& res) {
     Scheduler& scheduler = c.scheduler;
     res.set_chunked_content_provider(
         "text/event-stream", [&scheduler, id, last, idle, ticket](size_t, httplib::DataSink& sink) {
-            // Called in a loop by the library: wait a little, send what changed.
-            std::this_thread::sleep_for(std::chrono::milliseconds(last->empty() ? 0 : 200));
+            // Called in a loop (a thread of its own, or the event transport's timer): wait a
+            // little, send what changed.
+            event_stream_wait(std::chrono::milliseconds(last->empty() ? 0 : 200));
             if (!sink.is_writable() || scheduler.stopping()) return false;
             auto v = scheduler.view(id);
             if (!v) return false;

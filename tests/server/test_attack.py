@@ -302,8 +302,8 @@ class Prepared:
 def test_submit_delete_race(make, source):
     """Submit and scene delete at the same moment, many times: either the delete wins (204, and
     the submit gets 404) or the submit wins (202, and the delete gets 409, or 204 once the job,
-    8x8 pixels, has already completed); a job that got its 202 always completes. Also an upload that evicts under --scene-store-bytes, racing a submit
-    for the scene it would evict."""
+    8x8 pixels, has already completed); a job that got its 202 always completes. Also an upload
+    that evicts under --scene-store-bytes, racing a submit for the scene it would evict."""
     d = make(["--workers", "1"]).start()
     glb = scenes.box_glb()
     trials = int(os.environ.get("PBGI_RACE_TRIALS", "40"))
