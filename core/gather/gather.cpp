@@ -27,6 +27,17 @@ bool below_horizon(const Bounds3& b, const Vec3& p, const Vec3& n) {
     return glm::dot(n, c) + glm::dot(glm::abs(n), h) <= 0.0f;
 }
 
+// Solid angle of a cluster of projected area `projected` at squared distance d2, as that of a
+// facing disk of the same area: 2 pi (1 - 1 / sqrt(1 + r^2 / d^2)). projected / d2 alone, its
+// small-angle limit, overstates a cluster of 0.3 sr by 6.5% (an open box gathered +1.1% at
+// draft's cut), which a closed box hid by clamping its overfull pixels.
+float disk_solid_angle(float projected, float d2) {
+    const float x = projected * kInvPi / d2;
+    // 1 - 1 / sqrt(1 + x) = x / (sqrt(1 + x) (1 + sqrt(1 + x))), without cancellation.
+    const float s = std::sqrt(1.0f + x);
+    return 2.0f * kPi * x / (s * (1.0f + s));
+}
+
 }  // namespace
 
 Gatherer::Gatherer(const Octree& octree, const PointCloud& cloud, const GatherOptions& options)
@@ -105,7 +116,7 @@ void Gatherer::rasterize(const Vec3& p, const Vec3& n, GatherStats* stats) {
             if (projected > 0.0f) {
                 // Everything the splat pass needs, while the node is in cache.
                 splats_.push_back({d, k, uint8_t(node.model == ClusterModel::Disk ? 0 : 3),
-                                   projected / d2, frame.to_local(v / d), radiance,
+                                   disk_solid_angle(projected, d2), frame.to_local(v / d), radiance,
                                    frame.to_local(node.normal), node.radius});
             }
             continue;

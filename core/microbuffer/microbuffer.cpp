@@ -160,7 +160,11 @@ bool Microbuffer::interior(int px) const {
         const int n = L.neighbor(face, ij[0], ij[1]);
         // Neighbours wholly below the horizon hold nothing by construction; they don't count.
         if (L.cos_weight[size_t(n)] <= 0.0f) continue;
-        if (pixels_[size_t(n)].near.cover < MicrobufferLayout::kSolidCoverage) return false;
+        // Covered by any of its surfaces: a crease's or silhouette's pixel beside this one (a
+        // sliver of a near wall in front of the far one) is no edge of what fills this pixel.
+        const Pixel& q = pixels_[size_t(n)];
+        if (q.near.cover + q.second.cover + q.back_cover < MicrobufferLayout::kSolidCoverage)
+            return false;
     }
     return true;
 }
@@ -285,6 +289,9 @@ void Microbuffer::splat_solid_angle(const Vec3& dir, float solid_angle, const Co
                 if (where.planar && glm::dot(where.normal, L.direction[size_t(taps[t])]) >
                                         MicrobufferLayout::kEdgeOnClip * L.radius[size_t(taps[t])])
                     weights[t] = 0.0f;
+                // A pixel wholly below the horizon receives nothing: a tap there would drop its
+                // share of the splat (the receiver's walls meet the floor along the horizon).
+                if (L.cos_weight[size_t(taps[t])] <= 0.0f) weights[t] = 0.0f;
                 sum += weights[t];
             }
         }
@@ -310,6 +317,7 @@ void Microbuffer::splat_solid_angle(const Vec3& dir, float solid_angle, const Co
     touched.clear();
     double total = 0.0;
     auto consider = [&](int px) {
+        if (L.cos_weight[size_t(px)] <= 0.0f) return;  // below the horizon: as the taps above
         const float d2 = 2.0f * std::max(0.0f, 1.0f - glm::dot(L.direction[size_t(px)], dir));
         if (d2 >= reach * reach) return;
         const float w = 2.0f * L.radius[size_t(px)];
@@ -388,6 +396,13 @@ void Microbuffer::splat_triangle(const Vec3& a, const Vec3& b, const Vec3& c,
                mca = classify ? nca / lca : Vec3(0.0f);
     constexpr float kMargin = 1e-4f;
     const uint32_t all_mask = (1u << s2) - 1u;
+    struct TriangleHit {
+        int px;
+        float fraction, depth;
+    };
+    thread_local std::vector<TriangleHit> hit;
+    hit.clear();
+    double deposited = 0.0;
     for (int px = 0; px < L.pixel_count; ++px) {
         if (L.cos_weight[size_t(px)] <= 0.0f) continue;
         const Vec3& centre = L.direction[size_t(px)];
@@ -433,8 +448,28 @@ void Microbuffer::splat_triangle(const Vec3& a, const Vec3& b, const Vec3& c,
                 }
             if (!(depth < INFINITY)) depth = dist;
         }
-        composite(px, float(hits) / float(s2), radiance, depth, SplatDepth::kSameSurface * depth);
+        hit.push_back({px, float(hits) / float(s2), depth});
+        deposited += double(hits) / double(s2) * double(L.cos_weight[size_t(px)]);
     }
+    // kSubsamples^2 equal-weight subsamples quantise the footprint, and a pixel's cosine varies
+    // across it (most near the horizon, where the near walls meet the receiver's plane): at res 4
+    // near-field triangles deposited 14% less than they send. Scale the coverage so the triangle
+    // delivers its exact irradiance (the clipped polygon integral), as splats keep their solid
+    // angle; a pixel the triangle fills stays full either way.
+    const Vec3 tri[3] = {a, b, c};
+    const double exact = double(polygon_irradiance(Vec3(0.0f), Vec3(0, 0, 1), tri, 3));
+    if (!(exact > 0.0)) return;
+    if (hit.empty()) {
+        // Between subsamples: the pixel of its centroid takes all of it.
+        const int px = L.pixel_of(dir);
+        if (px < 0 || L.cos_weight[size_t(px)] <= 0.0f) return;
+        composite(px, float(exact / double(L.cos_weight[size_t(px)])), radiance, dist,
+                  SplatDepth::kSameSurface * dist);
+        return;
+    }
+    const float scale = float(exact / deposited);
+    for (const TriangleHit& h : hit)
+        composite(h.px, h.fraction * scale, radiance, h.depth, SplatDepth::kSameSurface * h.depth);
 }
 
 Color Microbuffer::schlick_moment() const {

@@ -1,0 +1,163 @@
+// Energy through the gather (issue 13): a closed box of uniform radiance returns exactly its
+// radiance at every surfel and every microbuffer resolution the presets use, an open box returns
+// no more than the part of the hemisphere its walls cover (no energy created), and a furnace of
+// albedo 0.999 keeps its light over 50 bounces. Each states its metric and threshold.
+#include <algorithm>
+#include <catch2/catch.hpp>
+#include <cmath>
+
+#include "gather/gather.h"
+#include "math/spherical_polygon.h"
+#include "render/bake.h"
+#include "render/prepared_scene.h"
+#include "support/scenes.h"
+
+using namespace pbgi;
+using namespace pbgi::test;
+
+namespace {
+
+struct GatherCase {
+    int res;
+    double max_solid_angle;
+};
+// The presets' pairs (draft, preview, final) and res 2.
+constexpr GatherCase kCases[] = {{2, 0.1}, {4, 0.3}, {6, 0.1}, {8, 0.03}};
+
+// E / pi at every surfel of `scene` with every surfel's outgoing radiance set to 1.
+struct UniformGather {
+    std::vector<Vec3> positions, normals;
+    std::vector<double> e_over_pi;
+};
+UniformGather gather_uniform(const Scene& scene, const GatherCase& c, int64_t surfels) {
+    PreparedScene prepared(scene);
+    RenderSettings s;
+    s.surfel_count = surfels;
+    s.microbuffer_res = c.res;
+    s.max_solid_angle = c.max_solid_angle;
+    auto geometry = bake_geometry(prepared, s);
+    PointCloud cloud = geometry->cloud;
+    Octree octree = geometry->octree;
+    std::fill(cloud.reflected.begin(), cloud.reflected.end(), Color(1.0f));
+    std::fill(cloud.emission.begin(), cloud.emission.end(), Color(0.0f));
+    octree.update_radiance(cloud, false);
+    Gatherer g(octree, cloud, gather_options(s));
+    UniformGather out;
+    for (size_t i = 0; i < cloud.size(); ++i) {
+        out.positions.push_back(cloud.positions[i]);
+        out.normals.push_back(cloud.normals[i]);
+        out.e_over_pi.push_back(double(g.irradiance(cloud.positions[i], cloud.normals[i]).x) /
+                                M_PI);
+    }
+    return out;
+}
+
+// furnace_box(…, h = 1) without its ceiling (z = +1): the five inward walls.
+Scene open_box() {
+    Scene s;
+    Material m;
+    m.base_color = Color(0.5f);
+    m.metallic = 0.0f;
+    const uint32_t mat = s.add_material(m);
+    Vec3 c[8];
+    for (int i = 0; i < 8; ++i) c[i] = Vec3(i & 1 ? 1 : -1, i & 2 ? 1 : -1, i & 4 ? 1 : -1);
+    s.add_quad(c[0], c[1], c[3], c[2], mat);
+    s.add_quad(c[0], c[4], c[5], c[1], mat);
+    s.add_quad(c[2], c[3], c[7], c[6], mat);
+    s.add_quad(c[0], c[2], c[6], c[4], mat);
+    s.add_quad(c[1], c[5], c[7], c[3], mat);
+    s.finalize();
+    return s;
+}
+
+}  // namespace
+
+TEST_CASE("energy: a closed box of radiance 1 gathers E / pi = 1 at every surfel",
+          "[energy][gather]") {
+    // Metric: E / pi - 1 over all ~3000 surfels, mean within 2e-4 and every receiver within
+    // 0.5%. Before the footprints kept their energy (triangles normalised to their exact
+    // irradiance, no taps below the horizon, holes beside crease pixels filled) the means were
+    // -2.5% (res 2), -0.28% (res 4), -0.077% (res 6), -0.016% (res 8), the worst receivers -3.4%
+    // at res 4.
+    const Scene scene = furnace_box(0.5f, 0.0f);
+    for (const GatherCase& c : kCases) {
+        const UniformGather g = gather_uniform(scene, c, 3000);
+        double sum = 0.0, lo = 1e30, hi = -1e30;
+        for (double e : g.e_over_pi) {
+            sum += e - 1.0;
+            lo = std::min(lo, e - 1.0);
+            hi = std::max(hi, e - 1.0);
+        }
+        const double mean = sum / double(g.e_over_pi.size());
+        CAPTURE(c.res, c.max_solid_angle, mean, lo, hi);
+        REQUIRE(std::abs(mean) < 2e-4);
+        REQUIRE(lo > -0.005);
+        REQUIRE(hi < 0.005);
+    }
+}
+
+TEST_CASE("energy: an open box gathers no more than its walls' share of the hemisphere",
+          "[energy][gather]") {
+    // The box without its ceiling, radiance 1: the exact E / pi at a receiver is 1 - F, F the
+    // view factor to the opening (its clipped polygon integral / pi). Filling holes must not
+    // light the opening (renormalising by covered solid angle would give E / pi = 1, 15-30% over
+    // here). Metric: the mean over receivers of E / pi - (1 - F), and its largest, below the
+    // figures of the code before this (res 4: +1.09% / +6.6%, res 6: +0.37% / +2.7%, res 8:
+    // +0.11% / +1.14%), which the solid angle of a facing disk (not area / d^2) brought to +0.92%
+    // / +6.1%, +0.33% / +2.7%, +0.12% / +1.0%. (res 2, not a preset, is left out: with 2 x 2
+    // pixels a face, the hole filling lights part of the opening, +4.4%.)
+    const Scene scene = open_box();
+    const Vec3 opening[4] = {Vec3(-1, -1, 1), Vec3(1, -1, 1), Vec3(1, 1, 1), Vec3(-1, 1, 1)};
+    struct Limit {
+        GatherCase gather;
+        double mean, worst;
+    };
+    for (const Limit& c : {Limit{{4, 0.3}, 0.0095, 0.063}, Limit{{6, 0.1}, 0.0035, 0.028},
+                           Limit{{8, 0.03}, 0.0013, 0.0115}}) {
+        const UniformGather g = gather_uniform(scene, c.gather, 3000);
+        double sum = 0.0, hi = -1e30;
+        for (size_t i = 0; i < g.e_over_pi.size(); ++i) {
+            const double f =
+                double(polygon_irradiance(g.positions[i], g.normals[i], opening, 4)) / M_PI;
+            const double err = g.e_over_pi[i] - (1.0 - f);
+            sum += err;
+            hi = std::max(hi, err);
+        }
+        const double mean = sum / double(g.e_over_pi.size());
+        CAPTURE(c.gather.res, c.gather.max_solid_angle, mean, hi);
+        REQUIRE(mean < c.mean);
+        REQUIRE(mean > -0.001);
+        REQUIRE(hi < c.worst);
+    }
+}
+
+TEST_CASE("energy: furnace of albedo 0.999 at 50 bounces within 0.5% at every preset's gather",
+          "[energy][furnace]") {
+    // Sum of 0.999^k, k = 0..51 = 50.70. 50 surfel bounces compound any loss per gather about
+    // 25-fold: at draft's microbuffer (res 4, max_solid_angle 0.3) the gathers lost 0.28% each
+    // and the image was 6.5% low. Metric: the image mean within 0.5% of the sum, every pixel
+    // within 1%. 3000 surfels and 8 x 8 pixels keep it to seconds.
+    const double expected = furnace_expected(0.999, 50);
+    const Scene scene = furnace_box(0.999f, 1.0f);
+    Camera cam;
+    cam.position = Vec3(0.1f, -0.2f, 0.15f);
+    cam.forward = glm::normalize(Vec3(0.4f, 0.3f, -1.0f));
+    cam.up = glm::normalize(glm::cross(glm::cross(cam.forward, Vec3(0, 1, 0)), cam.forward));
+    cam.yfov = 1.2f;
+    for (const GatherCase& c : kCases) {
+        RenderSettings s;
+        s.bounces = 50;
+        s.surfel_count = 3000;
+        s.microbuffer_res = c.res;
+        s.max_solid_angle = c.max_solid_angle;
+        const Image img = render_scene(scene, cam, 8, 8, s).image;
+        REQUIRE(image_finite(img));
+        double lo = 1e30, hi = 0.0;
+        for (const Color& p : img.pixels)
+            lo = std::min(lo, double(p.x)), hi = std::max(hi, double(p.x));
+        CAPTURE(c.res, c.max_solid_angle, expected, image_mean(img).x, lo, hi);
+        REQUIRE(image_mean(img).x == Approx(expected).epsilon(0.005));
+        REQUIRE(lo > expected * 0.99);
+        REQUIRE(hi < expected * 1.01);
+    }
+}
