@@ -160,8 +160,19 @@ bool Microbuffer::interior(int px) const {
         const int n = L.neighbor(face, ij[0], ij[1]);
         // Neighbours wholly below the horizon hold nothing by construction; they don't count.
         if (L.cos_weight[size_t(n)] <= 0.0f) continue;
-        // Covered by any of its surfaces: a crease's or silhouette's pixel beside this one (a
-        // sliver of a near wall in front of the far one) is no edge of what fills this pixel.
+        if (pixels_[size_t(n)].near.cover < MicrobufferLayout::kSolidCoverage) return false;
+    }
+    return true;
+}
+
+bool Microbuffer::enclosed(int px) const {
+    const MicrobufferLayout& L = *layout_;
+    const int r2 = L.res * L.res;
+    const int face = px / r2, j = (px / L.res) % L.res, i = px % L.res;
+    const int around[4][2] = {{i - 1, j}, {i + 1, j}, {i, j - 1}, {i, j + 1}};
+    for (const auto& ij : around) {
+        const int n = L.neighbor(face, ij[0], ij[1]);
+        if (L.cos_weight[size_t(n)] <= 0.0f) continue;
         const Pixel& q = pixels_[size_t(n)];
         if (q.near.cover + q.second.cover + q.back_cover < MicrobufferLayout::kSolidCoverage)
             return false;
@@ -173,7 +184,9 @@ float Microbuffer::coverage(int px) const {
     const Pixel& p = pixels_[size_t(px)];
     if (p.near.cover >= 1.0f || (p.near.cover > 0.0f && interior(px))) return 1.0f;
     if (p.second.cover >= MicrobufferLayout::kSolidCoverage * (1.0f - p.near.cover)) return 1.0f;
-    return std::min(1.0f, p.near.cover + p.second.cover + p.back_cover);
+    const float total = p.near.cover + p.second.cover + p.back_cover;
+    if (total >= MicrobufferLayout::kSolidCoverage && enclosed(px)) return 1.0f;
+    return std::min(1.0f, total);
 }
 
 Color Microbuffer::resolve(int px) const {
@@ -185,7 +198,14 @@ Color Microbuffer::resolve(int px) const {
     const float gap = 1.0f - p.near.cover;
     if (p.second.cover >= MicrobufferLayout::kSolidCoverage * gap)
         return p.near.radiance + gap / p.second.cover * p.second.radiance;
-    return p.near.radiance + p.second.radiance + p.back_radiance;
+    // Mostly covered among covered pixels (a crease's neighbour, whose light spilled into the
+    // crease pixel behind its near wall): the gap is a hole, filled by the pixel's own mix.
+    // Requiring the neighbours' near surfaces alone lost 0.3% per gather in a closed box.
+    const float total = p.near.cover + p.second.cover + p.back_cover;
+    const Color sum = p.near.radiance + p.second.radiance + p.back_radiance;
+    if (total < 1.0f && total >= MicrobufferLayout::kSolidCoverage && enclosed(px))
+        return sum / total;
+    return sum;
 }
 
 void Microbuffer::composite(int px, float fraction, const Color& radiance, float depth,

@@ -163,6 +163,8 @@ class Microbuffer {
     Color resolve(int pixel) const;
     /// True when the four neighbours' nearest surfaces cover at least kSolidCoverage each.
     bool interior(int pixel) const;
+    /// True when the four neighbours are each covered at least kSolidCoverage by all surfaces.
+    bool enclosed(int pixel) const;
     const MicrobufferLayout* layout_;
     std::vector<Pixel> pixels_;
 };
