@@ -11,6 +11,7 @@ import argparse
 import glob
 import json
 import os
+import re
 import resource
 import statistics
 import subprocess
@@ -41,8 +42,10 @@ def main():
     print("| scene | binary | CPU s | relMSE | worst 8x8 | p90 8x8 | worst 16x16 |")
     print("| --- | --- | --- | --- | --- | --- | --- |")
     for name in a.scenes.split(","):
-        refs = sorted(glob.glob(os.path.join(ROOT, "build", "bench", "cache",
-                                             "cycles_%s_*_128_b1_%sspp.exr" % (name, a.spp))))
+        pattern = re.compile(r"cycles_%s_[0-9a-f]{12}_128_b1_%sspp\.exr$" % (
+            re.escape(name), "[0-9]+" if a.spp == "*" else a.spp))
+        refs = sorted(p for p in glob.glob(os.path.join(ROOT, "build", "bench", "cache", "*.exr"))
+                      if pattern.search(os.path.basename(p)))
         if not refs:
             print("| %s | no reference | | | | | |" % name)
             continue

@@ -141,14 +141,15 @@ Microbuffer::Microbuffer(int res) : layout_(&MicrobufferLayout::get(res)) {
 }
 
 void Microbuffer::clear() {
-    const Layer empty{INFINITY, -INFINITY, 0.0f, Color(0.0f)};
-    std::fill(pixels_.begin(), pixels_.end(), Pixel{INFINITY, empty, empty, 0.0f, Color(0.0f)});
+    const Layer empty{INFINITY, -INFINITY, 0.0f, 0.0f, Color(0.0f)};
+    std::fill(pixels_.begin(), pixels_.end(),
+              Pixel{INFINITY, empty, empty, 0.0f, 0.0f, Color(0.0f)});
 }
 
 void Microbuffer::fill(const Color& radiance) {
-    const Layer empty{INFINITY, -INFINITY, 0.0f, Color(0.0f)};
+    const Layer empty{INFINITY, -INFINITY, 0.0f, 0.0f, Color(0.0f)};
     std::fill(pixels_.begin(), pixels_.end(),
-              Pixel{1.0f, Layer{1.0f, 1.0f, 1.0f, radiance}, empty, 0.0f, Color(0.0f)});
+              Pixel{1.0f, Layer{1.0f, 1.0f, 1.0f, 1.0f, radiance}, empty, 0.0f, 0.0f, Color(0.0f)});
 }
 
 bool Microbuffer::interior(int px) const {
@@ -193,23 +194,24 @@ Color Microbuffer::resolve(int px) const {
     const Pixel& p = pixels_[size_t(px)];
     if (p.near.cover == 0.0f) return Color(0.0f);
     // Overfull, or a hole inside a surface that covers the pixels around: all surface.
-    if (p.near.cover >= 1.0f || interior(px)) return p.near.radiance / p.near.cover;
+    if (p.near.cover >= 1.0f || interior(px)) return p.near.mean();
     // A silhouette or crease: a surface behind that covers most of the gap fills all of it.
     const float gap = 1.0f - p.near.cover;
     if (p.second.cover >= MicrobufferLayout::kSolidCoverage * gap)
-        return p.near.radiance + gap / p.second.cover * p.second.radiance;
+        return p.near.radiance + gap * p.second.mean();
     // Mostly covered among covered pixels (a crease's neighbour, whose light spilled into the
     // crease pixel behind its near wall): the gap is a hole, filled by the pixel's own mix.
     // Requiring the neighbours' near surfaces alone lost 0.3% per gather in a closed box.
     const float total = p.near.cover + p.second.cover + p.back_cover;
     const Color sum = p.near.radiance + p.second.radiance + p.back_radiance;
+    const float weight = p.near.weight + p.second.weight + p.back_weight;
     if (total < 1.0f && total >= MicrobufferLayout::kSolidCoverage && enclosed(px))
-        return sum / total;
+        return weight > 0.0f ? sum / weight : Color(0.0f);
     return sum;
 }
 
 void Microbuffer::composite(int px, float fraction, const Color& radiance, float depth,
-                            float tolerance) {
+                            float tolerance, float cos_ratio) {
     Pixel& p = pixels_[size_t(px)];
     for (Layer* layer : {&p.near, &p.second}) {
         if (layer->cover == 0.0f || depth <= layer->far) {
@@ -217,7 +219,8 @@ void Microbuffer::composite(int px, float fraction, const Color& radiance, float
             layer->first = std::min(layer->first, depth);
             layer->far = std::max(layer->far, depth + tolerance);
             layer->cover += fraction;
-            layer->radiance += fraction * radiance;
+            layer->weight += fraction * cos_ratio;
+            layer->radiance += fraction * cos_ratio * radiance;
             return;
         }
     }
@@ -225,7 +228,8 @@ void Microbuffer::composite(int px, float fraction, const Color& radiance, float
     float add = std::min(fraction, 1.0f - p.near.cover - p.second.cover - p.back_cover);
     if (add <= 0.0f) return;
     p.back_cover += add;
-    p.back_radiance += add * radiance;
+    p.back_weight += add * cos_ratio;
+    p.back_radiance += add * cos_ratio * radiance;
 }
 
 void Microbuffer::settle() {
@@ -261,14 +265,17 @@ void Microbuffer::settle() {
             if (!(total > 0.0f)) continue;
             const float moved = std::min(excess[l], total);
             const Color mean = from.radiance / from.cover;
+            const float mean_weight = from.weight / from.cover;
             for (int k = 0; k < 4; ++k) {
                 if (want[k] <= 0.0f) continue;
                 const float m = moved * want[k] / total;
                 Layer& n = pixels_[size_t(to[k])].near;
                 n.cover += m;
+                n.weight += m * mean_weight;
                 n.radiance += m * mean;
             }
             from.cover -= moved;
+            from.weight -= moved * mean_weight;
             from.radiance -= moved * mean;
         }
     }
@@ -326,7 +333,7 @@ void Microbuffer::splat_solid_angle(const Vec3& dir, float solid_angle, const Co
             const int px = taps[t];
             const float depth = where.at(L.direction[size_t(px)]);
             composite(px, weights[t] / sum * solid_angle / L.solid_angle[size_t(px)], radiance,
-                      depth, where.tolerance(depth));
+                      depth, where.tolerance(depth), L.cos_ratio(px, dir));
         }
         return;
     }
@@ -374,13 +381,14 @@ void Microbuffer::splat_solid_angle(const Vec3& dir, float solid_angle, const Co
     if (!(total > 0.0)) {
         const float depth = where.at(L.direction[size_t(center)]);
         composite(center, solid_angle / L.solid_angle[size_t(center)], radiance, depth,
-                  where.tolerance(depth));
+                  where.tolerance(depth), L.cos_ratio(center, dir));
         return;
     }
     const float scale = float(double(solid_angle) / total);
     for (const auto& [px, cover] : touched) {
         const float depth = where.at(L.direction[size_t(px)]);
-        composite(px, cover * scale, radiance, depth, where.tolerance(depth));
+        composite(px, cover * scale, radiance, depth, where.tolerance(depth),
+                  L.cos_ratio(px, dir));
     }
 }
 

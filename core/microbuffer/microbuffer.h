@@ -62,6 +62,11 @@ struct MicrobufferLayout {
 
     /// The shared layout for `res` (1..128), built on first use.
     static const MicrobufferLayout& get(int res);
+    /// A splat's cosine-weighting in `pixel`: unit direction d's cosine over the pixel's mean.
+    float cos_ratio(int pixel, const Vec3& d) const {
+        const float cw = cos_weight[size_t(pixel)];
+        return cw > 0.0f ? std::max(0.0f, d.z) * solid_angle[size_t(pixel)] / cw : 0.0f;
+    }
     /// Pixel whose cone contains local direction d, or -1 when d maps to the missing -z face.
     int pixel_of(const Vec3& d) const;
     /// Pixel (i, j) of `face`, where i or j may run one past the face's edge onto its neighbour.
@@ -143,20 +148,29 @@ class Microbuffer {
 
   private:
     /// A splat joins the nearest surface when its depth lies within that surface's tolerance.
-    void composite(int pixel, float fraction, const Color& radiance, float depth, float tolerance);
+    /// cos_ratio weights its radiance: its own direction's cosine over the pixel's mean cosine.
+    void composite(int pixel, float fraction, const Color& radiance, float depth, float tolerance,
+                   float cos_ratio = 1.0f);
 
     /// One surface in a pixel: the farthest depth (plus tolerance) of its splats, their summed
     /// coverage (may exceed 1) and coverage-weighted radiance.
+    /// Radiance is weighted per splat by cos(splat direction) / the pixel's mean cosine, and
+    /// `weight` sums coverage so weighted: a partly covered pixel then delivers each splat's
+    /// exact L omega cos, and a full one the cosine-weighted mean radiance (unchanged where the
+    /// radiance is uniform), so a small bright splat counts at its own cosine, not the pixel's.
     struct Layer {
         float first;  ///< nearest depth of its splats
         float far;
         float cover;
+        float weight;
         Color radiance;
+        Color mean() const { return weight > 0.0f ? radiance / weight : Color(0.0f); }
     };
     struct Pixel {
         float near_depth;  ///< depth of the first splat
         Layer near, second;
         float back_cover;  ///< coverage filled by farther surfaces, clamped to the gaps
+        float back_weight;
         Color back_radiance;
     };
     /// Radiance x coverage a pixel contributes.
