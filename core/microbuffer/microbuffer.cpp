@@ -387,8 +387,7 @@ void Microbuffer::splat_solid_angle(const Vec3& dir, float solid_angle, const Co
     const float scale = float(double(solid_angle) / total);
     for (const auto& [px, cover] : touched) {
         const float depth = where.at(L.direction[size_t(px)]);
-        composite(px, cover * scale, radiance, depth, where.tolerance(depth),
-                  L.cos_ratio(px, dir));
+        composite(px, cover * scale, radiance, depth, where.tolerance(depth), L.cos_ratio(px, dir));
     }
 }
 
