@@ -141,14 +141,15 @@ Microbuffer::Microbuffer(int res) : layout_(&MicrobufferLayout::get(res)) {
 }
 
 void Microbuffer::clear() {
-    const Layer empty{INFINITY, -INFINITY, 0.0f, Color(0.0f)};
-    std::fill(pixels_.begin(), pixels_.end(), Pixel{INFINITY, empty, empty, 0.0f, Color(0.0f)});
+    const Layer empty{INFINITY, -INFINITY, 0.0f, 0.0f, Color(0.0f)};
+    std::fill(pixels_.begin(), pixels_.end(),
+              Pixel{INFINITY, empty, empty, 0.0f, 0.0f, Color(0.0f)});
 }
 
 void Microbuffer::fill(const Color& radiance) {
-    const Layer empty{INFINITY, -INFINITY, 0.0f, Color(0.0f)};
+    const Layer empty{INFINITY, -INFINITY, 0.0f, 0.0f, Color(0.0f)};
     std::fill(pixels_.begin(), pixels_.end(),
-              Pixel{1.0f, Layer{1.0f, 1.0f, 1.0f, radiance}, empty, 0.0f, Color(0.0f)});
+              Pixel{1.0f, Layer{1.0f, 1.0f, 1.0f, 1.0f, radiance}, empty, 0.0f, 0.0f, Color(0.0f)});
 }
 
 bool Microbuffer::interior(int px) const {
@@ -165,27 +166,52 @@ bool Microbuffer::interior(int px) const {
     return true;
 }
 
+bool Microbuffer::enclosed(int px) const {
+    const MicrobufferLayout& L = *layout_;
+    const int r2 = L.res * L.res;
+    const int face = px / r2, j = (px / L.res) % L.res, i = px % L.res;
+    const int around[4][2] = {{i - 1, j}, {i + 1, j}, {i, j - 1}, {i, j + 1}};
+    for (const auto& ij : around) {
+        const int n = L.neighbor(face, ij[0], ij[1]);
+        if (L.cos_weight[size_t(n)] <= 0.0f) continue;
+        const Pixel& q = pixels_[size_t(n)];
+        if (q.near.cover + q.second.cover + q.back_cover < MicrobufferLayout::kSolidCoverage)
+            return false;
+    }
+    return true;
+}
+
 float Microbuffer::coverage(int px) const {
     const Pixel& p = pixels_[size_t(px)];
     if (p.near.cover >= 1.0f || (p.near.cover > 0.0f && interior(px))) return 1.0f;
     if (p.second.cover >= MicrobufferLayout::kSolidCoverage * (1.0f - p.near.cover)) return 1.0f;
-    return std::min(1.0f, p.near.cover + p.second.cover + p.back_cover);
+    const float total = p.near.cover + p.second.cover + p.back_cover;
+    if (total >= MicrobufferLayout::kSolidCoverage && enclosed(px)) return 1.0f;
+    return std::min(1.0f, total);
 }
 
 Color Microbuffer::resolve(int px) const {
     const Pixel& p = pixels_[size_t(px)];
     if (p.near.cover == 0.0f) return Color(0.0f);
     // Overfull, or a hole inside a surface that covers the pixels around: all surface.
-    if (p.near.cover >= 1.0f || interior(px)) return p.near.radiance / p.near.cover;
+    if (p.near.cover >= 1.0f || interior(px)) return p.near.mean();
     // A silhouette or crease: a surface behind that covers most of the gap fills all of it.
     const float gap = 1.0f - p.near.cover;
     if (p.second.cover >= MicrobufferLayout::kSolidCoverage * gap)
-        return p.near.radiance + gap / p.second.cover * p.second.radiance;
-    return p.near.radiance + p.second.radiance + p.back_radiance;
+        return p.near.radiance + gap * p.second.mean();
+    // Mostly covered among covered pixels (a crease's neighbour, whose light spilled into the
+    // crease pixel behind its near wall): the gap is a hole, filled by the pixel's own mix.
+    // Requiring the neighbours' near surfaces alone lost 0.3% per gather in a closed box.
+    const float total = p.near.cover + p.second.cover + p.back_cover;
+    const Color sum = p.near.radiance + p.second.radiance + p.back_radiance;
+    const float weight = p.near.weight + p.second.weight + p.back_weight;
+    if (total < 1.0f && total >= MicrobufferLayout::kSolidCoverage && enclosed(px))
+        return weight > 0.0f ? sum / weight : Color(0.0f);
+    return sum;
 }
 
 void Microbuffer::composite(int px, float fraction, const Color& radiance, float depth,
-                            float tolerance) {
+                            float tolerance, float cos_ratio) {
     Pixel& p = pixels_[size_t(px)];
     for (Layer* layer : {&p.near, &p.second}) {
         if (layer->cover == 0.0f || depth <= layer->far) {
@@ -193,7 +219,8 @@ void Microbuffer::composite(int px, float fraction, const Color& radiance, float
             layer->first = std::min(layer->first, depth);
             layer->far = std::max(layer->far, depth + tolerance);
             layer->cover += fraction;
-            layer->radiance += fraction * radiance;
+            layer->weight += fraction * cos_ratio;
+            layer->radiance += fraction * cos_ratio * radiance;
             return;
         }
     }
@@ -201,7 +228,8 @@ void Microbuffer::composite(int px, float fraction, const Color& radiance, float
     float add = std::min(fraction, 1.0f - p.near.cover - p.second.cover - p.back_cover);
     if (add <= 0.0f) return;
     p.back_cover += add;
-    p.back_radiance += add * radiance;
+    p.back_weight += add * cos_ratio;
+    p.back_radiance += add * cos_ratio * radiance;
 }
 
 void Microbuffer::settle() {
@@ -237,14 +265,17 @@ void Microbuffer::settle() {
             if (!(total > 0.0f)) continue;
             const float moved = std::min(excess[l], total);
             const Color mean = from.radiance / from.cover;
+            const float mean_weight = from.weight / from.cover;
             for (int k = 0; k < 4; ++k) {
                 if (want[k] <= 0.0f) continue;
                 const float m = moved * want[k] / total;
                 Layer& n = pixels_[size_t(to[k])].near;
                 n.cover += m;
+                n.weight += m * mean_weight;
                 n.radiance += m * mean;
             }
             from.cover -= moved;
+            from.weight -= moved * mean_weight;
             from.radiance -= moved * mean;
         }
     }
@@ -285,6 +316,9 @@ void Microbuffer::splat_solid_angle(const Vec3& dir, float solid_angle, const Co
                 if (where.planar && glm::dot(where.normal, L.direction[size_t(taps[t])]) >
                                         MicrobufferLayout::kEdgeOnClip * L.radius[size_t(taps[t])])
                     weights[t] = 0.0f;
+                // A pixel wholly below the horizon receives nothing: a tap there would drop its
+                // share of the splat (the receiver's walls meet the floor along the horizon).
+                if (L.cos_weight[size_t(taps[t])] <= 0.0f) weights[t] = 0.0f;
                 sum += weights[t];
             }
         }
@@ -299,7 +333,7 @@ void Microbuffer::splat_solid_angle(const Vec3& dir, float solid_angle, const Co
             const int px = taps[t];
             const float depth = where.at(L.direction[size_t(px)]);
             composite(px, weights[t] / sum * solid_angle / L.solid_angle[size_t(px)], radiance,
-                      depth, where.tolerance(depth));
+                      depth, where.tolerance(depth), L.cos_ratio(px, dir));
         }
         return;
     }
@@ -310,6 +344,7 @@ void Microbuffer::splat_solid_angle(const Vec3& dir, float solid_angle, const Co
     touched.clear();
     double total = 0.0;
     auto consider = [&](int px) {
+        if (L.cos_weight[size_t(px)] <= 0.0f) return;  // below the horizon: as the taps above
         const float d2 = 2.0f * std::max(0.0f, 1.0f - glm::dot(L.direction[size_t(px)], dir));
         if (d2 >= reach * reach) return;
         const float w = 2.0f * L.radius[size_t(px)];
@@ -346,13 +381,13 @@ void Microbuffer::splat_solid_angle(const Vec3& dir, float solid_angle, const Co
     if (!(total > 0.0)) {
         const float depth = where.at(L.direction[size_t(center)]);
         composite(center, solid_angle / L.solid_angle[size_t(center)], radiance, depth,
-                  where.tolerance(depth));
+                  where.tolerance(depth), L.cos_ratio(center, dir));
         return;
     }
     const float scale = float(double(solid_angle) / total);
     for (const auto& [px, cover] : touched) {
         const float depth = where.at(L.direction[size_t(px)]);
-        composite(px, cover * scale, radiance, depth, where.tolerance(depth));
+        composite(px, cover * scale, radiance, depth, where.tolerance(depth), L.cos_ratio(px, dir));
     }
 }
 
@@ -388,6 +423,13 @@ void Microbuffer::splat_triangle(const Vec3& a, const Vec3& b, const Vec3& c,
                mca = classify ? nca / lca : Vec3(0.0f);
     constexpr float kMargin = 1e-4f;
     const uint32_t all_mask = (1u << s2) - 1u;
+    struct TriangleHit {
+        int px;
+        float fraction, depth;
+    };
+    thread_local std::vector<TriangleHit> hit;
+    hit.clear();
+    double deposited = 0.0;
     for (int px = 0; px < L.pixel_count; ++px) {
         if (L.cos_weight[size_t(px)] <= 0.0f) continue;
         const Vec3& centre = L.direction[size_t(px)];
@@ -433,8 +475,28 @@ void Microbuffer::splat_triangle(const Vec3& a, const Vec3& b, const Vec3& c,
                 }
             if (!(depth < INFINITY)) depth = dist;
         }
-        composite(px, float(hits) / float(s2), radiance, depth, SplatDepth::kSameSurface * depth);
+        hit.push_back({px, float(hits) / float(s2), depth});
+        deposited += double(hits) / double(s2) * double(L.cos_weight[size_t(px)]);
     }
+    // kSubsamples^2 equal-weight subsamples quantise the footprint, and a pixel's cosine varies
+    // across it (most near the horizon, where the near walls meet the receiver's plane): at res 4
+    // near-field triangles deposited 14% less than they send. Scale the coverage so the triangle
+    // delivers its exact irradiance (the clipped polygon integral), as splats keep their solid
+    // angle; a pixel the triangle fills stays full either way.
+    const Vec3 tri[3] = {a, b, c};
+    const double exact = double(polygon_irradiance(Vec3(0.0f), Vec3(0, 0, 1), tri, 3));
+    if (!(exact > 0.0)) return;
+    if (hit.empty()) {
+        // Between subsamples: the pixel of its centroid takes all of it.
+        const int px = L.pixel_of(dir);
+        if (px < 0 || L.cos_weight[size_t(px)] <= 0.0f) return;
+        composite(px, float(exact / double(L.cos_weight[size_t(px)])), radiance, dist,
+                  SplatDepth::kSameSurface * dist);
+        return;
+    }
+    const float scale = float(exact / deposited);
+    for (const TriangleHit& h : hit)
+        composite(h.px, h.fraction * scale, radiance, h.depth, SplatDepth::kSameSurface * h.depth);
 }
 
 Color Microbuffer::schlick_moment() const {
