@@ -78,7 +78,10 @@ class Daemon:
         self.starts += 1
         self.log_path = os.path.join(self.dir, "log.%d" % self.starts)
         args = self.args + list(extra)
-        threads = [] if "--threads" in args else ["--threads", "1"]
+        # PBGI_TEST_THREADS: core's render threads (1 by default; the TSan run in .ci/run uses 2
+        # so core's parallel_for runs beside the HTTP and worker threads).
+        threads = [] if "--threads" in args else ["--threads",
+                                                  os.environ.get("PBGI_TEST_THREADS", "1")]
         cmd = [self.exe, "--listen", "127.0.0.1:0", "--port-file", port_file, "--data-dir",
                self.data, "--log-level", "debug"] + threads + args
         self.logf = open(self.log_path, "w")

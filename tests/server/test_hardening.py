@@ -10,6 +10,7 @@ import concurrent.futures
 import json
 import os
 import random
+import re
 import socket
 import struct
 import sys
@@ -344,6 +345,64 @@ def truncations(good):
     return out
 
 
+def leaf_paths(o, path=()):
+    """Every leaf of a JSON document as a key path."""
+    items = o.items() if isinstance(o, dict) else enumerate(o) if isinstance(o, list) else None
+    if items is None:
+        return [path]
+    return [p for k, v in items for p in leaf_paths(v, path + (k,))] or [path]
+
+
+ODD_VALUES = (-1, 0, 1, 3, 2 ** 31, 2 ** 32 + 1, 2 ** 63, -(2 ** 63), 2 ** 64 - 4, 1e308, -1e-300,
+              0.5, "", "x", None, True, [], {}, [0] * 17)
+
+
+def mutants(count, seed):
+    """count seeded random mutants of the box scene, as (name, body, content type): a JSON leaf
+    set to an odd value or removed, bytes overwritten anywhere in a GLB, a GLB cut and padded
+    with junk, or a random header/chunk length. Some are valid scenes by chance."""
+    rng = random.Random(seed)
+    GLB, GLTF = "model/gltf-binary", "model/gltf+json"
+    doc, binary = scenes.box_document()
+    good, leaves = scenes.to_glb(doc, binary), leaf_paths(doc)
+    out = []
+    for i in range(count):
+        kind = i % 4
+        if kind == 0:
+            d = json.loads(json.dumps(doc))
+            path = rng.choice(leaves)
+            o = d
+            for k in path[:-1]:
+                o = o[k]
+            if rng.random() < 0.2 and isinstance(o, dict):
+                del o[path[-1]]
+                what = "without"
+            else:
+                o[path[-1]] = rng.choice(ODD_VALUES)
+                what = "odd"
+            ctype = rng.choice((GLB, GLTF))
+            body = (scenes.to_glb if ctype == GLB else scenes.to_gltf)(d, binary)
+            name = "mutant %d: %s %s" % (i, what, "/".join(map(str, path)))
+        elif kind == 1:
+            b = bytearray(good)
+            for _ in range(rng.randint(1, 8)):
+                at = rng.randrange(len(b))
+                b[at] = rng.randrange(256)
+            body, ctype, name = bytes(b), GLB, "mutant %d: bytes overwritten" % i
+        elif kind == 2:
+            cut = rng.randrange(len(good))
+            body = good[:cut] + bytes(rng.randrange(256) for _ in range(rng.randint(0, 64)))
+            ctype, name = GLB, "mutant %d: cut at %d + junk" % (i, cut)
+        else:
+            b = bytearray(good)
+            at = rng.choice((8, 12, 20 + struct.unpack_from("<I", good, 12)[0]))
+            struct.pack_into("<I", b, at, rng.choice((0, 1, 4, 0x7FFFFFFF, 0xFFFFFFFF,
+                                                      rng.randrange(1 << 32))))
+            body, ctype, name = bytes(b), GLB, "mutant %d: length at %d" % (i, at)
+        out.append((name, body, ctype))
+    return out
+
+
 @test
 def test_malformed(make, source):
     """Injects ~2700 malformed GLB/glTF uploads; each must be a 4xx JSON error naming the problem,
@@ -396,6 +455,25 @@ def test_malformed(make, source):
             error_of(s, h, b, "%s (of %d bytes)" % (name, len(fixture)))
             alive(conn, name)
             tried += 1
+    # Random mutants (HARDENING_MUTANTS, 0 here; bench/malformed.sh adds 7,300 for 10,000 in
+    # all): each is refused with a 4xx JSON error or, valid by chance, stored and deleted again;
+    # never a 5xx, and the daemon keeps answering.
+    n_mutants = env_int("HARDENING_MUTANTS", 0)
+    mutant_seed = env_int("HARDENING_SEED", int(time.time()))
+    mutants_refused = mutants_stored = 0
+    for name, body, ctype in mutants(n_mutants, mutant_seed):
+        s, h, b = upload(body, ctype)
+        if s in (200, 201):
+            mutants_stored += 1
+            if s == 201:
+                st, _, _ = conn.request("DELETE", "/v1/scenes/" + json.loads(b)["id"])
+                check(st == 204, "%s: stored, then DELETE answered %d" % (name, st))
+        else:
+            error_of(s, h, b, name)
+            mutants_refused += 1
+        if tried % 50 == 0:
+            alive(conn, name)
+        tried += 1
     took = time.time() - t0
     check(not unnamed, "errors that do not name the problem:\n  " + "\n  ".join(unnamed))
     conn.close()
@@ -404,8 +482,10 @@ def test_malformed(make, source):
     s, _, b = Conn(d.port).request("GET", "/v1/scenes")
     stored = len(json.loads(b)["scenes"]) if s == 200 else -1
     check(stored == 2 + accepted, "a malformed scene was stored: %d scenes" % stored)
-    log("MALFORMED INPUTS TRIED: %d (%d hand-made, %d truncations) in %.1f s, every one a 4xx "
-        "JSON error" % (tried, named, tried - named, took))
+    log("MALFORMED INPUTS TRIED: %d (%d hand-made, %d truncations, %d random mutants of seed %d: "
+        "%d refused, %d valid by chance) in %.1f s, every malformed one a 4xx JSON error" % (
+            tried, named, tried - named - n_mutants, n_mutants, mutant_seed, mutants_refused,
+            mutants_stored, took))
 
 
 # --------------------------------------------------------------------------------------------
@@ -747,13 +827,44 @@ def test_overload(make, source):
 
 
 # --------------------------------------------------------------------------------------------
+def list_all_jobs(port):
+    """Every job the daemon knows, following the list's `next` links: {id: job view}."""
+    c, out, path = Conn(port), {}, "/v1/jobs?limit=1000"
+    while path:
+        st, _, b = c.request("GET", path)
+        check(st == 200, "GET %s: %d %r" % (path, st, b[:200]))
+        page = json.loads(b)
+        out.update((j["id"], j) for j in page["jobs"])
+        path = page["next"]
+    c.close()
+    return out
+
+
+def runs_in_logs(d):
+    """From every log this daemon wrote, in order: {job id: [("running"|"completed", attempt)]}
+    (a line cut off by kill -9 is missing here, never invented)."""
+    runs = {}
+    pattern = re.compile(r"job ([0-9a-f]{32}) (running \(attempt (\d+)\)|completed in)")
+    for i in range(1, d.starts + 1):
+        with open(os.path.join(d.dir, "log.%d" % i), errors="replace") as f:
+            for line in f:
+                m = pattern.search(line)
+                if m:
+                    what = "running" if m.group(3) else "completed"
+                    runs.setdefault(m.group(1), []).append((what, int(m.group(3) or 0)))
+    return runs
+
+
 @test
 def test_crash(make, source):
-    """kill -9 at random moments (HARDENING_CYCLES, default 3; bench/crash_loop.sh runs 50) while a
-    client keeps submitting and renders run, then restart. Every job that got a 202 is still known
-    after each restart and ends completed; outputs finished before a kill still download intact.
-    (--max-attempts is raised so a job killed repeatedly keeps its runs; server.crash_loop tests
-    the failed-after-3 path.)"""
+    """kill -9 at random moments (HARDENING_CYCLES, default 3; bench/crash_loop.sh runs 200) while
+    a client keeps submitting and renders run, then restart. No job lost: every job that got a 202
+    is still known after each restart and ends completed; outputs finished before a kill still
+    download intact. No job twice: each submission carries an Idempotency-Key and one cut off
+    unanswered by the kill is sent again after the restart, so the daemon ends with exactly one
+    job per key; a job recorded completed is never run again (its attempt stays, and its log
+    shows one completion and no run after it). (--max-attempts is raised so a job killed
+    repeatedly keeps its runs; server.crash_loop tests the failed-after-3 path.)"""
     cycles = env_int("HARDENING_CYCLES", 3)
     seed = env_int("HARDENING_SEED", int(time.time()))
     rng = random.Random(seed)
@@ -764,38 +875,60 @@ def test_crash(make, source):
     check(s == 201, "upload %d" % s)
     sid = json.loads(b)["id"]
     c.close()
-    accepted, outputs, kills_running, lost_answers = [], {}, 0, 0
+    # key -> job id (answered), key -> body (cut off unanswered, resent after the restart)
+    by_key, unanswered, kills_running, busy = {}, {}, 0, 0
+    seen_completed, outputs, replayed_after_kill, resent, failures = {}, {}, 0, 0, []
     lock = threading.Lock()
 
-    def submitter(stop, port, start):
-        nonlocal lost_answers
-        i = start
+    # HARDENING_TINY=1 (bench/crash_loop.sh): 8-16 pixel direct-only renders, so hundreds of
+    # cycles' jobs drain in minutes on a loaded machine; kills still land mid-render.
+    tiny = env_int("HARDENING_TINY", 0)
+    sizes, settings = ((8, 12, 16), TINY) if tiny else ((16, 24, 32, 48, 64), SMALL)
+
+    def job_body():
+        size = rng.choice(sizes)
+        return json.dumps({"scene": sid, "width": size, "height": size, "settings": settings,
+                           "outputs": ["png"], "camera": rng.choice((0, 1))}).encode()
+
+    def submit(port, key, body, timeout=5):
+        k = Conn(port, timeout=timeout)
+        try:
+            return k.request("POST", "/v1/jobs", body, {
+                "Content-Type": "application/json", "Connection": "close",
+                "Idempotency-Key": key})
+        finally:
+            k.close()
+
+    def submitter(stop, port, cycle):
+        nonlocal busy
+        i = 0
         while not stop.is_set():
             i += 1
-            size = rng.choice((16, 24, 32, 48, 64))
-            body = json.dumps({"scene": sid, "width": size, "height": size, "settings": SMALL,
-                               "outputs": ["png"], "camera": rng.choice((0, 1))}).encode()
-            k = Conn(port, timeout=5)
+            key, body = "crash-%d-%d" % (cycle, i), job_body()
             try:
-                st, _, jb = k.request("POST", "/v1/jobs", body, {
-                    "Content-Type": "application/json", "Connection": "close"})
-                if st == 202:
-                    with lock:
-                        accepted.append(json.loads(jb)["id"])
+                st, _, jb = submit(port, key, body)
             except TestFailure:
-                lost_answers += 1  # killed mid-request: not accepted, nothing promised
-            finally:
-                k.close()
+                st, jb = None, b""
+            with lock:
+                if st is None:
+                    unanswered[key] = body  # killed mid-request: resent after the restart
+                elif st == 202:
+                    by_key[key] = json.loads(jb)["id"]
+                else:
+                    busy += 1
+                    if st not in (429, 503):
+                        failures.append("%s answered %d %r" % (key, st, jb[:200]))
             time.sleep(rng.uniform(0.02, 0.3))
 
     for cycle in range(cycles):
         stop = threading.Event()
-        t = threading.Thread(target=submitter, args=(stop, d.port, cycle * 100000))
+        t = threading.Thread(target=submitter, args=(stop, d.port, cycle))
         t.start()
         time.sleep(rng.uniform(0.3, 2.0))
         c = Conn(d.port)
         running = json.loads(c.request("GET", "/v1/jobs?state=running")[2])["jobs"]
         for j in json.loads(c.request("GET", "/v1/jobs?state=completed&limit=1000")[2])["jobs"]:
+            seen_completed.setdefault(j["id"], j["attempt"])
             if j["id"] not in outputs and len(outputs) < 20:
                 st, _, png = c.request("GET", "/v1/jobs/%s/output.png" % j["id"])
                 if st == 200:
@@ -806,27 +939,53 @@ def test_crash(make, source):
         stop.set()
         t.join()
         d.start()
-        c = Conn(d.port)
         with lock:
-            ids = list(accepted)
-        for jid in ids:
-            st, _, b = c.request("GET", "/v1/jobs/" + jid)
-            check(st == 200, "cycle %d: accepted job %s lost after kill -9: %d" % (cycle, jid, st))
-        c.close()
-        log("cycle %d: killed with %d running, %d accepted so far" % (cycle, len(running),
-                                                                      len(ids)))
+            resend = dict(unanswered)
+            unanswered.clear()
+        for key, body in resend.items():
+            st, h, jb = submit(d.port, key, body, timeout=15)
+            check(st in (200, 202), "cycle %d: resent %s answered %d %r" % (cycle, key, st,
+                                                                           jb[:200]))
+            # 200 + Idempotent-Replayed: the kill cut off the answer, not the recording.
+            replayed_after_kill += st == 200
+            resent += 1
+            by_key[key] = json.loads(jb)["id"]
+        known = list_all_jobs(d.port)
+        lost = [(k, jid) for k, jid in by_key.items() if jid not in known]
+        check(not lost, "cycle %d: accepted jobs lost after kill -9: %s" % (cycle, lost[:5]))
+        log("cycle %d: killed with %d running, %d accepted so far, %d resent" % (
+            cycle, len(running), len(by_key), len(resend)))
+    check(not failures, "submissions refused: %s" % failures[:5])
+    accepted = sorted(set(by_key.values()))
+    check(len(accepted) == len(by_key), "two keys answered with one job: %d keys, %d jobs" % (
+        len(by_key), len(accepted)))
     done = wait_all(d, accepted, timeout=120 + 2 * len(accepted))
     bad = {jid: (j["state"], j["error"]) for jid, j in done.items() if j["state"] != "completed"}
     check(not bad, "accepted jobs that did not complete: %s" % bad)
+    extra = sorted(set(list_all_jobs(d.port)) - set(accepted))
+    check(not extra, "%d jobs the client never got an id for (a submission recorded twice?): %s"
+          % (len(extra), extra[:5]))
+    again = {jid: (a, done[jid]["attempt"]) for jid, a in seen_completed.items()
+             if done[jid]["attempt"] != a}
+    check(not again, "completed jobs run again after a restart (attempt then, now): %s" % again)
+    twice = {}
+    for jid, runs in runs_in_logs(d).items():
+        completions = [i for i, (what, _) in enumerate(runs) if what == "completed"]
+        if len(completions) > 1 or (completions and completions[0] != len(runs) - 1):
+            twice[jid] = runs
+    check(not twice, "jobs completed twice or run after completing (daemon logs): %s" % (
+        list(twice.items())[:3]))
     c = Conn(d.port)
     for jid, digest in outputs.items():
         st, _, png = c.request("GET", "/v1/jobs/%s/output.png" % jid)
         check(st == 200 and sha256(png) == digest, "output of %s changed after kill -9" % jid)
     reruns = sum(1 for j in done.values() if j["attempt"] > 1)
     log("CRASH: %d kill -9/restart cycles (seed %d, %d mid-render), %d accepted jobs all "
-        "completed (%d re-run after a kill), %d earlier outputs intact, %d submissions cut "
-        "off unanswered" % (cycles, seed, kills_running, len(accepted), reruns, len(outputs),
-                            lost_answers))
+        "completed, 0 lost, 0 run twice (%d re-run after a kill cut their render, %d completed "
+        "before a kill kept their attempt), %d earlier outputs intact, %d submissions cut off "
+        "and resent (%d had been recorded: answered 200 with the same job), %d x 429/503" % (
+            cycles, seed, kills_running, len(accepted), reruns, len(seen_completed),
+            len(outputs), resent, replayed_after_kill, busy))
 
 
 
