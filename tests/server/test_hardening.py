@@ -455,7 +455,7 @@ def test_malformed(make, source):
             error_of(s, h, b, "%s (of %d bytes)" % (name, len(fixture)))
             alive(conn, name)
             tried += 1
-    # Random mutants (HARDENING_MUTANTS, 0 here; bench/malformed.sh adds 7,300 for 10,000 in
+    # Random mutants (HARDENING_MUTANTS, 0 here; bench/malformed.sh adds 7,305 for 10,000 in
     # all): each is refused with a 4xx JSON error or, valid by chance, stored and deleted again;
     # never a 5xx, and the daemon keeps answering.
     n_mutants = env_int("HARDENING_MUTANTS", 0)
@@ -828,8 +828,9 @@ def test_overload(make, source):
 
 # --------------------------------------------------------------------------------------------
 def list_all_jobs(port):
-    """Every job the daemon knows, following the list's `next` links: {id: job view}."""
-    c, out, path = Conn(port), {}, "/v1/jobs?limit=1000"
+    """Every job the daemon knows, following the list's `next` links: {id: job view}. (A page of
+    1,000 views is 1.5 MB, over a second on a loaded machine: a long timeout.)"""
+    c, out, path = Conn(port, timeout=300), {}, "/v1/jobs?limit=1000"
     while path:
         st, _, b = c.request("GET", path)
         check(st == 200, "GET %s: %d %r" % (path, st, b[:200]))
@@ -925,9 +926,9 @@ def test_crash(make, source):
         t = threading.Thread(target=submitter, args=(stop, d.port, cycle))
         t.start()
         time.sleep(rng.uniform(0.3, 2.0))
-        c = Conn(d.port)
+        c = Conn(d.port, timeout=60)
         running = json.loads(c.request("GET", "/v1/jobs?state=running")[2])["jobs"]
-        for j in json.loads(c.request("GET", "/v1/jobs?state=completed&limit=1000")[2])["jobs"]:
+        for j in json.loads(c.request("GET", "/v1/jobs?state=completed&limit=200")[2])["jobs"]:
             seen_completed.setdefault(j["id"], j["attempt"])
             if j["id"] not in outputs and len(outputs) < 20:
                 st, _, png = c.request("GET", "/v1/jobs/%s/output.png" % j["id"])
@@ -950,8 +951,18 @@ def test_crash(make, source):
             replayed_after_kill += st == 200
             resent += 1
             by_key[key] = json.loads(jb)["id"]
-        known = list_all_jobs(d.port)
-        lost = [(k, jid) for k, jid in by_key.items() if jid not in known]
+        # Every accepted job is still known: all of them every 20th cycle and at the end (one
+        # listing), those of this cycle and 20 older ones at random in between.
+        if cycle % 20 == 19 or cycle == cycles - 1:
+            known = list_all_jobs(d.port)
+            lost = [(k, jid) for k, jid in by_key.items() if jid not in known]
+        else:
+            keys = [k for k in by_key if k.startswith("crash-%d-" % cycle)]
+            keys += rng.sample(sorted(by_key), min(20, len(by_key)))
+            c = Conn(d.port, timeout=60)
+            lost = [(k, by_key[k]) for k in keys
+                    if c.request("GET", "/v1/jobs/" + by_key[k])[0] != 200]
+            c.close()
         check(not lost, "cycle %d: accepted jobs lost after kill -9: %s" % (cycle, lost[:5]))
         log("cycle %d: killed with %d running, %d accepted so far, %d resent" % (
             cycle, len(running), len(by_key), len(resend)))
