@@ -301,8 +301,8 @@ class Prepared:
 @test
 def test_submit_delete_race(make, source):
     """Submit and scene delete at the same moment, many times: either the delete wins (204, and
-    the submit gets 404) or the submit wins (202, and the delete gets 409); a job that got its
-    202 always completes. Also an upload that evicts under --scene-store-bytes, racing a submit
+    the submit gets 404) or the submit wins (202, and the delete gets 409, or 204 once the job
+    has finished); a job that got its 202 always completes. Also an upload that evicts under --scene-store-bytes, racing a submit
     for the scene it would evict."""
     d = make(["--workers", "1"]).start()
     glb = scenes.box_glb()
@@ -321,14 +321,20 @@ def test_submit_delete_race(make, source):
         s, x = race([sub.finish, dele.finish])
         pair = (s.status, x.status)
         outcomes[pair] = outcomes.get(pair, 0) + 1
-        check(pair in ((202, 409), (404, 204)), "trial %d: submit %r, delete %r" % (i, s, x))
+        # (202, 204): the job ran and finished before the delete was read (seen under TSan, an
+        # 8x8 job done in 19 ms): right, as long as the job completed.
+        check(pair in ((202, 409), (404, 204), (202, 204)), "trial %d: submit %r, delete %r" %
+              (i, s, x))
         if s.status == 202:
             accepted.append(json.loads(s.body)["id"])
             j = d.wait_job(accepted[-1])
             check(j["state"] == "completed", "trial %d: accepted job lost: %s" % (i, j))
-            check(d.curl("/v1/scenes/" + sid, method="DELETE").status == 204, "cleanup delete")
+            if x.status == 409:
+                check(d.curl("/v1/scenes/" + sid, method="DELETE").status == 204,
+                      "cleanup delete")
     log("submit vs delete, %d trials: %s" % (trials, outcomes))
-    check(len(accepted) == outcomes.get((202, 409), 0), "accepted count")
+    check(len(accepted) == outcomes.get((202, 409), 0) + outcomes.get((202, 204), 0),
+          "accepted count")
 
     # Eviction: a store that holds one scene; uploading a second evicts the first unless a job
     # needs it.

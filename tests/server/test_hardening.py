@@ -109,8 +109,10 @@ def proc_usage(pid):
 
 
 # Under AddressSanitizer freed memory sits in its quarantine (256 MB) and every thread keeps its
-# own allocator cache, so RSS says nothing there: .ci/run's ASan run checks file handles only.
-SANITIZED = bool(os.environ.get("ASAN_OPTIONS") or os.environ.get("PBGI_TEST_SANITIZED"))
+# own allocator cache, so RSS says nothing there (nor under ThreadSanitizer, whose shadow memory
+# grows with every address touched): the sanitizer runs of .ci/run check file handles only.
+SANITIZED = bool(os.environ.get("ASAN_OPTIONS") or os.environ.get("TSAN_OPTIONS") or
+                 os.environ.get("PBGI_TEST_SANITIZED"))
 
 
 def check_near_baseline(d, base, what, rss_slack_kib=32 * 1024):
@@ -913,7 +915,7 @@ def test_crash(make, source):
             with lock:
                 if st is None:
                     unanswered[key] = body  # killed mid-request: resent after the restart
-                elif st == 202:
+                elif st in (202, 200):  # 200: Conn's own retry replayed a lost answer
                     by_key[key] = json.loads(jb)["id"]
                 else:
                     busy += 1
