@@ -21,6 +21,7 @@ void Scheduler::set_shared_queue(PgDatabase* db, int64_t lease_ms) {
 void Scheduler::start_cluster() {
     // Nothing to recover here: a job this node ran when it died is another node's once its
     // lease runs out (the reaper in cluster_lease_loop, on every node).
+    MutexLock stop_lock(stop_mutex_);
     MutexLock lock(mutex_);
     prune_jobs();
     stopping_ = false;
@@ -82,7 +83,11 @@ void Scheduler::cluster_worker_loop(int index) {
              backoff = std::min<std::chrono::milliseconds>(backoff * 2, std::chrono::seconds(5))) {
             {
                 MutexLock lock(mutex_);
-                if (work_cv_.wait_for(lock.native(), backoff, [&] { return stopping_; })) break;
+                const auto until = std::chrono::steady_clock::now() + backoff;
+                while (!stopping_ &&
+                       work_cv_.wait_until(lock.native(), until) != std::cv_status::timeout) {
+                }
+                if (stopping_) break;
             }
             JobRow row;
             {
@@ -113,7 +118,10 @@ void Scheduler::cluster_lease_loop() {
     const auto period = std::chrono::milliseconds(std::max<int64_t>(100, lease_ms_ / 3));
     MutexLock lock(mutex_);
     while (!stopping_) {
-        watchdog_cv_.wait_for(lock.native(), period, [&] { return stopping_; });
+        const auto until = std::chrono::steady_clock::now() + period;
+        while (!stopping_ &&
+               watchdog_cv_.wait_until(lock.native(), until) != std::cv_status::timeout) {
+        }
         if (stopping_) break;
         struct Lease {
             std::shared_ptr<Active> active;

@@ -101,11 +101,11 @@ class Scheduler {
     Json view_locked(const JobRow& row, const Active* active) PBGI_REQUIRES(mutex_);
 
     // Cluster mode (pg_scheduler.cpp).
-    void start_cluster();
-    void cluster_worker_loop(int index);
+    void start_cluster() PBGI_EXCLUDES(stop_mutex_, mutex_);
+    void cluster_worker_loop(int index) PBGI_EXCLUDES(mutex_);
     /// Renews the leases of this node's runs, stops those it lost or that were canceled
     /// elsewhere, and requeues other nodes' expired leases.
-    void cluster_lease_loop();
+    void cluster_lease_loop() PBGI_EXCLUDES(mutex_);
     Json cluster_cancel(const std::string& id);
     Json cluster_set_priority(const std::string& id, int priority);
     bool cluster_wait_terminal(const std::string& id, int timeout_ms);
