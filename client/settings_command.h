@@ -1,8 +1,8 @@
 #pragma once
 /// `pbgi settings [--markdown | --openapi | --json | --update-docs DIR]`: the settings table, as a
-/// plain list, as docs/settings.md's table, as api/openapi.yaml's Settings schema, or as JSON rows; or
-/// written into DIR/docs/settings.md and DIR/api/openapi.yaml between their markers. The committed docs
-/// are this command's output (a unit test compares them).
+/// plain list, as docs/settings.md's table, as api/openapi.yaml's Settings schema, or as JSON rows;
+/// or written into DIR/docs/settings.md and DIR/api/openapi.yaml between their markers. The
+/// committed docs are this command's output (a unit test compares them).
 #include <string>
 
 namespace CLI {
@@ -13,10 +13,11 @@ namespace pbgi {
 
 /// What `pbgi settings` was asked.
 struct SettingsArgs {
-    bool markdown = false;    ///< the docs/settings.md table
-    bool openapi = false;     ///< the OpenAPI Settings schema (YAML)
-    bool json = false;        ///< every row as JSON
-    std::string update_docs;  ///< a source folder whose docs/settings.md and api/openapi.yaml to rewrite
+    bool markdown = false;  ///< the docs/settings.md table
+    bool openapi = false;   ///< the OpenAPI Settings schema (YAML)
+    bool json = false;      ///< every row as JSON
+    std::string
+        update_docs;  ///< a source folder whose docs/settings.md and api/openapi.yaml to rewrite
 };
 
 /// Registers the `settings` subcommand on `app`, parsing into `args`; returns it.

@@ -7,8 +7,8 @@
 
 namespace pbgi {
 
-/// The marker lines around the generated text in docs/settings.md and api/openapi.yaml (each marker is
-/// a prefix of its line).
+/// The marker lines around the generated text in docs/settings.md and api/openapi.yaml (each marker
+/// is a prefix of its line).
 inline constexpr const char* kMarkdownBegin = "<!-- settings table: generated";
 inline constexpr const char* kMarkdownEnd = "<!-- end of the settings table -->";
 inline constexpr const char* kOpenapiBegin = "    # Settings: generated";

@@ -232,7 +232,8 @@ CloudCache::Result CloudCache::get_or_bake(const CloudKeys& keys, const std::str
         };
         try {
             Timer t;
-            if (auto cloud = load_from_disk(key)) {
+            // A cloud read from the cache folder: counted as a disk hit and handed to waiters.
+            auto disk_hit = [&](std::shared_ptr<const BakedCloud> cloud) {
                 Result r;
                 r.cloud = cloud;
                 r.source = Source::Disk;
@@ -244,25 +245,14 @@ CloudCache::Result CloudCache::get_or_bake(const CloudKeys& keys, const std::str
                 }
                 finish(cloud, nullptr);
                 return r;
-            }
+            };
+            if (auto cloud = load_from_disk(key)) return disk_hit(cloud);
             // Another process sharing the folder may be baking it: wait for its lock, then
             // read what it wrote (issue 17: one bake per cloud for the whole cluster).
             std::shared_ptr<void> held;
             if (bake_lock_) {
                 held = bake_lock_->acquire(key, progress);
-                if (auto cloud = load_from_disk(key)) {
-                    Result r;
-                    r.cloud = cloud;
-                    r.source = Source::Disk;
-                    r.load_ms = t.ms();
-                    {
-                        MutexLock lock(mutex_);
-                        ++counters_.hits;
-                        ++counters_.disk_hits;
-                    }
-                    finish(cloud, nullptr);
-                    return r;
-                }
+                if (auto cloud = load_from_disk(key)) return disk_hit(cloud);
             }
             if (progress) progress->phase("baking");
             t = Timer();

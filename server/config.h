@@ -15,10 +15,10 @@ struct Config {
     int threads = 0;  ///< threads per render; 0 = all cores
     int http_threads = 16;
     std::string http_transport = "asio";  ///< asio (event loop) | httplib (a thread per connection)
-    int head_timeout_s = 10;               ///< a request head must arrive within this
-    int keep_alive_s = 5;                  ///< an idle connection between requests is closed
-    int max_connections = 10000;           ///< open at once (asio transport)
-    int max_connections_per_client = 256;  ///< of those, from one client address
+    int head_timeout_s = 10;              ///< a request head must arrive within this
+    int keep_alive_s = 5;                 ///< an idle connection between requests is closed
+    int max_connections = 10000;          ///< open at once (asio transport)
+    int max_connections_per_client = 256;    ///< of those, from one client address
     uint64_t cache_bytes = 2ull << 30;       ///< in-memory point-cloud cache
     uint64_t cache_disk_bytes = 8ull << 30;  ///< point-cloud files in the data folder
     uint64_t max_upload_bytes = 256ull << 20;
@@ -34,7 +34,7 @@ struct Config {
     uint64_t max_job_memory = 8ull << 30;  ///< estimated peak bytes of one job; 0 = any
     int max_job_seconds = 14400;           ///< wall-clock limit of one run; 0 = none
     int max_event_streams = 0;  ///< /events streams open at once; 0: 4096 (asio), 64 (httplib)
-    int max_streams_per_client = 16;       ///< of those, from one client address
+    int max_streams_per_client = 16;  ///< of those, from one client address
     int max_path_bytes = 256;
     int max_target_bytes = 2048;  ///< path plus query string
     int max_headers = 64;
@@ -50,7 +50,7 @@ struct Config {
     std::vector<std::string> allow_hosts;  ///< Host values accepted besides the listen address
     std::string log_format = "text";       ///< text | json
     std::string log_level = "info";
-    std::string port_file;  ///< where to write the bound port (for tests and supervisors)
+    std::string port_file;   ///< where to write the bound port (for tests and supervisors)
     std::string queue;       ///< postgresql://... : the cluster's database (pg_database.h)
     std::string shared_dir;  ///< scenes, clouds and outputs live here when set
     int lease_seconds = 10;  ///< with queue: a run's lease

@@ -209,8 +209,7 @@ void add_dashboard_routes(RouteTable& t, ApiContext& c) {
         auto ticks = std::make_shared<int64_t>(0);
         res.set_chunked_content_provider(
             "text/event-stream", [&db, &scheduler, seen, ticks](size_t, httplib::DataSink& sink) {
-                if (*ticks > 0)
-                    event_stream_wait(std::chrono::milliseconds(kEventTickMs));
+                if (*ticks > 0) event_stream_wait(std::chrono::milliseconds(kEventTickMs));
                 if (!sink.is_writable() || scheduler.stopping()) return false;
                 std::map<std::string, JobRow> rows;
                 // The newest jobs, and every running and queued one.

@@ -247,7 +247,7 @@ std::optional<JobRow> SqliteDatabase::find_job_by_key(const std::string& key) {
 }
 
 std::vector<JobRow> SqliteDatabase::list_jobs(std::optional<JobState> state, int limit,
-                                        int64_t before_seq) {
+                                              int64_t before_seq) {
     MutexLock lock(mutex_);
     // seq is the primary order and unique: a page ends at a seq, the next starts below it (a
     // keyset cursor, stable while jobs are added or deleted).

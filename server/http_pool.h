@@ -53,7 +53,7 @@ class ElasticTaskQueue : public httplib::TaskQueue {
     std::condition_variable cv_;
     std::deque<std::function<void()>> tasks_ PBGI_GUARDED_BY(mutex_);
     std::deque<std::chrono::steady_clock::time_point> queued_at_
-        PBGI_GUARDED_BY(mutex_);  ///< beside tasks_
+        PBGI_GUARDED_BY(mutex_);                              ///< beside tasks_
     std::list<std::thread> threads_ PBGI_GUARDED_BY(mutex_);  ///< running or waiting
     /// Exited after idling, not yet joined.
     std::vector<std::thread> finished_ PBGI_GUARDED_BY(mutex_);

@@ -237,9 +237,9 @@ JobRow PgDatabase::insert_job(JobRow row, bool* replayed) {
                 "idem_key, created_ms, started_ms, finished_ms) VALUES ($1,$2,$3,$4,$5,$6,$7,"
                 "NULLIF($8,''),NULLIF($9,''),$10,$11,$12) ON CONFLICT (idem_key) DO NOTHING "
                 "RETURNING seq"),
-            row.id, row.scene, std::string(state_name(row.state)), row.priority, row.attempt, dump_json(row.request),
-            dump_json(row.result), error_text(row.error), row.idempotency_key, row.created_ms,
-            row.started_ms, row.finished_ms);
+            row.id, row.scene, std::string(state_name(row.state)), row.priority, row.attempt,
+            dump_json(row.request), dump_json(row.result), error_text(row.error),
+            row.idempotency_key, row.created_ms, row.started_ms, row.finished_ms);
         if (r.empty()) {
             // Another node took the key first (or it was used before): answer with its job.
             auto e = w.exec_params(
@@ -284,8 +284,7 @@ std::vector<JobRow> PgDatabase::list_jobs(std::optional<JobState> state, int lim
             n.exec_params(std::string("SELECT ") + kJobColumns +
                               " FROM jobs WHERE ($1::text = '' OR state = $1::text) AND "
                               "($2::bigint <= 0 OR seq < $2::bigint) ORDER BY seq DESC LIMIT $3",
-                          std::string(state ? state_name(*state) : ""), before_seq,
-                          int64_t(limit));
+                          std::string(state ? state_name(*state) : ""), before_seq, int64_t(limit));
         std::vector<JobRow> out;
         for (const auto& row : r) out.push_back(read_job(row));
         return out;
@@ -310,8 +309,8 @@ void PgDatabase::update_job(const JobRow& row) {
         w.exec_params(
             "UPDATE jobs SET state = $1, priority = $2, attempt = $3, result = $4, "
             "error = NULLIF($5,''), started_ms = $6, finished_ms = $7 WHERE id = $8",
-            std::string(state_name(row.state)), row.priority, row.attempt, dump_json(row.result), error_text(row.error),
-            row.started_ms, row.finished_ms, row.id);
+            std::string(state_name(row.state)), row.priority, row.attempt, dump_json(row.result),
+            error_text(row.error), row.started_ms, row.finished_ms, row.id);
         w.commit();
     });
 }
@@ -338,8 +337,8 @@ bool PgDatabase::finish_job(const JobRow& row, int attempt) {
             "started_ms = $5, finished_ms = $6, owner = NULL, lease_until = NULL, "
             "cancel_requested = false WHERE id = $7 AND attempt = $8 AND owner = $9 AND "
             "state = 'running'",
-            std::string(state_name(row.state)), row.attempt, dump_json(row.result), error_text(row.error), row.started_ms,
-            row.finished_ms, row.id, attempt, node_);
+            std::string(state_name(row.state)), row.attempt, dump_json(row.result),
+            error_text(row.error), row.started_ms, row.finished_ms, row.id, attempt, node_);
         const bool ok = r.affected_rows() == 1;
         w.exec_params(
             "INSERT INTO runs (job, attempt, node, state, accepted, finished_ms) "

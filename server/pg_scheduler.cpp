@@ -171,7 +171,8 @@ void Scheduler::cluster_lease_loop() {
 Json Scheduler::cluster_cancel(const std::string& id) {
     auto conflict_or_view = [&](const JobRow& row) {
         if (row.state == JobState::Completed || row.state == JobState::Failed)
-            throw ApiError(409, "conflict", "job " + id + " already " + state_name(row.state), "state");
+            throw ApiError(409, "conflict", "job " + id + " already " + state_name(row.state),
+                           "state");
         return view_of(row);
     };
     auto row = db_.get_job(id);
@@ -193,7 +194,8 @@ Json Scheduler::cluster_set_priority(const std::string& id, int priority) {
         auto row = db_.get_job(id);
         if (!row) throw ApiError(404, "not_found", "job " + id + " not found", "id");
         throw ApiError(409, "conflict",
-                       std::string("only a queued job's priority can change; this one is ") + state_name(row->state),
+                       std::string("only a queued job's priority can change; this one is ") +
+                           state_name(row->state),
                        "state");
     }
     auto row = db_.get_job(id);

@@ -9,11 +9,11 @@
 #include "api_error.h"
 #include "image/image.h"
 #include "image_metadata.h"
+#include "job_view.h"
 #include "log_context.h"
 #include "render/renderer.h"
 #include "util/error.h"
 #include "util/parallel.h"
-#include "job_view.h"
 #include "util/timer.h"
 
 namespace pbgi::server {
