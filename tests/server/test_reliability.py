@@ -181,17 +181,33 @@ def test_livez_load(make, source):
         time.sleep(0.02)
     check(d.job(jobs[0])["state"] == "running", "the first render did not start")
     base = proc_usage(d.proc.pid)
-    r = subprocess.run([wrk, "-t2", "-c64", "-d%ds" % seconds, "--timeout", "5s", "--latency",
-                        d.url("/livez")], capture_output=True, text=True, timeout=seconds + 60)
+    # Sample the running jobs while wrk runs: a fast machine may finish all six renders long
+    # before wrk ends, so one look afterwards says nothing about whether they ran under load.
+    samples, wrk_done = [], threading.Event()
+
+    def sample_running():
+        sc = Conn(d.port)
+        while not wrk_done.is_set():
+            samples.append(len(json.loads(sc.request("GET", "/v1/jobs?state=running")[2])["jobs"]))
+            wrk_done.wait(0.25)
+        sc.close()
+    sampler = threading.Thread(target=sample_running)
+    sampler.start()
+    try:
+        r = subprocess.run([wrk, "-t2", "-c64", "-d%ds" % seconds, "--timeout", "5s", "--latency",
+                            d.url("/livez")], capture_output=True, text=True, timeout=seconds + 60)
+    finally:
+        wrk_done.set()
+        sampler.join()
     check(r.returncode == 0, "wrk failed: %s %s" % (r.stdout, r.stderr))
     w = parse_wrk(r.stdout)
-    running = json.loads(c.request("GET", "/v1/jobs?state=running")[2])["jobs"]
     c.close()
     log(r.stdout)
     check(w["socket_errors"] == 0 and w["non2xx"] == 0,
           "wrk saw %d socket errors and %d non-2xx answers" % (w["socket_errors"], w["non2xx"]))
     check(w["requests"] > 0, "no requests completed")
-    check(len(running) == 1, "a render should have been running during the load: %s" % running)
+    check(1 in samples[:4] and max(samples) == 1,
+          "one render (1 worker) should have been running as the load began: %s" % samples[:40])
     done = wait_all(d, jobs, timeout=300)
     states = sorted(j["state"] for j in done.values())
     check(states == ["completed"] * len(jobs), "renders under load: %s" % states)
