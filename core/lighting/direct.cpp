@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <type_traits>
 
 #include "lighting/triangle_irradiance.h"
 #include "math/mis.h"
@@ -12,6 +13,11 @@ namespace {
 
 // area_light's per-point hook when a caller needs none.
 constexpr auto no_point = [](const auto&, const Vec3&, double, const Color&, int) {};
+
+// area_light's response for irradiance (f = 1): the ratio estimator alone, no control variate.
+struct UnitResponse {
+    Color operator()(const Vec3&) const { return Color(1.0f); }
+};
 
 }  // namespace
 
@@ -59,6 +65,28 @@ Color DirectLighting::area_light(const Vec3& p, const Vec3& n, Points points, Re
         // Visible fraction, weighted by the geometry term: exact when unoccluded and untextured.
         double weight_sum = 0.0;
         glm::dvec3 visible_sum(0.0);
+        // A response that varies over the triangle (a glossy BRDF) is not a constant the ratio
+        // estimator may pull out: with one point it averages it by area, not by cos_r cos_e / d^2
+        // (a glossy dielectric face lit at grazing incidence read 15% dark at direct_samples 1).
+        // So the ratio estimator takes the response at the centroid, r_c, and plain Monte Carlo
+        // adds f - r_c at the points (a control variate: unbiased, and exact while f is flat).
+        constexpr bool varying = !std::is_same_v<Response, UnitResponse>;
+        Color r_c(1.0f);
+        glm::dvec3 varying_sum(0.0);
+        if constexpr (varying) {
+            Vec3 c = (em.v0 + em.v1 + em.v2) / 3.0f;
+            if (!(glm::dot(n, c - p) > 0.0f)) {
+                const Vec3 verts[3] = {em.v0, em.v1, em.v2};
+                Vec3 above[4];
+                const int m = clip_to_hemisphere(p, n, verts, 3, above);
+                if (m >= 3) {
+                    c = Vec3(0.0f);
+                    for (int k = 0; k < m; ++k) c += above[k];
+                    c /= float(m);
+                }
+            }
+            r_c = response(glm::normalize(c - p));
+        }
         points(uint32_t(j), [&](float u, float v) {
             float su = std::sqrt(u);
             float b0 = 1.0f - su, b1 = v * su, b2 = 1.0f - b0 - b1;
@@ -74,12 +102,20 @@ Color DirectLighting::area_light(const Vec3& p, const Vec3& n, Points points, Re
             weight_sum += w;
             const Color le = lights_.emission_at(em, b0, b1, b2);
             if (!tracer.occluded(p, n, x)) {
-                visible_sum += w * glm::dvec3(le * response(l));
+                if constexpr (varying) {
+                    visible_sum += w * glm::dvec3(le);
+                    varying_sum += w * glm::dvec3(le * (response(l) - r_c));
+                } else {
+                    visible_sum += w * glm::dvec3(le * response(l));
+                }
                 per_point(em, l, w, le, points.count());
             }
         });
         if (weight_sum > 0.0) {
-            total += geometric * Color(visible_sum / weight_sum);
+            total += geometric * Color(visible_sum / weight_sum) * r_c;
+            // Uniform points on the area: density 1 / A each.
+            if constexpr (varying)
+                total += Color(varying_sum * (double(em.area) / double(points.count())));
         } else {
             // Every point fell below the horizon (the emitter straddles it, so with one point
             // per emitter this is common): judge visibility by the centroid of the part above
@@ -95,8 +131,10 @@ Color DirectLighting::area_light(const Vec3& p, const Vec3& n, Points points, Re
                 for (int k = 0; k < m; ++k) c += above[k];
                 c /= float(m);
             }
+            // (r_c when the response varies: the control variate above must see the same value.)
             if (!tracer.occluded(p, n, c))
-                total += geometric * (em.radiance * response(glm::normalize(c - p)));
+                total +=
+                    geometric * (em.radiance * (varying ? r_c : response(glm::normalize(c - p))));
         }
     }
     return total;
@@ -145,8 +183,7 @@ struct SequencePoints {
 
 Color DirectLighting::area_irradiance(const Vec3& p, const Vec3& n, int samples,
                                       uint32_t stream) const {
-    return area_light(
-        p, n, StratifiedPoints{samples, stream}, [](const Vec3&) { return Color(1.0f); }, no_point);
+    return area_light(p, n, StratifiedPoints{samples, stream}, UnitResponse{}, no_point);
 }
 
 Color DirectLighting::irradiance(const Vec3& p, const Vec3& n, const DirectOptions& options,
@@ -154,9 +191,7 @@ Color DirectLighting::irradiance(const Vec3& p, const Vec3& n, const DirectOptio
     Color e(0.0f);
     if (options.punctual) e += punctual_irradiance(p, n);
     if (options.area_lights && has_area_lights())
-        e += area_light(
-            p, n, SequencePoints{options.samples, at}, [](const Vec3&) { return Color(1.0f); },
-            no_point);
+        e += area_light(p, n, SequencePoints{options.samples, at}, UnitResponse{}, no_point);
     return e;
 }
 

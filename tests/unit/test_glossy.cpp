@@ -269,6 +269,37 @@ TEST_CASE("glossy direct light by MIS: light points plus a GGX ray average to th
     }
 }
 
+TEST_CASE("glossy direct light at one point per emitter: grazing incidence is not dark",
+          "[bsdf][direct][glossy]") {
+    // A near-vertical glossy dielectric face under a 1 x 1 m emitter 2.7 m up that straddles its
+    // horizon, lit at grazing incidence (the Cornell tall block's face under the lamp): the
+    // diffuse lobe's Fresnel weight 1 - F(n.l) varies over the emitter. One point per triangle
+    // (every preset's direct_samples) averaged over 40000 streams against 256 x 256 points.
+    // Metric: relative difference of the mean, 2%. Measured: the ratio estimator alone (the
+    // response averaged by area, not by the geometry term) -16.0% on the diffuse part; with the
+    // centroid control variate -0.1% diffuse, +0.1% with the specular lobe.
+    const Scene scene = parallel_squares(1.0f, 3.0f, 0.8f, 5.0f);
+    PreparedScene prepared(scene);
+    const Vec3 p(0.0f, 0.0f, 0.3f), n = glm::normalize(Vec3(-1.0f, 0.0f, 0.1f));
+    const Vec3 wo = glm::normalize(Vec3(-1.0f, 0.2f, -0.3f));
+    const Bsdf glossy(Color(0.8f), 0.0f, 0.2f);
+    for (bool diffuse_only : {true, false}) {
+        const Color exact =
+            prepared.lights().area_reflected(p, n, wo, glossy, 256 * 256, 3, diffuse_only);
+        const int trials = 40000;
+        double sum = 0.0;
+        for (int t = 0; t < trials; ++t)
+            sum += prepared.lights()
+                       .area_reflected(p, n, wo, glossy, 1, uint32_t(t) * 0x9E3779B9u + 777u,
+                                       diffuse_only)
+                       .x;
+        const double mean = sum / trials;
+        CAPTURE(diffuse_only, mean, exact.x);
+        REQUIRE(exact.x > 0.005f);
+        REQUIRE(mean == Approx(exact.x).epsilon(0.02));
+    }
+}
+
 TEST_CASE("the Lambert rule in both renderers: roughness >= 0.9 dielectrics render bit-identical",
           "[bsdf][pbgi][pathtrace]") {
     // Diffuse scenes must not change: a dielectric at roughness 0.95 is the same Lambertian
