@@ -11,7 +11,10 @@
 #include "material/bsdf.h"
 #include "microbuffer/microbuffer.h"
 #include "render/bake.h"
+#include "render/camera.h"
 #include "render/glossy_shading.h"
+#include "render/settings.h"
+#include "scene/gltf_loader.h"
 #include "support/bsdf_quadrature.h"
 #include "support/crop_metrics.h"
 #include "support/scenes.h"
@@ -298,6 +301,38 @@ TEST_CASE("glossy direct light at one point per emitter: grazing incidence is no
         REQUIRE(exact.x > 0.005f);
         REQUIRE(mean == Approx(exact.x).epsilon(0.02));
     }
+}
+
+TEST_CASE("examples/glossy.gltf at preview: the glossy tall block's face against the path tracer",
+          "[bsdf][pbgi][glossy]") {
+    // The bundled glossy Cornell box at 32x32, bounces 1, preset preview (direct_samples 1), and
+    // the path tracer at 512 spp. Metric: the direct AOV's mean over the tall block's face (a
+    // glossy dielectric lit at grazing incidence by the lamp; crop x 10-15, y 16-25), relative
+    // error; 6%. Measured before the control variate in area_light: -18.6%; with it -2.6%. (The
+    // beauty there, +4.0%, carries the indirect part's own error at this size.)
+    const Scene scene = load_gltf_file(std::string(PBGI_SOURCE_DIR) + "/examples/glossy.gltf");
+    const Camera camera = select_camera(scene, 0);
+    const int size = 32;
+    const Image ref = render_scene(scene, camera, size, size, glossy_reference_settings(512)).image;
+    RenderSettings s;
+    apply_preset(s, "preview");
+    s.bounces = 1;
+    const Image img = render_scene(scene, camera, size, size, s).image;
+    REQUIRE(image_finite(img));
+    auto face = [&](const Image& im, const char* aov) {  // channel sums over the crop
+        const Aov* a = aov ? im.find_aov(aov) : nullptr;
+        double sum = 0.0;
+        for (int y = 16; y < 26; ++y)
+            for (int x = 10; x < 16; ++x) {
+                const size_t i = size_t(y) * size_t(size) + size_t(x);
+                sum += a ? double(a->data[3 * i]) + a->data[3 * i + 1] + a->data[3 * i + 2]
+                         : double(im.pixels[i].x) + im.pixels[i].y + im.pixels[i].z;
+            }
+        return sum;
+    };
+    const double direct = face(img, "direct") / face(ref, "direct") - 1.0;
+    CAPTURE(direct, face(img, nullptr) / face(ref, nullptr) - 1.0);
+    REQUIRE(std::abs(direct) < 0.06);
 }
 
 TEST_CASE("the Lambert rule in both renderers: roughness >= 0.9 dielectrics render bit-identical",
