@@ -125,6 +125,28 @@ GlossyStats mark_glossy_surfels(const Scene& scene, const GlossyOptions& options
     return stats;
 }
 
+SurfaceSample glossy_surfel_material(const Scene& scene, const PointCloud& cloud, uint32_t i) {
+    return surfel_material(scene, cloud, i);
+}
+
+Color glossy_surfel_diffuse_direct(const Scene& scene, const LightSet& set,
+                                   const DirectLighting& lights, const DirectOptions& direct,
+                                   const PointCloud& cloud, uint32_t i, uint32_t stream) {
+    const Bsdf bsdf(surfel_material(scene, cloud, i));
+    if (!(max_component(bsdf.diffuse_color()) > 0.0f)) return Color(0.0f);
+    const Vec3 p = cloud.positions[i], n = cloud.normals[i];
+    const Frame frame = Frame::from_normal(n);
+    const Vec3 up(0.0f, 0.0f, 1.0f);  // wo = n: the outgoing weight is 1 there
+    Color l(0.0f);
+    if (direct.punctual)
+        set.visit_punctual(p, n, [&](const PunctualArrival& a) {
+            l += bsdf.eval_diffuse(up, frame.to_local(a.l)) * a.irradiance();
+        });
+    if (direct.area_lights && lights.has_area_lights())
+        l += lights.area_reflected(p, n, n, bsdf, direct.samples, stream, /*diffuse_only=*/true);
+    return l * (20.0f / 21.0f);
+}
+
 GgxLobe glossy_specular(const Scene& scene, const PointCloud& cloud, uint32_t i) {
     return surfel_brdf(surfel_material(scene, cloud, i)).specular;
 }

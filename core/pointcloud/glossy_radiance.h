@@ -6,6 +6,7 @@
 #include <map>
 #include <string>
 
+#include "lighting/direct.h"
 #include "lighting/light_set.h"
 #include "pointcloud/point_cloud.h"
 #include "raytrace/raytracer.h"
@@ -52,6 +53,17 @@ GlossyStats mark_glossy_surfels(const Scene& scene, const GlossyOptions& options
 void fit_glossy_lobes(const LightSet& lights, const GlossyOptions& options, bool sample_area_lights,
                       PointCloud& cloud, GlossyStats& stats);
 
+/// Direct light that glossy surfels with a diffuse part reflect diffusely, written over
+/// reflected[i] (which holds albedo / pi x irradiance): the BRDF's diffuse lobe weights incident
+/// light by 1 - F(n.l), so it is c_diff (1 - f0) / pi x (E - E5) (E5 the irradiance's Schlick
+/// moment, from area_reflected's diffuse part), times 20/21, the cosine-weighted mean of the
+/// outgoing weight (1 - F(n.v)) / (1 - f0): one radiance for every direction. stream_of(i) is
+/// surfel i's light-sampling stream.
+template <class StreamOf>
+void glossy_diffuse_direct(const Scene& scene, const LightSet& set, const DirectLighting& lights,
+                           const DirectOptions& direct, const PointCloud& cloud, StreamOf stream_of,
+                           std::vector<Color>& reflected);
+
 /// The GGX lobe of glossy surfel i's BRDF (at its shading point).
 GgxLobe glossy_specular(const Scene& scene, const PointCloud& cloud, uint32_t i);
 
@@ -65,5 +77,22 @@ void fit_incident_lobes(const GgxLobe& specular, const std::vector<IncidentLight
 /// bytes_per_glossy_surfel.
 void add_glossy_counts(const GlossyStats& stats, const PointCloud& cloud,
                        std::map<std::string, double>& counts);
+
+/// Surfel i's material at its shading point.
+SurfaceSample glossy_surfel_material(const Scene& scene, const PointCloud& cloud, uint32_t i);
+
+/// glossy_diffuse_direct at one surfel (0 when its BRDF has no diffuse part).
+Color glossy_surfel_diffuse_direct(const Scene& scene, const LightSet& set,
+                                   const DirectLighting& lights, const DirectOptions& direct,
+                                   const PointCloud& cloud, uint32_t i, uint32_t stream);
+
+template <class StreamOf>
+void glossy_diffuse_direct(const Scene& scene, const LightSet& set, const DirectLighting& lights,
+                           const DirectOptions& direct, const PointCloud& cloud, StreamOf stream_of,
+                           std::vector<Color>& reflected) {
+    for (uint32_t i : cloud.glossy)
+        reflected[i] =
+            glossy_surfel_diffuse_direct(scene, set, lights, direct, cloud, i, stream_of(i));
+}
 
 }  // namespace pbgi

@@ -183,6 +183,11 @@ std::shared_ptr<const BakedCloud> light_point_cloud(const PreparedScene& prepare
         }
         direct_stage.add(e - b);
     });
+    // Glossy surfels with a diffuse part weight it by the Fresnel terms (glossy_radiance.h).
+    glossy_diffuse_direct(
+        scene, prepared.light_set(), prepared.lights(), direct, cloud,
+        [&](uint32_t i) { return geometry.placement_index[i] ^ settings.seed * 0x9E3779B9u; },
+        direct_reflected);
     stats.timings_ms["surfel_direct"] = t.ms();
     cloud.reflected = direct_reflected;
     GlossyStats glossy = geometry.glossy;
