@@ -369,3 +369,50 @@ TEST_CASE("nondiffuse: a sharp lobe over a tiled panel of surfels sends its inte
         if (kappa > 1.0e4f) REQUIRE(worst_centre > 0.5);  // what the footprint fixes
     }
 }
+
+TEST_CASE("nondiffuse: a glossy dielectric surfel's diffuse direct light carries the Fresnel terms",
+          "[vmf][nondiffuse]") {
+    // The dielectric floor (roughness 0.3) of glossy_floor_box under its lamp, bounces 1, so a
+    // surfel's reflected radiance is its direct light. Reference, independent of area_light: on
+    // 100 floor surfels, 24 x 24 uniform points per emitter triangle with shadow rays of
+    // c_diff (1 - f0) / pi x (1 - (1 - n.l)^5) x 20/21 x L cos_r cos_e / d^2. Metric: relative
+    // difference of the sums, 2%. Measured -0.0%; the old c_diff (1 - f0) / pi x E read +5.0%.
+    const Scene scene = glossy_floor_box(0.0f, 0.3f);
+    PreparedScene prepared(scene);
+    RenderSettings s;
+    s.surfel_count = 4000;
+    s.direct_samples = 16;
+    s.bounces = 1;
+    auto baked = bake_point_cloud(prepared, s, nullptr);
+    const PointCloud& cloud = baked->cloud;
+    REQUIRE(cloud.glossy.size() > 200);
+    double sum = 0.0, ref = 0.0;
+    const size_t stride = cloud.glossy.size() / 100;
+    for (size_t g = 0; g < cloud.glossy.size(); g += stride) {
+        const uint32_t i = cloud.glossy[g];
+        const Vec3 p = cloud.positions[i], n = cloud.normals[i];
+        const Bsdf bsdf(glossy_surfel_material(scene, cloud, i));
+        const double kd = double(bsdf.diffuse_color().x) * (1.0 - double(bsdf.f0().x)) / M_PI;
+        double e = 0.0;
+        for (const Emitter& em : prepared.light_set().emitters()) {
+            const int m = 24;
+            for (int a = 0; a < m; ++a)
+                for (int b = 0; b < m; ++b) {
+                    const float su = std::sqrt((a + 0.5f) / m), v = (b + 0.5f) / m;
+                    const Vec3 x = LightSet::point_on(em, 1.0f - su, v * su, (1.0f - v) * su);
+                    const Vec3 d = x - p;
+                    const float d2 = glm::dot(d, d);
+                    const Vec3 l = d / std::sqrt(d2);
+                    const float cr = glm::dot(n, l), ce = -glm::dot(em.normal, l);
+                    if (cr <= 0.0f || ce <= 0.0f || prepared.tracer().occluded(p, n, x)) continue;
+                    const double fres = 1.0 - std::pow(1.0 - double(cr), 5.0);
+                    e += fres * double(em.radiance.x) * cr * ce / d2 * em.area / (m * m);
+                }
+        }
+        ref += kd * e * 20.0 / 21.0;
+        sum += cloud.reflected[i].x;
+    }
+    CAPTURE(sum, ref);
+    REQUIRE(ref > 0.0);
+    REQUIRE(sum == Approx(ref).epsilon(0.02));
+}
