@@ -154,6 +154,7 @@ void Microbuffer::fill(const Color& radiance) {
 
 bool Microbuffer::interior(int px) const {
     const MicrobufferLayout& L = *layout_;
+    const Layer& p = pixels_[size_t(px)].near;
     const int r2 = L.res * L.res;
     const int face = px / r2, j = (px / L.res) % L.res, i = px % L.res;
     const int around[4][2] = {{i - 1, j}, {i + 1, j}, {i, j - 1}, {i, j + 1}};
@@ -161,7 +162,12 @@ bool Microbuffer::interior(int px) const {
         const int n = L.neighbor(face, ij[0], ij[1]);
         // Neighbours wholly below the horizon hold nothing by construction; they don't count.
         if (L.cos_weight[size_t(n)] <= 0.0f) continue;
-        if (pixels_[size_t(n)].near.cover < MicrobufferLayout::kSolidCoverage) return false;
+        const Layer& q = pixels_[size_t(n)].near;
+        if (q.cover < MicrobufferLayout::kSolidCoverage) return false;
+        // A neighbour whose nearest surface lies behind this one sees past its edge: the gap is
+        // a silhouette, not a hole. Filling it lit a sunlit floor's pixels with a box's shadowed
+        // side (and the reverse): sun_room's worst 8x8 block +37% at preview.
+        if (q.first > p.far) return false;
     }
     return true;
 }

@@ -175,7 +175,8 @@ class Microbuffer {
     };
     /// Radiance x coverage a pixel contributes.
     Color resolve(int pixel) const;
-    /// True when the four neighbours' nearest surfaces cover at least kSolidCoverage each.
+    /// True when the four neighbours' nearest surfaces cover at least kSolidCoverage each and
+    /// none lies behind this pixel's nearest surface (that neighbour sees past its silhouette).
     bool interior(int pixel) const;
     /// True when the four neighbours are each covered at least kSolidCoverage by all surfaces.
     bool enclosed(int pixel) const;
