@@ -154,7 +154,16 @@ void Microbuffer::fill(const Color& radiance) {
 
 bool Microbuffer::interior(int px) const {
     const MicrobufferLayout& L = *layout_;
-    const Layer& p = pixels_[size_t(px)].near;
+    const Pixel& pixel = pixels_[size_t(px)];
+    const Layer& p = pixel.near;
+    // Whether the surface behind this one differs enough in radiance that hiding it matters: a
+    // silhouette between like radiances (a closed box's creases and receding walls, which look
+    // the same) keeps the fill, which loses no energy there.
+    bool contrast = false;
+    if (pixel.second.cover > 0.0f) {
+        const float a = luminance(p.mean()), b = luminance(pixel.second.mean());
+        contrast = std::max(a, b) > MicrobufferLayout::kSilhouetteContrast * std::min(a, b);
+    }
     const int r2 = L.res * L.res;
     const int face = px / r2, j = (px / L.res) % L.res, i = px % L.res;
     const int around[4][2] = {{i - 1, j}, {i + 1, j}, {i, j - 1}, {i, j + 1}};
@@ -165,9 +174,9 @@ bool Microbuffer::interior(int px) const {
         const Layer& q = pixels_[size_t(n)].near;
         if (q.cover < MicrobufferLayout::kSolidCoverage) return false;
         // A neighbour whose nearest surface lies behind this one sees past its edge: the gap is
-        // a silhouette, not a hole. Filling it lit a sunlit floor's pixels with a box's shadowed
-        // side (and the reverse): sun_room's worst 8x8 block +37% at preview.
-        if (q.first > p.far) return false;
+        // a silhouette, not a hole. Filling it with a sunlit box's side lit the shadowed floor
+        // past its edge (and a dark side hid the sun patch): sun_room's worst block 37% at preview.
+        if (contrast && q.first > p.far) return false;
     }
     return true;
 }

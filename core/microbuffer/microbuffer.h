@@ -53,6 +53,9 @@ struct MicrobufferLayout {
     /// A pixel whose four neighbours are each covered at least this much by their nearest surface
     /// is inside that surface: any gap in it is a quantisation hole, not a silhouette.
     static constexpr float kSolidCoverage = 0.5f;
+    /// ... unless a neighbour's nearest surface lies behind it (a silhouette) and the surface
+    /// behind in the pixel differs from the near one by more than this luminance ratio.
+    static constexpr float kSilhouetteContrast = 2.0f;
     /// Splats up to this many pixel radii across are splatted bilinearly to 4 pixels; larger ones
     /// get an anti-aliased footprint.
     static constexpr float kBilinearMaxChord = 1.0f;
@@ -175,8 +178,9 @@ class Microbuffer {
     };
     /// Radiance x coverage a pixel contributes.
     Color resolve(int pixel) const;
-    /// True when the four neighbours' nearest surfaces cover at least kSolidCoverage each and
-    /// none lies behind this pixel's nearest surface (that neighbour sees past its silhouette).
+    /// True when the four neighbours' nearest surfaces cover at least kSolidCoverage each and,
+    /// where the surface behind contrasts (kSilhouetteContrast), none lies behind this pixel's
+    /// nearest surface (that neighbour sees past its silhouette).
     bool interior(int pixel) const;
     /// True when the four neighbours are each covered at least kSolidCoverage by all surfaces.
     bool enclosed(int pixel) const;

@@ -14,7 +14,7 @@ using namespace pbgi::test;
 TEST_CASE("artifacts: sun_room at preview, worst 8x8 block against the path tracer",
           "[artifacts][pbgi]") {
     // 64x64, bounces 1, against 1024-spp path tracing (its own worst block against 4096 spp:
-    // 2.5% at 32x32). Measured worst block 8.7% (14.2% before a partly covered pixel at a
+    // 2.5% at 32x32). Measured worst block 9.5% (14.2% before a partly covered pixel at a
     // silhouette stopped being filled with its near surface, which lit the shadowed floor past
     // the sunlit box's edge and hid the sun patch behind the box's side); relMSE 4.4e-3.
     const Scene scene = load_gltf_file(std::string(PBGI_SOURCE_DIR) + "/examples/sun_room.gltf");
