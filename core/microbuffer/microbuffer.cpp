@@ -143,13 +143,14 @@ Microbuffer::Microbuffer(int res) : layout_(&MicrobufferLayout::get(res)) {
 void Microbuffer::clear() {
     const Layer empty{INFINITY, -INFINITY, 0.0f, 0.0f, Color(0.0f)};
     std::fill(pixels_.begin(), pixels_.end(),
-              Pixel{INFINITY, empty, empty, 0.0f, 0.0f, Color(0.0f)});
+              Pixel{INFINITY, empty, empty, 0.0f, 0.0f, Color(0.0f), Vec3(0.0f), 0.0f});
 }
 
 void Microbuffer::fill(const Color& radiance) {
     const Layer empty{INFINITY, -INFINITY, 0.0f, 0.0f, Color(0.0f)};
     std::fill(pixels_.begin(), pixels_.end(),
-              Pixel{1.0f, Layer{1.0f, 1.0f, 1.0f, 1.0f, radiance}, empty, 0.0f, 0.0f, Color(0.0f)});
+              Pixel{1.0f, Layer{1.0f, 1.0f, 1.0f, 1.0f, radiance}, empty, 0.0f, 0.0f, Color(0.0f),
+                    Vec3(0.0f), 0.0f});
 }
 
 bool Microbuffer::interior(int px) const {
@@ -159,6 +160,7 @@ bool Microbuffer::interior(int px) const {
     // Whether the surface behind this one differs enough in radiance that hiding it matters: a
     // silhouette between like radiances (a closed box's creases and receding walls, which look
     // the same) keeps the fill, which loses no energy there.
+    constexpr float kSilhouetteSlack = 4.0f * SplatDepth::kSameSurface;
     bool contrast = false;
     if (pixel.second.cover > 0.0f) {
         const float a = luminance(p.mean()), b = luminance(pixel.second.mean());
@@ -176,7 +178,14 @@ bool Microbuffer::interior(int px) const {
         // A neighbour whose nearest surface lies behind this one sees past its edge: the gap is
         // a silhouette, not a hole. Filling it with a sunlit box's side lit the shadowed floor
         // past its edge (and a dark side hid the sun patch): sun_room's worst block 37% at preview.
-        if (contrast && q.first > p.far) return false;
+        if (contrast && glm::dot(pixel.plane_n, pixel.plane_n) > 0.0f) {
+            // Behind the near surface's own plane, extended along the neighbour's direction (a
+            // receding plane's next pixel is deeper but on that plane); a neighbour past the
+            // plane's horizon sees something else whatever its depth.
+            const float den = glm::dot(pixel.plane_n, L.direction[size_t(n)]);
+            const float expected = den * pixel.plane_d > 0.0f ? pixel.plane_d / den : 0.0f;
+            if (q.first > expected * (1.0f + kSilhouetteSlack)) return false;
+        }
     }
     return true;
 }
@@ -226,8 +235,12 @@ Color Microbuffer::resolve(int px) const {
 }
 
 void Microbuffer::composite(int px, float fraction, const Color& radiance, float depth,
-                            float tolerance, float cos_ratio) {
+                            float tolerance, float cos_ratio, const Vec3& plane_n, float plane_d) {
     Pixel& p = pixels_[size_t(px)];
+    if (p.near.cover == 0.0f) {
+        p.plane_n = plane_n;
+        p.plane_d = plane_d;
+    }
     for (Layer* layer : {&p.near, &p.second}) {
         if (layer->cover == 0.0f || depth <= layer->far) {
             if (p.near.cover == 0.0f) p.near_depth = depth;
@@ -311,6 +324,9 @@ void Microbuffer::splat_solid_angle(const Vec3& dir, float solid_angle, const Co
     // Chord radius of a spherical cap of this solid angle: 2 sin(theta / 2) = sqrt(omega / pi).
     // Chords stand in for angles below, avoiding trigonometry; renormalisation keeps it exact.
     const float chord = std::sqrt(solid_angle * kInvPi);
+    // The plane a planar element lies in (the depths SplatDepth::at gives), for interior().
+    const Vec3 plane_n = where.planar ? where.normal : Vec3(0.0f);
+    const float plane_d = where.planar ? glm::dot(where.normal, where.point) : 0.0f;
     if (chord <= MicrobufferLayout::kBilinearMaxChord * L.radius[size_t(center)]) {
         // Sub-pixel splat: bilinear weights over the four nearest pixel centres of its face, so
         // coverage varies smoothly and a surface of many small splats has no holes.
@@ -348,7 +364,7 @@ void Microbuffer::splat_solid_angle(const Vec3& dir, float solid_angle, const Co
             const int px = taps[t];
             const float depth = where.at(L.direction[size_t(px)]);
             composite(px, weights[t] / sum * solid_angle / L.solid_angle[size_t(px)], radiance,
-                      depth, where.tolerance(depth), L.cos_ratio(px, dir));
+                      depth, where.tolerance(depth), L.cos_ratio(px, dir), plane_n, plane_d);
         }
         return;
     }
@@ -396,13 +412,14 @@ void Microbuffer::splat_solid_angle(const Vec3& dir, float solid_angle, const Co
     if (!(total > 0.0)) {
         const float depth = where.at(L.direction[size_t(center)]);
         composite(center, solid_angle / L.solid_angle[size_t(center)], radiance, depth,
-                  where.tolerance(depth), L.cos_ratio(center, dir));
+                  where.tolerance(depth), L.cos_ratio(center, dir), plane_n, plane_d);
         return;
     }
     const float scale = float(double(solid_angle) / total);
     for (const auto& [px, cover] : touched) {
         const float depth = where.at(L.direction[size_t(px)]);
-        composite(px, cover * scale, radiance, depth, where.tolerance(depth), L.cos_ratio(px, dir));
+        composite(px, cover * scale, radiance, depth, where.tolerance(depth), L.cos_ratio(px, dir),
+                  plane_n, plane_d);
     }
 }
 
@@ -506,12 +523,13 @@ void Microbuffer::splat_triangle(const Vec3& a, const Vec3& b, const Vec3& c,
         const int px = L.pixel_of(dir);
         if (px < 0 || L.cos_weight[size_t(px)] <= 0.0f) return;
         composite(px, float(exact / double(L.cos_weight[size_t(px)])), radiance, dist,
-                  SplatDepth::kSameSurface * dist);
+                  SplatDepth::kSameSurface * dist, 1.0f, plane_n, plane_d);
         return;
     }
     const float scale = float(exact / deposited);
     for (const TriangleHit& h : hit)
-        composite(h.px, h.fraction * scale, radiance, h.depth, SplatDepth::kSameSurface * h.depth);
+        composite(h.px, h.fraction * scale, radiance, h.depth, SplatDepth::kSameSurface * h.depth,
+                  1.0f, plane_n, plane_d);
 }
 
 Color Microbuffer::schlick_moment() const {

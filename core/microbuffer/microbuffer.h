@@ -152,8 +152,10 @@ class Microbuffer {
   private:
     /// A splat joins the nearest surface when its depth lies within that surface's tolerance.
     /// cos_ratio weights its radiance: its own direction's cosine over the pixel's mean cosine.
+    /// plane_n, plane_d: the plane of a planar splat (dot(plane_n, x) = plane_d; zero normal for
+    /// curved clusters), kept for the pixel's nearest surface.
     void composite(int pixel, float fraction, const Color& radiance, float depth, float tolerance,
-                   float cos_ratio = 1.0f);
+                   float cos_ratio, const Vec3& plane_n, float plane_d);
 
     /// One surface in a pixel: the farthest depth (plus tolerance) of its splats, their summed
     /// coverage (may exceed 1) and coverage-weighted radiance.
@@ -175,6 +177,8 @@ class Microbuffer {
         float back_cover;  ///< coverage filled by farther surfaces, clamped to the gaps
         float back_weight;
         Color back_radiance;
+        Vec3 plane_n;  ///< the nearest surface's plane (zero when curved): interior() extends it
+        float plane_d;
     };
     /// Radiance x coverage a pixel contributes.
     Color resolve(int pixel) const;

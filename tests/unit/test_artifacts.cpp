@@ -3,6 +3,8 @@
 #include <catch2/catch.hpp>
 
 #include "image/metrics.h"
+#include "math/spherical_polygon.h"
+#include "microbuffer/microbuffer.h"
 #include "render/camera.h"
 #include "render/settings.h"
 #include "scene/gltf_loader.h"
@@ -14,7 +16,7 @@ using namespace pbgi::test;
 TEST_CASE("artifacts: sun_room at preview, worst 8x8 block against the path tracer",
           "[artifacts][pbgi]") {
     // 64x64, bounces 1, against 1024-spp path tracing (its own worst block against 4096 spp:
-    // 2.5% at 32x32). Measured worst block 9.5% (14.2% before a partly covered pixel at a
+    // 2.5% at 32x32). Measured worst block 9.9% (14.2% before a partly covered pixel at a
     // silhouette stopped being filled with its near surface, which lit the shadowed floor past
     // the sunlit box's edge and hid the sun patch behind the box's side); relMSE 4.4e-3.
     const Scene scene = load_gltf_file(std::string(PBGI_SOURCE_DIR) + "/examples/sun_room.gltf");
@@ -35,4 +37,33 @@ TEST_CASE("artifacts: sun_room at preview, worst 8x8 block against the path trac
     CAPTURE(blocks.worst, blocks.worst_x, blocks.worst_y, blocks.p90);
     REQUIRE(blocks.worst < 0.11);
     REQUIRE(count_fireflies(pbgi.image, reference.image) == 0);
+}
+
+TEST_CASE("microbuffer: a dark plate's edge in front of a bright plane hides only what it covers",
+          "[artifacts][microbuffer]") {
+    // A black plate at z = 1 over x < 0.13 in front of a plane of radiance 1 at z = 10: the
+    // receiver sees the plane's part at x > 1.3, exactly. Where the plate's edge crosses a pixel,
+    // the neighbours beyond it see the plane, not the plate: filling that pixel with the plate
+    // (as a quantisation hole) darkened the result by a share of each edge pixel: -12.4% / -5.9% /
+    // +2.1% at res 4 / 6 / 8 before, -1.3% / +3.4% / +2.1% now (what is left is the plate's 3x3
+    // subsample coverage of its edge pixels).
+    const float edge = 0.27f;
+    for (int res : {4, 6, 8}) {
+        Microbuffer buffer(res);
+        const Vec3 p0(-100.0f, -100.0f, 1.0f), p1(edge, -100.0f, 1.0f), p2(edge, 100.0f, 1.0f),
+            p3(-100.0f, 100.0f, 1.0f);
+        buffer.splat_triangle(p0, p1, p2, Color(0.0f));
+        buffer.splat_triangle(p0, p2, p3, Color(0.0f));
+        const Vec3 q0(-1000.0f, -1000.0f, 10.0f), q1(1000.0f, -1000.0f, 10.0f),
+            q2(1000.0f, 1000.0f, 10.0f), q3(-1000.0f, 1000.0f, 10.0f);
+        buffer.splat_triangle(q0, q1, q2, Color(1.0f));
+        buffer.splat_triangle(q0, q2, q3, Color(1.0f));
+        buffer.settle();
+        const Vec3 seen[4] = {Vec3(10.0f * edge, -1000.0f, 10.0f), Vec3(1000.0f, -1000.0f, 10.0f),
+                              Vec3(1000.0f, 1000.0f, 10.0f), Vec3(10.0f * edge, 1000.0f, 10.0f)};
+        const double exact = polygon_irradiance(Vec3(0.0f), Vec3(0, 0, 1), seen, 4);
+        const double got = double(buffer.irradiance().x);
+        CAPTURE(res, exact, got);
+        REQUIRE(got == Approx(exact).epsilon(0.04));
+    }
 }
