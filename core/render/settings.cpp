@@ -73,7 +73,8 @@ void apply_preset(RenderSettings& s, const std::string& name) {
         s.noise_threshold = 0.04;
         s.gather_spacing = 8;
         // 0.5 -> 0.2 lowered the worst 8x8 block on all five measured suite scenes (Cornell 4.1 ->
-        // 3.6%, indirect 22.9 -> 18.4%, interior 5.0 -> 4.8%) for 4-40% more CPU (docs/artifacts.md).
+        // 3.6%, indirect 22.9 -> 18.4%, interior 5.0 -> 4.8%) for 4-40% more CPU
+        // (docs/artifacts.md).
         s.gather_tolerance = 0.2;
         s.direct_samples = 1;
         s.surfel_count = 15000;
