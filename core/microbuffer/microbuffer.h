@@ -53,6 +53,9 @@ struct MicrobufferLayout {
     /// A pixel whose four neighbours are each covered at least this much by their nearest surface
     /// is inside that surface: any gap in it is a quantisation hole, not a silhouette.
     static constexpr float kSolidCoverage = 0.5f;
+    /// ... unless a neighbour's nearest surface lies behind it (a silhouette) and the surface
+    /// behind in the pixel differs from the near one by more than this luminance ratio.
+    static constexpr float kSilhouetteContrast = 2.0f;
     /// Splats up to this many pixel radii across are splatted bilinearly to 4 pixels; larger ones
     /// get an anti-aliased footprint.
     static constexpr float kBilinearMaxChord = 1.0f;
@@ -149,8 +152,10 @@ class Microbuffer {
   private:
     /// A splat joins the nearest surface when its depth lies within that surface's tolerance.
     /// cos_ratio weights its radiance: its own direction's cosine over the pixel's mean cosine.
+    /// plane_n, plane_d: the plane of a planar splat (dot(plane_n, x) = plane_d; zero normal for
+    /// curved clusters), kept for the pixel's nearest surface.
     void composite(int pixel, float fraction, const Color& radiance, float depth, float tolerance,
-                   float cos_ratio = 1.0f);
+                   float cos_ratio, const Vec3& plane_n, float plane_d);
 
     /// One surface in a pixel: the farthest depth (plus tolerance) of its splats, their summed
     /// coverage (may exceed 1) and coverage-weighted radiance.
@@ -172,10 +177,14 @@ class Microbuffer {
         float back_cover;  ///< coverage filled by farther surfaces, clamped to the gaps
         float back_weight;
         Color back_radiance;
+        Vec3 plane_n;  ///< the nearest surface's plane (zero when curved): interior() extends it
+        float plane_d;
     };
     /// Radiance x coverage a pixel contributes.
     Color resolve(int pixel) const;
-    /// True when the four neighbours' nearest surfaces cover at least kSolidCoverage each.
+    /// True when the four neighbours' nearest surfaces cover at least kSolidCoverage each and,
+    /// where the surface behind contrasts (kSilhouetteContrast), none lies behind this pixel's
+    /// nearest surface (that neighbour sees past its silhouette).
     bool interior(int pixel) const;
     /// True when the four neighbours are each covered at least kSolidCoverage by all surfaces.
     bool enclosed(int pixel) const;
