@@ -84,6 +84,8 @@ class Database {
     virtual int64_t delete_scene_if_unused(const std::string& id) = 0;
     /// Queued or running jobs of a scene.
     virtual int64_t active_jobs_for_scene(const std::string& scene) = 0;
+    /// Why the database cannot be used now (for /readyz), empty while it can.
+    virtual std::string unavailable_reason() { return ""; }
 };
 
 /// The SQLite database in the data folder: WAL, synchronous=FULL, one connection behind a mutex;

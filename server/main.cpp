@@ -127,7 +127,7 @@ int main(int argc, char** argv) {
             fs::rename(tmp, config.port_file);
         }
         scheduler.start();
-        api.set_ready(true);
+        api.set_ready(!pg || pg->healthy());
         // In a cluster, ready follows the database: not ready while it is unreachable.
         ReadinessProbe probe(pg, [&](bool ready) { api.set_ready(ready); });
         spdlog::info("pbgid {} listening on {}:{} (data {}, {} workers x {} threads{})",

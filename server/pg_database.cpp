@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <cctype>
 #include <pqxx/pqxx>
 #include <thread>
 
@@ -108,8 +109,17 @@ struct PgDatabase::Receiver : pqxx::notification_receiver {
 
 PgDatabase::PgDatabase(std::string conninfo, std::string node)
     : conninfo_(std::move(conninfo)), node_(std::move(node)) {
+    // A node may start before its database: it serves /livez, says why /readyz is 503, and
+    // the readiness probe's pings reconnect with the usual backoff.
     std::lock_guard<std::mutex> lock(mutex_);
-    connect_locked();  // throws: a node that cannot reach its database at start exits
+    try {
+        connect_locked();
+    } catch (const std::exception& e) {
+        set_error(e.what());
+        retry_at_ = std::chrono::steady_clock::now() + backoff_;
+        backoff_ = std::chrono::milliseconds(500);
+        spdlog::warn("database unreachable at start ({}); retrying with backoff", e.what());
+    }
 }
 
 PgDatabase::~PgDatabase() {
@@ -138,6 +148,11 @@ void PgDatabase::connect_locked() {
     backoff_ = std::chrono::milliseconds(250);
 }
 
+void PgDatabase::set_error(const std::string& what) {
+    MutexLock lock(error_mutex_);
+    last_error_ = what;
+}
+
 template <typename Fn>
 auto PgDatabase::with_connection(Fn&& fn) {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -149,6 +164,7 @@ auto PgDatabase::with_connection(Fn&& fn) {
             connect_locked();
             spdlog::info("database connection restored");
         } catch (const std::exception& e) {
+            set_error(e.what());
             retry_at_ = std::chrono::steady_clock::now() + backoff_;
             backoff_ = std::min<std::chrono::milliseconds>(backoff_ * 2, std::chrono::seconds(5));
             throw pbgi::Error(
@@ -163,12 +179,34 @@ auto PgDatabase::with_connection(Fn&& fn) {
     } catch (const std::exception& e) {
         if (!connection_failure(e, &conn_->c)) throw std::runtime_error(e.what());
         if (healthy_.exchange(false)) spdlog::warn("database connection lost: {}", e.what());
+        set_error(e.what());
         conn_.reset();
         retry_at_ = std::chrono::steady_clock::now() + backoff_;
         throw pbgi::Error(
             "database_unavailable", "database",
             std::string("the job database connection was lost (") + e.what() + "); retry later");
     }
+}
+
+std::string PgDatabase::unavailable_reason() {
+    if (healthy_.load()) return "";
+    std::string why;
+    {
+        MutexLock lock(error_mutex_);
+        why = last_error_;
+    }
+    // libpq's messages span lines ("...failed: Connection refused\n\tIs the server running"):
+    // one line for the JSON answer.
+    std::string flat;
+    for (char ch : why)
+        if (!std::isspace(static_cast<unsigned char>(ch)))
+            flat += ch;
+        else if (!flat.empty() && flat.back() != ' ')
+            flat += ' ';
+    while (!flat.empty() && flat.back() == ' ') flat.pop_back();
+    why = flat;
+    return "the job database is unreachable" + (why.empty() ? "" : " (" + why + ")") +
+           "; reconnecting with backoff";
 }
 
 bool PgDatabase::ping() {

@@ -26,7 +26,8 @@ enum class LeaseState { Held, Lost, CancelRequested };
 
 class PgDatabase final : public Database {
   public:
-    /// Connects (throws when PostgreSQL is not there at start) and creates the tables once.
+    /// Connects and creates the tables once; a database not there at start is retried later
+    /// (calls answer database_unavailable meanwhile).
     /// `node` names this process in leases and in the run records.
     PgDatabase(std::string conninfo, std::string node);
     ~PgDatabase() override;
@@ -73,6 +74,7 @@ class PgDatabase final : public Database {
     bool wait_for_work(int timeout_ms);
     /// Checks the connection (SELECT 1), reconnecting when the backoff allows; true when up.
     bool ping();
+    std::string unavailable_reason() override PBGI_EXCLUDES(error_mutex_);
     /// True while the last call succeeded.
     bool healthy() const { return healthy_.load(); }
     /// Records a cloud this node baked (the cluster's cache metadata).
@@ -96,6 +98,10 @@ class PgDatabase final : public Database {
     std::chrono::steady_clock::time_point retry_at_{};
     std::chrono::milliseconds backoff_{250};
     std::atomic<bool> healthy_{false};
+    void set_error(const std::string& what) PBGI_EXCLUDES(error_mutex_);
+    /// A leaf lock (taken alone or under mutex_), so /readyz never waits on a slow connect.
+    Mutex error_mutex_;
+    std::string last_error_ PBGI_GUARDED_BY(error_mutex_);  ///< why the last connect failed
     std::atomic<int64_t> refused_{0};
     std::mutex listen_mutex_;
     std::unique_ptr<Connection> listen_;

@@ -98,7 +98,10 @@ void add_ops_routes(RouteTable& t, ApiContext& c) {
         send_json(res, 200, {{"status", "alive"}});
     });
     t.add("GET", "/readyz", "/readyz", [&c](const Request&, Response& res) {
-        if (!c.ready.load()) throw ApiError(503, "not_ready", "starting or stopping", "", 2);
+        if (!c.ready.load()) {
+            const std::string why = c.db.unavailable_reason();
+            throw ApiError(503, "not_ready", why.empty() ? "starting or stopping" : why, "", 2);
+        }
         send_json(res, 200, {{"status", "ready"}});
     });
     t.add("GET", "/v1/version", "/v1/version", [](const Request&, Response& res) {

@@ -79,8 +79,9 @@ def wait_all(d, ids, timeout=120):
 
 
 def accepted_runs(pg):
+    # A run a clean stop gave back (state queued, its attempt not counted) ended nothing.
     return {job: int(n) for job, n in pg.sql(
-        "SELECT job, COUNT(*) FROM runs WHERE accepted GROUP BY job")}
+        "SELECT job, COUNT(*) FROM runs WHERE accepted AND state <> 'queued' GROUP BY job")}
 
 
 def upload_scenes(nodes, count):
@@ -354,6 +355,59 @@ def test_pg_restart(make, source):
               "states: %s" % [(k, j["state"]) for k, j in done.items()])
         runs = accepted_runs(pg)
         check(all(runs.get(i) == 1 for i in ids), "accepted runs: %s" % runs)
+    finally:
+        for d in list(locals().get("nodes", [])):
+            d.stop()
+        pg.stop()
+
+
+@test
+def test_start_before_pg(make, source):
+    """A node started while PostgreSQL is down: it serves /livez, /readyz is 503 naming the
+    database, it reconnects with backoff once PostgreSQL is up, and runs the jobs another node
+    accepted meanwhile."""
+    probe = make(dname="probe")
+    try:
+        pg = pg_harness.Postgres(os.path.dirname(probe.dir))
+    except pg_harness.Unavailable as e:
+        raise Skip(str(e))
+    try:
+        # Only node0 now: PostgreSQL has not started (initdb only).
+        nodes, shared = cluster(make, pg, 1, lease=5)
+        a = nodes[0]
+        check(a.get("/livez").status == 200, "livez while the database is down")
+        r = a.get("/readyz")
+        check(r.status == 503 and "database" in r.json()["error"]["message"],
+              "readyz while the database is down: %r" % r)
+        log("readyz before PostgreSQL:", r.json()["error"]["message"][:100])
+        check(a.upload(scenes.box_glb()).status == 503, "an upload while the database is down")
+        time.sleep(2.0)
+        check(a.proc.poll() is None, "node0 exited while the database was down")
+        pg.start()
+        t0 = time.time()
+        # Another node, started now, takes the submits while node0 is still in its backoff.
+        b = make(["--queue", pg.url, "--shared-dir", shared, "--lease-seconds", "5",
+                  "--node", "node1"], dname="node1").start()
+        nodes.append(b)
+        sid = upload_scenes([b], 1)[0]
+        ids = [b.submit(sid, width=24, height=24, camera=i % 2, settings=SMALL)["id"]
+               for i in range(4)]
+        b.stop()  # a clean stop gives its running job back: node0 must run them all
+        while time.time() - t0 < 20 and a.get("/readyz").status != 200:
+            time.sleep(0.1)
+        ready_after = time.time() - t0
+        check(a.get("/readyz").status == 200, "node0 not ready 20 s after PostgreSQL started:\n" +
+              a.log()[-2000:])
+        log("node0 ready %.1f s after PostgreSQL started" % ready_after)
+        done = wait_all(a, ids, timeout=60)
+        check(all(j["state"] == "completed" for j in done.values()),
+              "states: %s" % [(k, j["state"]) for k, j in done.items()])
+        runs = accepted_runs(pg)
+        check(all(runs.get(i) == 1 for i in ids), "accepted runs: %s" % runs)
+        by_node = dict(pg.sql("SELECT node, COUNT(*) FROM runs WHERE accepted AND state <> "
+                              "'queued' GROUP BY node"))
+        check(int(by_node.get("node0", 0)) >= 1, "node0 ran nothing: %s" % by_node)
+        log("jobs by node:", by_node)
     finally:
         for d in list(locals().get("nodes", [])):
             d.stop()
