@@ -100,13 +100,6 @@ struct PgDatabase::Connection {
     pqxx::connection c;
 };
 
-struct PgDatabase::Receiver : pqxx::notification_receiver {
-    Receiver(pqxx::connection_base& c, const std::string& channel)
-        : pqxx::notification_receiver(c, channel) {}
-    void operator()(const std::string&, int) override { ++received; }
-    int received = 0;
-};
-
 PgDatabase::PgDatabase(std::string conninfo, std::string node)
     : conninfo_(std::move(conninfo)), node_(std::move(node)) {
     // A node may start before its database: it serves /livez, says why /readyz is 503, and
@@ -120,13 +113,10 @@ PgDatabase::PgDatabase(std::string conninfo, std::string node)
         backoff_ = std::chrono::milliseconds(500);
         spdlog::warn("database unreachable at start ({}); retrying with backoff", e.what());
     }
+    listener_ = std::make_unique<PgListener>(conninfo_);
 }
 
-PgDatabase::~PgDatabase() {
-    std::lock_guard<std::mutex> lock(listen_mutex_);
-    receiver_.reset();
-    listen_.reset();
-}
+PgDatabase::~PgDatabase() = default;
 
 namespace {
 
@@ -383,7 +373,12 @@ bool PgDatabase::finish_job(const JobRow& row, int attempt) {
             "VALUES ($1, $2, $3, $4, $5, $6)",
             row.id, attempt, node_, std::string(state_name(row.state)), ok, now_ms());
         if (ok && row.state == JobState::Queued) w.exec("NOTIFY pbgi_work");
-        if (ok) w.exec_params("SELECT pg_notify('pbgi_jobs', $1)", row.id);
+        // The run's end, to every node's event streams (their views then read the row).
+        if (ok)
+            w.exec_params("SELECT pg_notify('pbgi_jobs', $1)",
+                          dump_json(Json{{"id", row.id},
+                                         {"attempt", row.attempt},
+                                         {"state", state_name(row.state)}}));
         w.commit();
         return ok;
     });
@@ -423,7 +418,6 @@ LeaseState PgDatabase::renew(const std::string& id, int attempt, int64_t lease_m
             "WHERE id = $3 AND attempt = $4 AND owner = $5 AND state = 'running' "
             "RETURNING cancel_requested",
             lease_ms, dump_json(live), id, attempt, node_);
-        w.exec_params("SELECT pg_notify('pbgi_jobs', $1)", id);
         w.commit();
         if (r.empty()) return LeaseState::Lost;
         return r[0][0].as<bool>() ? LeaseState::CancelRequested : LeaseState::Held;
@@ -485,27 +479,15 @@ bool PgDatabase::set_priority_if_queued(const std::string& id, int priority) {
     });
 }
 
-bool PgDatabase::wait_for_work(int timeout_ms) {
-    std::lock_guard<std::mutex> lock(listen_mutex_);
-    try {
-        if (!listen_) {
-            if (std::chrono::steady_clock::now() < listen_retry_at_) {
-                std::this_thread::sleep_for(std::chrono::milliseconds(timeout_ms));
-                return false;
-            }
-            listen_ = std::make_unique<Connection>(conninfo_);
-            receiver_ = std::make_unique<Receiver>(listen_->c, "pbgi_work");
-        }
-        const int before = receiver_->received;
-        listen_->c.await_notification(timeout_ms / 1000, (timeout_ms % 1000) * 1000L);
-        return receiver_->received != before;
-    } catch (const std::exception& e) {
-        spdlog::debug("listen connection: {}", e.what());
-        receiver_.reset();
-        listen_.reset();
-        listen_retry_at_ = std::chrono::steady_clock::now() + std::chrono::seconds(1);
-        return false;
-    }
+void PgDatabase::publish_progress(const std::vector<std::string>& payloads) {
+    if (payloads.empty()) return;
+    with_connection([&](pqxx::connection& c) {
+        pqxx::work w(c);
+        // A NOTIFY's transaction commits like any other: no need to wait for the WAL flush.
+        w.exec("SET LOCAL synchronous_commit = off");
+        for (const std::string& p : payloads) w.exec_params("SELECT pg_notify('pbgi_jobs', $1)", p);
+        w.commit();
+    });
 }
 
 void PgDatabase::record_bake(const std::string& key, int64_t bytes, double bake_ms) {

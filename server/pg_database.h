@@ -18,6 +18,7 @@
 
 #include "database.h"
 #include "file_lock.h"
+#include "pg_listener.h"
 
 namespace pbgi::server {
 
@@ -70,8 +71,18 @@ class PgDatabase final : public Database {
     /// Changes a queued job's priority; false when it is not queued.
     bool set_priority_if_queued(const std::string& id, int priority);
     /// Waits up to `timeout_ms` for a NOTIFY on `pbgi_work` (new or requeued jobs); true when
-    /// one came. Runs on the listening connection, one waiter at a time.
-    bool wait_for_work(int timeout_ms);
+    /// one came (PgListener, on a connection of its own).
+    bool wait_for_work(int timeout_ms) { return listener_->wait_for_work(timeout_ms); }
+    /// Sends the progress of this node's runs to every node (NOTIFY pbgi_jobs, one payload per
+    /// job: {id, attempt, state, phase, progress, cache, node}), in one transaction without
+    /// waiting for its commit to reach the disk (progress is not durable state).
+    void publish_progress(const std::vector<std::string>& payloads);
+    /// What another node last sent of run `attempt` of job `id`, or nullopt (PgListener::live).
+    std::optional<Json> remote_live(const std::string& id, int attempt) {
+        return listener_->live(id, attempt);
+    }
+    /// Progress payloads this node received.
+    int64_t progress_received() const { return listener_->received(); }
     /// Checks the connection (SELECT 1), reconnecting when the backoff allows; true when up.
     bool ping();
     std::string unavailable_reason() override PBGI_EXCLUDES(error_mutex_);
@@ -103,11 +114,7 @@ class PgDatabase final : public Database {
     Mutex error_mutex_;
     std::string last_error_ PBGI_GUARDED_BY(error_mutex_);  ///< why the last connect failed
     std::atomic<int64_t> refused_{0};
-    std::mutex listen_mutex_;
-    std::unique_ptr<Connection> listen_;
-    struct Receiver;
-    std::unique_ptr<Receiver> receiver_;
-    std::chrono::steady_clock::time_point listen_retry_at_{};
+    std::unique_ptr<PgListener> listener_;
 };
 
 }  // namespace pbgi::server

@@ -114,15 +114,64 @@ void Scheduler::cluster_worker_loop(int index) {
     }
 }
 
+std::vector<std::string> Scheduler::progress_payloads_locked(int64_t now) {
+    std::vector<std::string> out;
+    for (auto& [id, a] : active_) {
+        if (!a->running || is_finished(a->row.state)) continue;
+        // The fields /events sends, as this node's own view computes them.
+        const Json v = view_locked(a->row, a.get());
+        const std::string p = dump_json(Json{{"id", id},
+                                             {"attempt", a->row.attempt},
+                                             {"state", "running"},
+                                             {"phase", v["phase"]},
+                                             {"progress", v["progress"]},
+                                             {"cache", v["cache"]},
+                                             {"node", shared_->node()}});
+        // Unchanged progress is sent again each second, so the others' entries stay fresh
+        // (PgListener::kStaleMs) through a long phase.
+        if (p == a->published && now - a->published_ms < 1000) continue;
+        a->published = p;
+        a->published_ms = now;
+        out.push_back(p);
+    }
+    return out;
+}
+
+void Scheduler::overlay_remote_progress(JobRow& row) {
+    if (!shared_ || row.state != JobState::Running) return;
+    auto live = shared_->remote_live(row.id, row.attempt);
+    if (!live) return;
+    row.result["live"] = {{"phase", (*live)["phase"].is_string() ? (*live)["phase"] : Json("")},
+                          {"progress", (*live)["progress"]},
+                          {"node", (*live)["node"]}};
+    if (!(*live)["cache"].is_null()) row.result["cache"] = (*live)["cache"];
+}
+
 void Scheduler::cluster_lease_loop() {
+    // Ticks 4 times a second for the progress NOTIFYs; renews the leases every third of one.
+    const auto tick = std::chrono::milliseconds(std::min<int64_t>(250, lease_ms_ / 3));
     const auto period = std::chrono::milliseconds(std::max<int64_t>(100, lease_ms_ / 3));
+    auto renew_at = std::chrono::steady_clock::now() + period;
     MutexLock lock(mutex_);
     while (!stopping_) {
-        const auto until = std::chrono::steady_clock::now() + period;
+        const auto until = std::chrono::steady_clock::now() + tick;
         while (!stopping_ &&
                watchdog_cv_.wait_until(lock.native(), until) != std::cv_status::timeout) {
         }
         if (stopping_) break;
+        std::vector<std::string> payloads = progress_payloads_locked(now_ms());
+        if (!payloads.empty()) {
+            lock.unlock();
+            try {
+                shared_->publish_progress(payloads);
+            } catch (const std::exception& e) {
+                spdlog::debug("cannot send progress: {}", e.what());
+            }
+            lock.lock();
+            if (stopping_) break;
+        }
+        if (std::chrono::steady_clock::now() < renew_at) continue;
+        renew_at = std::chrono::steady_clock::now() + period;
         struct Lease {
             std::shared_ptr<Active> active;
             std::string id;
@@ -135,8 +184,10 @@ void Scheduler::cluster_lease_loop() {
             Json live = Json::object();
             for (const auto& [k, v] : a->live.items()) live[k] = v;
             live["phases"] = a->progress.phases();
+            // The job's overall progress, as its view here shows it (not the phase's fraction).
+            const Json v = view_locked(a->row, a.get());
             live["live"] = {{"phase", a->progress.current_phase()},
-                            {"progress", a->progress.current_fraction()},
+                            {"progress", v["progress"]},
                             {"node", shared_->node()}};
             leases.push_back({a, id, a->row.attempt, std::move(live)});
         }

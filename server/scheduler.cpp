@@ -359,6 +359,7 @@ std::optional<Json> Scheduler::view(const std::string& id) {
     }
     auto row = db_.get_job(id);
     if (!row) return std::nullopt;
+    overlay_remote_progress(*row);  // cluster: a run on another node, as it last reported
     return view_of(*row);
 }
 

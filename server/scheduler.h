@@ -80,6 +80,8 @@ class Scheduler {
         bool timed_out = false;      ///< canceled by the watchdog (--max-job-seconds)
         int64_t deadline_ms = 0;     ///< when the watchdog cancels this run; 0 = never
         Json live = Json::object();  ///< cache status etc. known so far
+        std::string published;       ///< cluster: the progress payload last sent to the others
+        int64_t published_ms = 0;
     };
     class Observer;
     using QueueKey = std::tuple<int, int64_t, std::string>;  // (-priority, seq, id)
@@ -104,8 +106,13 @@ class Scheduler {
     void start_cluster() PBGI_EXCLUDES(stop_mutex_, mutex_);
     void cluster_worker_loop(int index) PBGI_EXCLUDES(mutex_);
     /// Renews the leases of this node's runs, stops those it lost or that were canceled
-    /// elsewhere, and requeues other nodes' expired leases.
+    /// elsewhere, and requeues other nodes' expired leases; sends the runs' progress to the
+    /// other nodes (NOTIFY) 4 times a second while it changes.
     void cluster_lease_loop() PBGI_EXCLUDES(mutex_);
+    /// The progress payloads of this node's runs that changed (or were last sent 1 s ago).
+    std::vector<std::string> progress_payloads_locked(int64_t now) PBGI_REQUIRES(mutex_);
+    /// A job running on another node: its row with the progress that node last sent.
+    void overlay_remote_progress(JobRow& row);
     Json cluster_cancel(const std::string& id);
     Json cluster_set_priority(const std::string& id, int priority);
     bool cluster_wait_terminal(const std::string& id, int timeout_ms);

@@ -414,5 +414,94 @@ def test_start_before_pg(make, source):
         pg.stop()
 
 
+def follow_events(d, job, out, timeout=120):
+    """Appends (seconds since the epoch, event, data) for each event of `job`'s stream on `d`
+    until its terminal event."""
+    import http.client
+    c = http.client.HTTPConnection("127.0.0.1", d.port, timeout=timeout)
+    c.request("GET", "/v1/jobs/%s/events" % job, headers={"Accept": "text/event-stream"})
+    r = c.getresponse()
+    event, data = None, []
+    while True:
+        line = r.fp.readline()
+        if not line:
+            break
+        line = line.decode().rstrip("\r\n")
+        if line.startswith("event: "):
+            event = line[7:]
+        elif line.startswith("data: "):
+            data.append(line[6:])
+        elif line == "" and event:
+            out.append((time.time(), event, json.loads("".join(data))))
+            if event != "progress":
+                break
+            event, data = None, []
+    c.close()
+
+
+@test
+def test_remote_events(make, source):
+    """`/events` on every node streams a job running on any one: progress sent over NOTIFY, not
+    only at lease renewals (10 s leases here: a renewal every 3.3 s)."""
+    import threading
+    pg = start_pg(make)
+    try:
+        nodes, shared = cluster(make, pg, 3, lease=10)
+        sid = upload_scenes(nodes, 1)[0]
+        job = nodes[0].submit(sid, width=96, height=96,
+                              settings={"surfel_count": 20000, "spp": 4})["id"]
+        streams = [[] for _ in nodes]
+        threads = [threading.Thread(target=follow_events, args=(d, job, streams[i]))
+                   for i, d in enumerate(nodes)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join(150)
+        owner = pg.sql("SELECT node FROM runs WHERE job = '%s' AND accepted" % job)[0][0]
+        a = int(owner[-1])
+        ran = [e for e in streams[a] if e[1] == "progress"]
+        check(streams[a] and streams[a][-1][1] == "completed", "owner's stream: %s" %
+              streams[a][-3:])
+        took = streams[a][-1][0] - ran[0][0]
+        a_values = sorted(set(e[2]["progress"] for e in ran))
+        log("job ran on %s for %.1f s; its own stream: %d progress events, %d values" %
+            (owner, took, len(ran), len(a_values)))
+        delays = []
+        for b, events in enumerate(streams):
+            if b == a:
+                continue
+            check(events and events[-1][1] == "completed", "node%d stream ended with %s" %
+                  (b, events[-1][1] if events else None))
+            final = events[-1][2]
+            want = streams[a][-1][2]
+            check(final["state"] == "completed" and final["attempt"] == want["attempt"] and
+                  final["progress"] == 1.0, "node%d final event: %s" % (b, final))
+            running = [e for e in events if e[1] == "progress" and e[2]["state"] == "running"]
+            values = [e[2]["progress"] for e in running]
+            check(values == sorted(values), "node%d progress not rising: %s" % (b, values))
+            mid = sorted(set(v for v in values if 0 < v < 1))
+            check(len(mid) >= 3 and len(mid) * 2 >= len(a_values) - 2,
+                  "node%d saw %d progress values of %d on the owner: %s" %
+                  (b, len(mid), len(a_values), mid))
+            check(all(e[2]["phase"] for e in running if e[2]["progress"] > 0),
+                  "node%d events without a phase" % b)
+            # How long after the owner's own stream showed a value this node showed it.
+            for t, _, e in running:
+                first = [ta for ta, _, ea in ran if ea["progress"] >= e["progress"]]
+                if first and e["progress"] > 0:
+                    delays.append(t - first[0])
+            end_delay = events[-1][0] - streams[a][-1][0]
+            log("node%d: %d progress events, %d values, final state %.0f ms after the owner's" %
+                (b, len(running), len(mid), end_delay * 1000))
+            check(end_delay < 2.0, "node%d final state %.1f s late" % (b, end_delay))
+        delays.sort()
+        log("progress delay behind the owner's stream: median %.0f ms, max %.0f ms (%d events)" %
+            (1000 * delays[len(delays) // 2], 1000 * delays[-1], len(delays)))
+    finally:
+        for d in list(locals().get("nodes", [])):
+            d.stop()
+        pg.stop()
+
+
 if __name__ == "__main__":
     harness.main(TESTS)
