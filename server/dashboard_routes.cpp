@@ -15,6 +15,7 @@
 #include "dashboard_preview.h"
 #include "http_request.h"
 #include "http_response.h"
+#include "output_files.h"
 #include "routes.h"
 #include "settings_docs.h"
 #include "transport/http_handlers.h"
@@ -83,9 +84,6 @@ bool asked_for(const JobRow& row, const std::string& format) {
     return false;
 }
 
-std::string output_path(const Config& config, const JobRow& row, const std::string& format) {
-    return config.store_dir() + "/outputs/" + row.id + "." + format;
-}
 
 // The file compare reads for a job: the linear EXR when there is one, else the PNG.
 std::string compare_path(const Config& config, Scheduler& scheduler, const Request& req,

@@ -1,6 +1,7 @@
 #pragma once
 /// Durable state: jobs and scene records, so a job that got a 202 survives a crash or `kill -9`.
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <optional>
 #include <string>
@@ -84,6 +85,20 @@ class Database {
     virtual int64_t delete_scene_if_unused(const std::string& id) = 0;
     /// Queued or running jobs of a scene.
     virtual int64_t active_jobs_for_scene(const std::string& scene) = 0;
+    /// Content-addressed outputs (a cluster's shared folder, output_files.h): records that job
+    /// `job` uses the output file `file`. Serialized with release_outputs per file, so a file
+    /// is never deleted after a hold committed; the caller writes the file (if missing) after.
+    virtual void hold_output(const std::string& file, const std::string& job) {
+        (void)file;
+        (void)job;
+    }
+    /// Drops job `job`'s holds and calls `remove(file)` for each file no job holds any more,
+    /// under that file's lock. The single-node database has none.
+    virtual void release_outputs(const std::string& job,
+                                 const std::function<void(const std::string&)>& remove) {
+        (void)job;
+        (void)remove;
+    }
     /// Why the database cannot be used now (for /readyz), empty while it can.
     virtual std::string unavailable_reason() { return ""; }
 };

@@ -8,6 +8,7 @@
 #include "image/image.h"
 #include "image_metadata.h"
 #include "job_view.h"
+#include "output_files.h"
 #include "render/renderer.h"
 #include "util/error.h"
 #include "util/parallel.h"
@@ -89,15 +90,16 @@ JobRow JobRunner::run(JobRow row, JobProgress& progress, RunObserver& observer) 
             enc.write_aovs = job.settings.aovs;
             EncodeReport report;
             std::vector<unsigned char> bytes = encode_image(rendered.image, enc, &report);
-            const std::string path =
-                config.store_dir() + "/outputs/" + row.id + "." + o.get<std::string>();
-            write_file_atomic(path, bytes.data(), bytes.size());
+            const std::string digest = sha256_hex(bytes.data(), bytes.size());
+            const Json stored = store_output(config, db, row.id, o, bytes, digest);
             // The digest is checked on every download, so a file changed on disk is never
             // served as this job's image.
-            outputs[o.get<std::string>()] = {{"bytes", bytes.size()},
-                                             {"sha256", sha256_hex(bytes.data(), bytes.size())},
-                                             {"nonfinite_replaced", report.nonfinite_replaced},
-                                             {"saturated", report.saturated}};
+            Json record = {{"bytes", bytes.size()},
+                           {"sha256", digest},
+                           {"nonfinite_replaced", report.nonfinite_replaced},
+                           {"saturated", report.saturated}};
+            for (const auto& [k, v] : stored.items()) record[k] = v;
+            outputs[o.get<std::string>()] = record;
         }
         timings["encode"] = t.ms();
         timings["total"] = total.ms();

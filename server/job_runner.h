@@ -36,6 +36,7 @@ struct JobRunner {
     CloudCache& clouds;
     Metrics& metrics;
     RequestLimits limits;
+    Database& db;  ///< the holds of content-addressed outputs (output_files.h)
 
     /// Runs `row` (as recorded at its start: running, attempt counted) and returns it ended:
     /// completed with its outputs, failed or canceled with the error, or queued again with the

@@ -36,6 +36,11 @@ const char* kSchema[] = {
     "CREATE TABLE IF NOT EXISTS runs (job TEXT NOT NULL, attempt INT NOT NULL,"
     " node TEXT NOT NULL, state TEXT NOT NULL, accepted BOOLEAN NOT NULL,"
     " finished_ms BIGINT NOT NULL)",
+    // Content-addressed outputs in the shared folder: which jobs use each file (a file goes with
+    // the last of them).
+    "CREATE TABLE IF NOT EXISTS outputs (file TEXT NOT NULL, job TEXT NOT NULL,"
+    " PRIMARY KEY (file, job))",
+    "CREATE INDEX IF NOT EXISTS outputs_job ON outputs (job)",
     // The cluster's cache metadata: which node baked each lit cloud, and how often.
     "CREATE TABLE IF NOT EXISTS clouds (key TEXT PRIMARY KEY, node TEXT NOT NULL,"
     " bytes BIGINT NOT NULL, bake_ms DOUBLE PRECISION NOT NULL, baked_ms BIGINT NOT NULL,"
@@ -486,6 +491,49 @@ void PgDatabase::publish_progress(const std::vector<std::string>& payloads) {
         // A NOTIFY's transaction commits like any other: no need to wait for the WAL flush.
         w.exec("SET LOCAL synchronous_commit = off");
         for (const std::string& p : payloads) w.exec_params("SELECT pg_notify('pbgi_jobs', $1)", p);
+        w.commit();
+    });
+}
+
+namespace {
+
+// An output file's transaction lock: the two-key advisory form (its own key space, apart from
+// the bake locks' one-key form), the file name's first 8 hex digits as the second key.
+constexpr int kOutputLockClass = 0x7062696f;  // "pbio"
+int output_lock_key(const std::string& file) {
+    return int(uint32_t(std::stoul(file.substr(0, 8), nullptr, 16)) & 0x7fffffff);
+}
+
+}  // namespace
+
+void PgDatabase::hold_output(const std::string& file, const std::string& job) {
+    with_connection([&](pqxx::connection& c) {
+        pqxx::work w(c);
+        w.exec_params("SELECT pg_advisory_xact_lock($1, $2)", kOutputLockClass,
+                      output_lock_key(file));
+        w.exec_params("INSERT INTO outputs (file, job) VALUES ($1, $2) ON CONFLICT DO NOTHING",
+                      file, job);
+        w.commit();
+    });
+}
+
+void PgDatabase::release_outputs(const std::string& job,
+                                 const std::function<void(const std::string&)>& remove) {
+    with_connection([&](pqxx::connection& c) {
+        pqxx::work w(c);
+        std::vector<std::string> files;
+        for (const auto& row :
+             w.exec_params("DELETE FROM outputs WHERE job = $1 RETURNING file", job))
+            files.push_back(text(row[0]));
+        // Locks taken in one order (two pruning nodes never wait on each other in a cycle); a
+        // hold of the same file waits for this commit, then finds the file gone and rewrites it.
+        std::sort(files.begin(), files.end());
+        for (const std::string& f : files) {
+            w.exec_params("SELECT pg_advisory_xact_lock($1, $2)", kOutputLockClass,
+                          output_lock_key(f));
+            if (w.exec_params("SELECT 1 FROM outputs WHERE file = $1 LIMIT 1", f).empty())
+                remove(f);
+        }
         w.commit();
     });
 }

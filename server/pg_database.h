@@ -85,6 +85,9 @@ class PgDatabase final : public Database {
     int64_t progress_received() const { return listener_->received(); }
     /// Checks the connection (SELECT 1), reconnecting when the backoff allows; true when up.
     bool ping();
+    void hold_output(const std::string& file, const std::string& job) override;
+    void release_outputs(const std::string& job,
+                         const std::function<void(const std::string&)>& remove) override;
     std::string unavailable_reason() override PBGI_EXCLUDES(error_mutex_);
     /// True while the last call succeeded.
     bool healthy() const { return healthy_.load(); }

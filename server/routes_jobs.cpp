@@ -9,6 +9,7 @@
 #include "http_response.h"
 #include "job_budget.h"
 #include "job_request.h"
+#include "output_files.h"
 #include "routes.h"
 #include "settings_json.h"
 #include "strict_json.h"
@@ -185,7 +186,7 @@ void check_budget(ApiContext& c, Json& request, const Json& scene_info) {
 
 void send_job_output(ApiContext& c, const Request& req, Response& res,
                      const httplib::Ranges& ranges, const JobRow& row, const std::string& format) {
-    send_file(req, res, ranges, c.config.store_dir() + "/outputs/" + row.id + "." + format,
+    send_file(req, res, ranges, output_path(c.config, row, format),
               content_type_for(format), row.id + "." + format, recorded_output(row, format));
 }
 

@@ -10,6 +10,7 @@
 #include "image/image.h"
 #include "image_metadata.h"
 #include "job_view.h"
+#include "output_files.h"
 #include "log_context.h"
 #include "render/renderer.h"
 #include "util/error.h"
@@ -43,7 +44,7 @@ Scheduler::Scheduler(const Config& config, Database& db, SceneStore& scenes, Clo
     : config_(config),
       db_(db),
       runner_{config, scenes, cache, metrics,
-              RequestLimits{config.max_dimension, config.max_samples}} {}
+              RequestLimits{config.max_dimension, config.max_samples}, db} {}
 
 Scheduler::~Scheduler() { stop(); }
 
@@ -327,9 +328,7 @@ void Scheduler::prune_jobs() {
         const int64_t before =
             config_.job_retention_ms > 0 ? now_ms() - config_.job_retention_ms : 0;
         for (const std::string& id : db_.prunable_jobs(config_.job_retention_count, before)) {
-            std::error_code ec;
-            for (const char* ext : {".png", ".exr"})
-                std::filesystem::remove(config_.store_dir() + "/outputs/" + id + ext, ec);
+            remove_outputs(config_, db_, id);  // a shared file stays while another job uses it
             db_.delete_job(id);
             spdlog::debug("job {} pruned (--job-retention)", id);
         }

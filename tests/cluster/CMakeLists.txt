@@ -5,7 +5,7 @@ if(NOT TARGET pbgid)
     return()
 endif()
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
-foreach(name farm_cache shared_dir three_nodes kill9 sigstop pg_restart start_before_pg remote_events)
+foreach(name farm_cache shared_dir three_nodes kill9 sigstop pg_restart start_before_pg remote_events shared_outputs)
     add_test(NAME cluster.${name}
              COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_cluster.py
                      --pbgid $<TARGET_FILE:pbgid> --source ${PROJECT_SOURCE_DIR}

@@ -503,5 +503,88 @@ def test_remote_events(make, source):
         pg.stop()
 
 
+@test
+def test_shared_outputs(make, source):
+    """Outputs are content-addressed in the shared folder: two jobs with one image share one
+    file, served by every node with its checksum and Range; a pruned job's file stays while
+    another job uses it and goes with the last one."""
+    pg = start_pg(make)
+    try:
+        # --job-retention 3: each finished job prunes all but the newest 3 finished ones.
+        nodes, shared = cluster(make, pg, 2, extra=["--job-retention", "3"])
+        sid = upload_scenes(nodes, 1)[0]
+        outdir = os.path.join(shared, "outputs")
+
+        def run(i, **kw):
+            body = dict(width=24, height=24, camera=0, settings=SMALL)
+            body.update(kw)
+            j = nodes[i % 2].submit(sid, **body)["id"]
+            wait_all(nodes[0], [j], timeout=60)
+            return j
+
+        def record(j, fmt="png"):
+            return json.loads(pg.sql("SELECT result FROM jobs WHERE id = '%s'" % j)[0][0])[
+                "outputs"][fmt]
+
+        def files(ext=".png"):
+            # The EXRs differ between identical renders (their header holds the render time),
+            # so the PNGs are the shared ones.
+            return sorted(f for f in os.listdir(outdir) if f.endswith(ext))
+
+        def wait_gone(j):
+            deadline = time.time() + 20
+            while time.time() < deadline and nodes[0].get("/v1/jobs/" + j).status != 404:
+                time.sleep(0.1)
+            check(nodes[0].get("/v1/jobs/" + j).status == 404, "job %s not pruned" % j)
+
+        j1 = run(0)
+        j2 = run(1)  # the same request on the other node: the same image
+        r1, r2 = record(j1), record(j2)
+        check(r1["file"] == r2["file"] == r1["sha256"] + ".png", "records: %s %s" % (r1, r2))
+        check(files() == [r1["file"]], "one file for two jobs: %s" % files())
+        body = None
+        for j in (j1, j2):
+            for d in nodes:
+                r = d.get("/v1/jobs/%s/output.png" % j)
+                check(r.status == 200 and sha256(r.body) == r1["sha256"], "%s from %d: %r" %
+                      (j, d.port, r))
+                body = r.body
+                part = d.get("/v1/jobs/%s/output.png" % j, headers=["Range: bytes=10-59"])
+                check(part.status == 206 and part.body == body[10:60], "Range: %r" % part)
+        j3 = run(0, camera=1)
+        j4 = run(1, width=32)
+        wait_gone(j1)  # pruned: its file stays, j2 uses it
+        check(r1["file"] in files(), "a file j2 still uses was deleted: %s" % files())
+        for d in nodes:
+            r = d.get("/v1/jobs/%s/output.png" % j2)
+            check(r.status == 200 and sha256(r.body) == r1["sha256"], "j2 after j1's prune: %r" % r)
+        j5 = run(0, width=40)
+        j6 = run(1, height=32)
+        wait_gone(j3)
+        wait_gone(j2)
+        # What is left is the newest three jobs' files, by content, and nothing else.
+        want = sorted(record(j, fmt)["file"] for j in (j4, j5, j6) for fmt in ("png", "exr"))
+        deadline = time.time() + 10
+        while time.time() < deadline and files("") != want:
+            time.sleep(0.1)
+        check(files("") == want, "outputs %s, want %s" % (files(""), want))
+        holds = pg.sql("SELECT file, COUNT(*) FROM outputs GROUP BY file ORDER BY file")
+        check([f for f, _ in holds] == want and all(n == "1" for _, n in holds),
+              "holds: %s" % holds)
+        want = [f for f in want if f.endswith(".png")]
+        log("2 jobs shared %s; after the prunes %d files for 3 jobs" % (r1["file"][:12], len(want)))
+        # A file changed on disk is refused, not served as the job's image.
+        with open(os.path.join(outdir, want[0]), "r+b") as f:
+            f.seek(40)
+            f.write(b"\0\0\0\0")
+        r = nodes[1].get("/v1/jobs/%s/output.png" % [j for j in (j4, j5, j6)
+                                                       if record(j)["file"] == want[0]][0])
+        check(r.status == 500 and b"output_corrupt" in r.body, "a corrupted output: %r" % r)
+    finally:
+        for d in list(locals().get("nodes", [])):
+            d.stop()
+        pg.stop()
+
+
 if __name__ == "__main__":
     harness.main(TESTS)
