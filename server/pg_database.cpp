@@ -509,6 +509,9 @@ int output_lock_key(const std::string& file) {
 void PgDatabase::hold_output(const std::string& file, const std::string& job) {
     with_connection([&](pqxx::connection& c) {
         pqxx::work w(c);
+        // Not waiting for the disk: the run's end, committed after, flushes this with it, and a
+        // hold lost in a database crash before that belongs to a run that will be rerun.
+        w.exec("SET LOCAL synchronous_commit = off");
         w.exec_params("SELECT pg_advisory_xact_lock($1, $2)", kOutputLockClass,
                       output_lock_key(file));
         w.exec_params("INSERT INTO outputs (file, job) VALUES ($1, $2) ON CONFLICT DO NOTHING",

@@ -105,6 +105,17 @@ LIFECYCLE = (CLAIM +
              "INSERT INTO runs VALUES (:id, 1, 'bench', 'completed', true, 2);\n"
              "SELECT pg_notify('pbgi_jobs', :id);\n"
              "COMMIT;\n")
+# One progress NOTIFY as the lease loop sends it (4 a second per running job while it changes).
+PAYLOAD = ('{"attempt":1,"cache":{"point_cloud":"hit"},"id":"0123456789abcdef0123456789abcdef",'
+           '"node":"node0","phase":"gathering","progress":0.4375,"state":"running"}')
+PROGRESS = ("BEGIN;\nSET LOCAL synchronous_commit = off;\n"
+            "SELECT pg_notify('pbgi_jobs', '%s');\nCOMMIT;\n" % PAYLOAD)
+# A content-addressed output's hold (two per job: png and exr), as hold_output runs it.
+HOLD = ("\\set f random(1, 1000000000)\n"
+        "BEGIN;\nSET LOCAL synchronous_commit = off;\n"
+        "SELECT pg_advisory_xact_lock(1885497711, :f);\n"
+        "INSERT INTO outputs VALUES ('f' || :f, 'bench' || :f) ON CONFLICT DO NOTHING;\n"
+        "COMMIT;\n")
 
 
 def run_nodes(a, work, pg):
@@ -139,6 +150,11 @@ def main():
                   pgbench(pg, work, "claim", CLAIM, clients), flush=True)
             print("pgbench tiny-job database life, %d clients (tps, ms):" % clients,
                   pgbench(pg, work, "life", LIFECYCLE, clients), flush=True)
+            print("pgbench progress NOTIFY, %d clients (tps, ms):" % clients,
+                  pgbench(pg, work, "progress", PROGRESS, clients), flush=True)
+            print("pgbench output hold, %d clients (tps, ms):" % clients,
+                  pgbench(pg, work, "hold", HOLD, clients), flush=True)
+        pg.sql("DELETE FROM outputs WHERE job LIKE 'bench%'")
     finally:
         pg.stop()
         shutil.rmtree(work, ignore_errors=True)
