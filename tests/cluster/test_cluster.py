@@ -206,6 +206,12 @@ def test_three_nodes(make, source):
                 view = d.job(i)
                 check(view["state"] == "completed", "view on another node")
             del want
+        # Outputs are content-addressed: one PNG per distinct image (scene x camera), however
+        # many jobs rendered it on however many nodes.
+        pngs = [f for f in os.listdir(os.path.join(shared, "outputs")) if f.endswith(".png")]
+        distinct = len(set((sids[i % n_scenes], i % 2) for i in range(n_jobs)))
+        check(len(pngs) == distinct, "%d PNG files for %d distinct images of %d jobs" %
+              (len(pngs), distinct, n_jobs))
         # A job's view and output agree on every node (the same image bytes).
         digests = {sha256(d.get("/v1/jobs/%s/output.png" % ids[0]).body) for d in nodes}
         check(len(digests) == 1, "one image from every node")
