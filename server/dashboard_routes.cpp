@@ -84,7 +84,6 @@ bool asked_for(const JobRow& row, const std::string& format) {
     return false;
 }
 
-
 // The file compare reads for a job: the linear EXR when there is one, else the PNG.
 std::string compare_path(const Config& config, Scheduler& scheduler, const Request& req,
                          const char* key) {

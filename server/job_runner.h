@@ -35,8 +35,8 @@ struct JobRunner {
     SceneStore& scenes;
     CloudCache& clouds;
     Metrics& metrics;
-    RequestLimits limits;
     Database& db;  ///< the holds of content-addressed outputs (output_files.h)
+    RequestLimits limits;
 
     /// Runs `row` (as recorded at its start: running, attempt counted) and returns it ended:
     /// completed with its outputs, failed or canceled with the error, or queued again with the

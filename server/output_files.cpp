@@ -75,7 +75,8 @@ void remove_outputs(const Config& config, Database& db, const std::string& id) {
         std::filesystem::remove(outputs_dir(config) + name, ec);
         spdlog::debug("output {} removed (its last job {} was pruned)", name, id);
     });
-    for (const char* ext : {".png", ".exr"}) std::filesystem::remove(outputs_dir(config) + id + ext, ec);
+    for (const char* ext : {".png", ".exr"})
+        std::filesystem::remove(outputs_dir(config) + id + ext, ec);
 }
 
 }  // namespace pbgi::server

@@ -380,10 +380,10 @@ bool PgDatabase::finish_job(const JobRow& row, int attempt) {
         if (ok && row.state == JobState::Queued) w.exec("NOTIFY pbgi_work");
         // The run's end, to every node's event streams (their views then read the row).
         if (ok)
-            w.exec_params("SELECT pg_notify('pbgi_jobs', $1)",
-                          dump_json(Json{{"id", row.id},
-                                         {"attempt", row.attempt},
-                                         {"state", state_name(row.state)}}));
+            w.exec_params(
+                "SELECT pg_notify('pbgi_jobs', $1)",
+                dump_json(Json{
+                    {"id", row.id}, {"attempt", row.attempt}, {"state", state_name(row.state)}}));
         w.commit();
         return ok;
     });

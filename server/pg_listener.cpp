@@ -77,8 +77,7 @@ void PgListener::loop() {
         }
         MutexLock lock(mutex_);
         const auto until = std::chrono::steady_clock::now() + backoff;
-        while (!stopping_ &&
-               work_cv_.wait_until(lock.native(), until) != std::cv_status::timeout) {
+        while (!stopping_ && work_cv_.wait_until(lock.native(), until) != std::cv_status::timeout) {
         }
         backoff = std::min<std::chrono::milliseconds>(backoff * 2, std::chrono::seconds(5));
     }

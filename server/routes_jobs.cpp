@@ -186,8 +186,8 @@ void check_budget(ApiContext& c, Json& request, const Json& scene_info) {
 
 void send_job_output(ApiContext& c, const Request& req, Response& res,
                      const httplib::Ranges& ranges, const JobRow& row, const std::string& format) {
-    send_file(req, res, ranges, output_path(c.config, row, format),
-              content_type_for(format), row.id + "." + format, recorded_output(row, format));
+    send_file(req, res, ranges, output_path(c.config, row, format), content_type_for(format),
+              row.id + "." + format, recorded_output(row, format));
 }
 
 void add_job_routes(RouteTable& t, ApiContext& c) {

@@ -10,14 +10,23 @@
 #include "image/image.h"
 #include "image_metadata.h"
 #include "job_view.h"
-#include "output_files.h"
 #include "log_context.h"
+#include "output_files.h"
 #include "render/renderer.h"
 #include "util/error.h"
 #include "util/parallel.h"
 #include "util/timer.h"
 
 namespace pbgi::server {
+
+namespace {
+
+JobRunner make_runner(const Config& c, SceneStore& scenes, CloudCache& cache, Metrics& metrics,
+                      Database& db) {
+    return {c, scenes, cache, metrics, db, RequestLimits{c.max_dimension, c.max_samples}};
+}
+
+}  // namespace
 
 // The runner's view of the scheduler for one run: the cache status goes into the job's live
 // fields, and a cancel's reason is read from the flags stop() and the watchdog set.
@@ -41,10 +50,7 @@ class Scheduler::Observer : public RunObserver {
 
 Scheduler::Scheduler(const Config& config, Database& db, SceneStore& scenes, CloudCache& cache,
                      Metrics& metrics)
-    : config_(config),
-      db_(db),
-      runner_{config, scenes, cache, metrics,
-              RequestLimits{config.max_dimension, config.max_samples}, db} {}
+    : config_(config), db_(db), runner_(make_runner(config, scenes, cache, metrics, db)) {}
 
 Scheduler::~Scheduler() { stop(); }
 
