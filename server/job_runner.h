@@ -35,6 +35,7 @@ struct JobRunner {
     SceneStore& scenes;
     CloudCache& clouds;
     Metrics& metrics;
+    Database& db;  ///< the holds of content-addressed outputs (output_files.h)
     RequestLimits limits;
 
     /// Runs `row` (as recorded at its start: running, attempt counted) and returns it ended:

@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <cctype>
 #include <pqxx/pqxx>
 #include <thread>
 
@@ -35,6 +36,11 @@ const char* kSchema[] = {
     "CREATE TABLE IF NOT EXISTS runs (job TEXT NOT NULL, attempt INT NOT NULL,"
     " node TEXT NOT NULL, state TEXT NOT NULL, accepted BOOLEAN NOT NULL,"
     " finished_ms BIGINT NOT NULL)",
+    // Content-addressed outputs in the shared folder: which jobs use each file (a file goes with
+    // the last of them).
+    "CREATE TABLE IF NOT EXISTS outputs (file TEXT NOT NULL, job TEXT NOT NULL,"
+    " PRIMARY KEY (file, job))",
+    "CREATE INDEX IF NOT EXISTS outputs_job ON outputs (job)",
     // The cluster's cache metadata: which node baked each lit cloud, and how often.
     "CREATE TABLE IF NOT EXISTS clouds (key TEXT PRIMARY KEY, node TEXT NOT NULL,"
     " bytes BIGINT NOT NULL, bake_ms DOUBLE PRECISION NOT NULL, baked_ms BIGINT NOT NULL,"
@@ -99,24 +105,23 @@ struct PgDatabase::Connection {
     pqxx::connection c;
 };
 
-struct PgDatabase::Receiver : pqxx::notification_receiver {
-    Receiver(pqxx::connection_base& c, const std::string& channel)
-        : pqxx::notification_receiver(c, channel) {}
-    void operator()(const std::string&, int) override { ++received; }
-    int received = 0;
-};
-
 PgDatabase::PgDatabase(std::string conninfo, std::string node)
     : conninfo_(std::move(conninfo)), node_(std::move(node)) {
+    // A node may start before its database: it serves /livez, says why /readyz is 503, and
+    // the readiness probe's pings reconnect with the usual backoff.
     std::lock_guard<std::mutex> lock(mutex_);
-    connect_locked();  // throws: a node that cannot reach its database at start exits
+    try {
+        connect_locked();
+    } catch (const std::exception& e) {
+        set_error(e.what());
+        retry_at_ = std::chrono::steady_clock::now() + backoff_;
+        backoff_ = std::chrono::milliseconds(500);
+        spdlog::warn("database unreachable at start ({}); retrying with backoff", e.what());
+    }
+    listener_ = std::make_unique<PgListener>(conninfo_);
 }
 
-PgDatabase::~PgDatabase() {
-    std::lock_guard<std::mutex> lock(listen_mutex_);
-    receiver_.reset();
-    listen_.reset();
-}
+PgDatabase::~PgDatabase() = default;
 
 namespace {
 
@@ -138,6 +143,11 @@ void PgDatabase::connect_locked() {
     backoff_ = std::chrono::milliseconds(250);
 }
 
+void PgDatabase::set_error(const std::string& what) {
+    MutexLock lock(error_mutex_);
+    last_error_ = what;
+}
+
 template <typename Fn>
 auto PgDatabase::with_connection(Fn&& fn) {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -149,6 +159,7 @@ auto PgDatabase::with_connection(Fn&& fn) {
             connect_locked();
             spdlog::info("database connection restored");
         } catch (const std::exception& e) {
+            set_error(e.what());
             retry_at_ = std::chrono::steady_clock::now() + backoff_;
             backoff_ = std::min<std::chrono::milliseconds>(backoff_ * 2, std::chrono::seconds(5));
             throw pbgi::Error(
@@ -163,12 +174,34 @@ auto PgDatabase::with_connection(Fn&& fn) {
     } catch (const std::exception& e) {
         if (!connection_failure(e, &conn_->c)) throw std::runtime_error(e.what());
         if (healthy_.exchange(false)) spdlog::warn("database connection lost: {}", e.what());
+        set_error(e.what());
         conn_.reset();
         retry_at_ = std::chrono::steady_clock::now() + backoff_;
         throw pbgi::Error(
             "database_unavailable", "database",
             std::string("the job database connection was lost (") + e.what() + "); retry later");
     }
+}
+
+std::string PgDatabase::unavailable_reason() {
+    if (healthy_.load()) return "";
+    std::string why;
+    {
+        MutexLock lock(error_mutex_);
+        why = last_error_;
+    }
+    // libpq's messages span lines ("...failed: Connection refused\n\tIs the server running"):
+    // one line for the JSON answer.
+    std::string flat;
+    for (char ch : why)
+        if (!std::isspace(static_cast<unsigned char>(ch)))
+            flat += ch;
+        else if (!flat.empty() && flat.back() != ' ')
+            flat += ' ';
+    while (!flat.empty() && flat.back() == ' ') flat.pop_back();
+    why = flat;
+    return "the job database is unreachable" + (why.empty() ? "" : " (" + why + ")") +
+           "; reconnecting with backoff";
 }
 
 bool PgDatabase::ping() {
@@ -345,7 +378,12 @@ bool PgDatabase::finish_job(const JobRow& row, int attempt) {
             "VALUES ($1, $2, $3, $4, $5, $6)",
             row.id, attempt, node_, std::string(state_name(row.state)), ok, now_ms());
         if (ok && row.state == JobState::Queued) w.exec("NOTIFY pbgi_work");
-        if (ok) w.exec_params("SELECT pg_notify('pbgi_jobs', $1)", row.id);
+        // The run's end, to every node's event streams (their views then read the row).
+        if (ok)
+            w.exec_params(
+                "SELECT pg_notify('pbgi_jobs', $1)",
+                dump_json(Json{
+                    {"id", row.id}, {"attempt", row.attempt}, {"state", state_name(row.state)}}));
         w.commit();
         return ok;
     });
@@ -385,7 +423,6 @@ LeaseState PgDatabase::renew(const std::string& id, int attempt, int64_t lease_m
             "WHERE id = $3 AND attempt = $4 AND owner = $5 AND state = 'running' "
             "RETURNING cancel_requested",
             lease_ms, dump_json(live), id, attempt, node_);
-        w.exec_params("SELECT pg_notify('pbgi_jobs', $1)", id);
         w.commit();
         if (r.empty()) return LeaseState::Lost;
         return r[0][0].as<bool>() ? LeaseState::CancelRequested : LeaseState::Held;
@@ -447,27 +484,61 @@ bool PgDatabase::set_priority_if_queued(const std::string& id, int priority) {
     });
 }
 
-bool PgDatabase::wait_for_work(int timeout_ms) {
-    std::lock_guard<std::mutex> lock(listen_mutex_);
-    try {
-        if (!listen_) {
-            if (std::chrono::steady_clock::now() < listen_retry_at_) {
-                std::this_thread::sleep_for(std::chrono::milliseconds(timeout_ms));
-                return false;
-            }
-            listen_ = std::make_unique<Connection>(conninfo_);
-            receiver_ = std::make_unique<Receiver>(listen_->c, "pbgi_work");
+void PgDatabase::publish_progress(const std::vector<std::string>& payloads) {
+    if (payloads.empty()) return;
+    with_connection([&](pqxx::connection& c) {
+        pqxx::work w(c);
+        // A NOTIFY's transaction commits like any other: no need to wait for the WAL flush.
+        w.exec("SET LOCAL synchronous_commit = off");
+        for (const std::string& p : payloads) w.exec_params("SELECT pg_notify('pbgi_jobs', $1)", p);
+        w.commit();
+    });
+}
+
+namespace {
+
+// An output file's transaction lock: the two-key advisory form (its own key space, apart from
+// the bake locks' one-key form), the file name's first 8 hex digits as the second key.
+constexpr int kOutputLockClass = 0x7062696f;  // "pbio"
+int output_lock_key(const std::string& file) {
+    return int(uint32_t(std::stoul(file.substr(0, 8), nullptr, 16)) & 0x7fffffff);
+}
+
+}  // namespace
+
+void PgDatabase::hold_output(const std::string& file, const std::string& job) {
+    with_connection([&](pqxx::connection& c) {
+        pqxx::work w(c);
+        // Not waiting for the disk: the run's end, committed after, flushes this with it, and a
+        // hold lost in a database crash before that belongs to a run that will be rerun.
+        w.exec("SET LOCAL synchronous_commit = off");
+        w.exec_params("SELECT pg_advisory_xact_lock($1, $2)", kOutputLockClass,
+                      output_lock_key(file));
+        w.exec_params("INSERT INTO outputs (file, job) VALUES ($1, $2) ON CONFLICT DO NOTHING",
+                      file, job);
+        w.commit();
+    });
+}
+
+void PgDatabase::release_outputs(const std::string& job,
+                                 const std::function<void(const std::string&)>& remove) {
+    with_connection([&](pqxx::connection& c) {
+        pqxx::work w(c);
+        std::vector<std::string> files;
+        for (const auto& row :
+             w.exec_params("DELETE FROM outputs WHERE job = $1 RETURNING file", job))
+            files.push_back(text(row[0]));
+        // Locks taken in one order (two pruning nodes never wait on each other in a cycle); a
+        // hold of the same file waits for this commit, then finds the file gone and rewrites it.
+        std::sort(files.begin(), files.end());
+        for (const std::string& f : files) {
+            w.exec_params("SELECT pg_advisory_xact_lock($1, $2)", kOutputLockClass,
+                          output_lock_key(f));
+            if (w.exec_params("SELECT 1 FROM outputs WHERE file = $1 LIMIT 1", f).empty())
+                remove(f);
         }
-        const int before = receiver_->received;
-        listen_->c.await_notification(timeout_ms / 1000, (timeout_ms % 1000) * 1000L);
-        return receiver_->received != before;
-    } catch (const std::exception& e) {
-        spdlog::debug("listen connection: {}", e.what());
-        receiver_.reset();
-        listen_.reset();
-        listen_retry_at_ = std::chrono::steady_clock::now() + std::chrono::seconds(1);
-        return false;
-    }
+        w.commit();
+    });
 }
 
 void PgDatabase::record_bake(const std::string& key, int64_t bytes, double bake_ms) {

@@ -11,12 +11,22 @@
 #include "image_metadata.h"
 #include "job_view.h"
 #include "log_context.h"
+#include "output_files.h"
 #include "render/renderer.h"
 #include "util/error.h"
 #include "util/parallel.h"
 #include "util/timer.h"
 
 namespace pbgi::server {
+
+namespace {
+
+JobRunner make_runner(const Config& c, SceneStore& scenes, CloudCache& cache, Metrics& metrics,
+                      Database& db) {
+    return {c, scenes, cache, metrics, db, RequestLimits{c.max_dimension, c.max_samples}};
+}
+
+}  // namespace
 
 // The runner's view of the scheduler for one run: the cache status goes into the job's live
 // fields, and a cancel's reason is read from the flags stop() and the watchdog set.
@@ -40,10 +50,7 @@ class Scheduler::Observer : public RunObserver {
 
 Scheduler::Scheduler(const Config& config, Database& db, SceneStore& scenes, CloudCache& cache,
                      Metrics& metrics)
-    : config_(config),
-      db_(db),
-      runner_{config, scenes, cache, metrics,
-              RequestLimits{config.max_dimension, config.max_samples}} {}
+    : config_(config), db_(db), runner_(make_runner(config, scenes, cache, metrics, db)) {}
 
 Scheduler::~Scheduler() { stop(); }
 
@@ -327,9 +334,7 @@ void Scheduler::prune_jobs() {
         const int64_t before =
             config_.job_retention_ms > 0 ? now_ms() - config_.job_retention_ms : 0;
         for (const std::string& id : db_.prunable_jobs(config_.job_retention_count, before)) {
-            std::error_code ec;
-            for (const char* ext : {".png", ".exr"})
-                std::filesystem::remove(config_.store_dir() + "/outputs/" + id + ext, ec);
+            remove_outputs(config_, db_, id);  // a shared file stays while another job uses it
             db_.delete_job(id);
             spdlog::debug("job {} pruned (--job-retention)", id);
         }
@@ -359,6 +364,7 @@ std::optional<Json> Scheduler::view(const std::string& id) {
     }
     auto row = db_.get_job(id);
     if (!row) return std::nullopt;
+    overlay_remote_progress(*row);  // cluster: a run on another node, as it last reported
     return view_of(*row);
 }
 

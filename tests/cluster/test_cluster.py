@@ -79,8 +79,9 @@ def wait_all(d, ids, timeout=120):
 
 
 def accepted_runs(pg):
+    # A run a clean stop gave back (state queued, its attempt not counted) ended nothing.
     return {job: int(n) for job, n in pg.sql(
-        "SELECT job, COUNT(*) FROM runs WHERE accepted GROUP BY job")}
+        "SELECT job, COUNT(*) FROM runs WHERE accepted AND state <> 'queued' GROUP BY job")}
 
 
 def upload_scenes(nodes, count):
@@ -205,6 +206,12 @@ def test_three_nodes(make, source):
                 view = d.job(i)
                 check(view["state"] == "completed", "view on another node")
             del want
+        # Outputs are content-addressed: one PNG per distinct image (scene x camera), however
+        # many jobs rendered it on however many nodes.
+        pngs = [f for f in os.listdir(os.path.join(shared, "outputs")) if f.endswith(".png")]
+        distinct = len(set((sids[i % n_scenes], i % 2) for i in range(n_jobs)))
+        check(len(pngs) == distinct, "%d PNG files for %d distinct images of %d jobs" %
+              (len(pngs), distinct, n_jobs))
         # A job's view and output agree on every node (the same image bytes).
         digests = {sha256(d.get("/v1/jobs/%s/output.png" % ids[0]).body) for d in nodes}
         check(len(digests) == 1, "one image from every node")
@@ -354,6 +361,231 @@ def test_pg_restart(make, source):
               "states: %s" % [(k, j["state"]) for k, j in done.items()])
         runs = accepted_runs(pg)
         check(all(runs.get(i) == 1 for i in ids), "accepted runs: %s" % runs)
+    finally:
+        for d in list(locals().get("nodes", [])):
+            d.stop()
+        pg.stop()
+
+
+@test
+def test_start_before_pg(make, source):
+    """A node started while PostgreSQL is down: it serves /livez, /readyz is 503 naming the
+    database, it reconnects with backoff once PostgreSQL is up, and runs the jobs another node
+    accepted meanwhile."""
+    probe = make(dname="probe")
+    try:
+        pg = pg_harness.Postgres(os.path.dirname(probe.dir))
+    except pg_harness.Unavailable as e:
+        raise Skip(str(e))
+    try:
+        # Only node0 now: PostgreSQL has not started (initdb only).
+        nodes, shared = cluster(make, pg, 1, lease=5)
+        a = nodes[0]
+        check(a.get("/livez").status == 200, "livez while the database is down")
+        r = a.get("/readyz")
+        check(r.status == 503 and "database" in r.json()["error"]["message"],
+              "readyz while the database is down: %r" % r)
+        log("readyz before PostgreSQL:", r.json()["error"]["message"][:100])
+        check(a.upload(scenes.box_glb()).status == 503, "an upload while the database is down")
+        time.sleep(2.0)
+        check(a.proc.poll() is None, "node0 exited while the database was down")
+        pg.start()
+        t0 = time.time()
+        # Another node, started now, takes the submits while node0 is still in its backoff.
+        b = make(["--queue", pg.url, "--shared-dir", shared, "--lease-seconds", "5",
+                  "--node", "node1"], dname="node1").start()
+        nodes.append(b)
+        sid = upload_scenes([b], 1)[0]
+        ids = [b.submit(sid, width=24, height=24, camera=i % 2, settings=SMALL)["id"]
+               for i in range(4)]
+        b.stop()  # a clean stop gives its running job back: node0 must run them all
+        while time.time() - t0 < 20 and a.get("/readyz").status != 200:
+            time.sleep(0.1)
+        ready_after = time.time() - t0
+        check(a.get("/readyz").status == 200, "node0 not ready 20 s after PostgreSQL started:\n" +
+              a.log()[-2000:])
+        log("node0 ready %.1f s after PostgreSQL started" % ready_after)
+        done = wait_all(a, ids, timeout=60)
+        check(all(j["state"] == "completed" for j in done.values()),
+              "states: %s" % [(k, j["state"]) for k, j in done.items()])
+        runs = accepted_runs(pg)
+        check(all(runs.get(i) == 1 for i in ids), "accepted runs: %s" % runs)
+        by_node = dict(pg.sql("SELECT node, COUNT(*) FROM runs WHERE accepted AND state <> "
+                              "'queued' GROUP BY node"))
+        check(int(by_node.get("node0", 0)) >= 1, "node0 ran nothing: %s" % by_node)
+        log("jobs by node:", by_node)
+    finally:
+        for d in list(locals().get("nodes", [])):
+            d.stop()
+        pg.stop()
+
+
+def follow_events(d, job, out, timeout=120):
+    """Appends (seconds since the epoch, event, data) for each event of `job`'s stream on `d`
+    until its terminal event."""
+    import http.client
+    c = http.client.HTTPConnection("127.0.0.1", d.port, timeout=timeout)
+    c.request("GET", "/v1/jobs/%s/events" % job, headers={"Accept": "text/event-stream"})
+    r = c.getresponse()
+    event, data = None, []
+    while True:
+        line = r.fp.readline()
+        if not line:
+            break
+        line = line.decode().rstrip("\r\n")
+        if line.startswith("event: "):
+            event = line[7:]
+        elif line.startswith("data: "):
+            data.append(line[6:])
+        elif line == "" and event:
+            out.append((time.time(), event, json.loads("".join(data))))
+            if event != "progress":
+                break
+            event, data = None, []
+    c.close()
+
+
+@test
+def test_remote_events(make, source):
+    """`/events` on every node streams a job running on any one: progress sent over NOTIFY, not
+    only at lease renewals (10 s leases here: a renewal every 3.3 s)."""
+    import threading
+    pg = start_pg(make)
+    try:
+        nodes, shared = cluster(make, pg, 3, lease=10)
+        sid = upload_scenes(nodes, 1)[0]
+        job = nodes[0].submit(sid, width=96, height=96,
+                              settings={"surfel_count": 20000, "spp": 4})["id"]
+        streams = [[] for _ in nodes]
+        threads = [threading.Thread(target=follow_events, args=(d, job, streams[i]))
+                   for i, d in enumerate(nodes)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join(150)
+        owner = pg.sql("SELECT node FROM runs WHERE job = '%s' AND accepted" % job)[0][0]
+        a = int(owner[-1])
+        ran = [e for e in streams[a] if e[1] == "progress"]
+        check(streams[a] and streams[a][-1][1] == "completed", "owner's stream: %s" %
+              streams[a][-3:])
+        took = streams[a][-1][0] - ran[0][0]
+        a_values = sorted(set(e[2]["progress"] for e in ran))
+        log("job ran on %s for %.1f s; its own stream: %d progress events, %d values" %
+            (owner, took, len(ran), len(a_values)))
+        delays = []
+        for b, events in enumerate(streams):
+            if b == a:
+                continue
+            check(events and events[-1][1] == "completed", "node%d stream ended with %s" %
+                  (b, events[-1][1] if events else None))
+            final = events[-1][2]
+            want = streams[a][-1][2]
+            check(final["state"] == "completed" and final["attempt"] == want["attempt"] and
+                  final["progress"] == 1.0, "node%d final event: %s" % (b, final))
+            running = [e for e in events if e[1] == "progress" and e[2]["state"] == "running"]
+            values = [e[2]["progress"] for e in running]
+            check(values == sorted(values), "node%d progress not rising: %s" % (b, values))
+            mid = sorted(set(v for v in values if 0 < v < 1))
+            check(len(mid) >= 3 and len(mid) * 2 >= len(a_values) - 2,
+                  "node%d saw %d progress values of %d on the owner: %s" %
+                  (b, len(mid), len(a_values), mid))
+            check(all(e[2]["phase"] for e in running if e[2]["progress"] > 0),
+                  "node%d events without a phase" % b)
+            # How long after the owner's own stream showed a value this node showed it.
+            for t, _, e in running:
+                first = [ta for ta, _, ea in ran if ea["progress"] >= e["progress"]]
+                if first and e["progress"] > 0:
+                    delays.append(t - first[0])
+            end_delay = events[-1][0] - streams[a][-1][0]
+            log("node%d: %d progress events, %d values, final state %.0f ms after the owner's" %
+                (b, len(running), len(mid), end_delay * 1000))
+            check(end_delay < 2.0, "node%d final state %.1f s late" % (b, end_delay))
+        delays.sort()
+        log("progress delay behind the owner's stream: median %.0f ms, max %.0f ms (%d events)" %
+            (1000 * delays[len(delays) // 2], 1000 * delays[-1], len(delays)))
+    finally:
+        for d in list(locals().get("nodes", [])):
+            d.stop()
+        pg.stop()
+
+
+@test
+def test_shared_outputs(make, source):
+    """Outputs are content-addressed in the shared folder: two jobs with one image share one
+    file, served by every node with its checksum and Range; a pruned job's file stays while
+    another job uses it and goes with the last one."""
+    pg = start_pg(make)
+    try:
+        # --job-retention 3: each finished job prunes all but the newest 3 finished ones.
+        nodes, shared = cluster(make, pg, 2, extra=["--job-retention", "3"])
+        sid = upload_scenes(nodes, 1)[0]
+        outdir = os.path.join(shared, "outputs")
+
+        def run(i, **kw):
+            body = dict(width=24, height=24, camera=0, settings=SMALL)
+            body.update(kw)
+            j = nodes[i % 2].submit(sid, **body)["id"]
+            wait_all(nodes[0], [j], timeout=60)
+            return j
+
+        def record(j, fmt="png"):
+            return json.loads(pg.sql("SELECT result FROM jobs WHERE id = '%s'" % j)[0][0])[
+                "outputs"][fmt]
+
+        def files(ext=".png"):
+            # The EXRs differ between identical renders (their header holds the render time),
+            # so the PNGs are the shared ones.
+            return sorted(f for f in os.listdir(outdir) if f.endswith(ext))
+
+        def wait_gone(j):
+            deadline = time.time() + 20
+            while time.time() < deadline and nodes[0].get("/v1/jobs/" + j).status != 404:
+                time.sleep(0.1)
+            check(nodes[0].get("/v1/jobs/" + j).status == 404, "job %s not pruned" % j)
+
+        j1 = run(0)
+        j2 = run(1)  # the same request on the other node: the same image
+        r1, r2 = record(j1), record(j2)
+        check(r1["file"] == r2["file"] == r1["sha256"] + ".png", "records: %s %s" % (r1, r2))
+        check(files() == [r1["file"]], "one file for two jobs: %s" % files())
+        body = None
+        for j in (j1, j2):
+            for d in nodes:
+                r = d.get("/v1/jobs/%s/output.png" % j)
+                check(r.status == 200 and sha256(r.body) == r1["sha256"], "%s from %d: %r" %
+                      (j, d.port, r))
+                body = r.body
+                part = d.get("/v1/jobs/%s/output.png" % j, headers=["Range: bytes=10-59"])
+                check(part.status == 206 and part.body == body[10:60], "Range: %r" % part)
+        j3 = run(0, camera=1)
+        j4 = run(1, width=32)
+        wait_gone(j1)  # pruned: its file stays, j2 uses it
+        check(r1["file"] in files(), "a file j2 still uses was deleted: %s" % files())
+        for d in nodes:
+            r = d.get("/v1/jobs/%s/output.png" % j2)
+            check(r.status == 200 and sha256(r.body) == r1["sha256"], "j2 after j1's prune: %r" % r)
+        j5 = run(0, width=40)
+        j6 = run(1, height=32)
+        wait_gone(j3)
+        wait_gone(j2)
+        # What is left is the newest three jobs' files, by content, and nothing else.
+        want = sorted(record(j, fmt)["file"] for j in (j4, j5, j6) for fmt in ("png", "exr"))
+        deadline = time.time() + 10
+        while time.time() < deadline and files("") != want:
+            time.sleep(0.1)
+        check(files("") == want, "outputs %s, want %s" % (files(""), want))
+        holds = pg.sql("SELECT file, COUNT(*) FROM outputs GROUP BY file ORDER BY file")
+        check([f for f, _ in holds] == want and all(n == "1" for _, n in holds),
+              "holds: %s" % holds)
+        want = [f for f in want if f.endswith(".png")]
+        log("2 jobs shared %s; after the prunes %d files for 3 jobs" % (r1["file"][:12], len(want)))
+        # A file changed on disk is refused, not served as the job's image.
+        with open(os.path.join(outdir, want[0]), "r+b") as f:
+            f.seek(40)
+            f.write(b"\0\0\0\0")
+        r = nodes[1].get("/v1/jobs/%s/output.png" % [j for j in (j4, j5, j6)
+                                                       if record(j)["file"] == want[0]][0])
+        check(r.status == 500 and b"output_corrupt" in r.body, "a corrupted output: %r" % r)
     finally:
         for d in list(locals().get("nodes", [])):
             d.stop()
