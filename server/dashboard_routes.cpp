@@ -203,39 +203,43 @@ void add_dashboard_routes(RouteTable& t, ApiContext& c) {
           });
 
     // One stream for the whole job list, so a browser holds one connection, not one per job.
-    t.add("GET", "/v1/events", "/v1/events", [&db, &scheduler](const Request&, Response& res) {
-        res.set_header("Cache-Control", "no-cache");
-        auto seen = std::make_shared<std::map<std::string, std::string>>();
-        auto ticks = std::make_shared<int64_t>(0);
-        res.set_chunked_content_provider(
-            "text/event-stream", [&db, &scheduler, seen, ticks](size_t, httplib::DataSink& sink) {
-                if (*ticks > 0) event_stream_wait(std::chrono::milliseconds(kEventTickMs));
-                if (!sink.is_writable() || scheduler.stopping()) return false;
-                std::map<std::string, JobRow> rows;
-                // The newest jobs, and every running and queued one.
-                for (const std::optional<JobState> state :
-                     {std::optional<JobState>(), std::optional(JobState::Running),
-                      std::optional(JobState::Queued)})
-                    for (JobRow& r : db.list_jobs(state, state ? kEventActive : kEventWindow))
-                        rows.emplace(r.id, std::move(r));
-                std::string msg;
-                for (const auto& [id, r] : rows) {
-                    const Json v = scheduler.view_of(r);
-                    std::string digest = event_digest(v);
-                    auto it = seen->find(id);
-                    if (it != seen->end() && it->second == digest) continue;
-                    // The first pass only records: the page lists the jobs after `ready`.
-                    if (*ticks > 0) msg += "event: job\ndata: " + dump_json(v) + "\n\n";
-                    (*seen)[id] = std::move(digest);
-                }
-                if (*ticks == 0)
-                    msg = "event: ready\ndata: {}\n\n";
-                else if (msg.empty() && *ticks % 50 == 0)
-                    msg = ": keep-alive\n\n";
-                ++*ticks;
-                return msg.empty() || sink.write(msg.data(), msg.size());
-            });
-    });
+    // It counts against the stream caps like a job's stream: each one reads the job list.
+    t.add("GET", "/v1/events", "/v1/events",
+          [&c, &db, &scheduler](const Request& req, Response& res) {
+              std::shared_ptr<void> ticket = stream_ticket(c, req);
+              res.set_header("Cache-Control", "no-cache");
+              auto seen = std::make_shared<std::map<std::string, std::string>>();
+              auto ticks = std::make_shared<int64_t>(0);
+              res.set_chunked_content_provider(
+                  "text/event-stream",
+                  [&db, &scheduler, seen, ticks, ticket](size_t, httplib::DataSink& sink) {
+                      if (*ticks > 0) event_stream_wait(std::chrono::milliseconds(kEventTickMs));
+                      if (!sink.is_writable() || scheduler.stopping()) return false;
+                      std::map<std::string, JobRow> rows;
+                      // The newest jobs, and every running and queued one.
+                      for (const std::optional<JobState> state :
+                           {std::optional<JobState>(), std::optional(JobState::Running),
+                            std::optional(JobState::Queued)})
+                          for (JobRow& r : db.list_jobs(state, state ? kEventActive : kEventWindow))
+                              rows.emplace(r.id, std::move(r));
+                      std::string msg;
+                      for (const auto& [id, r] : rows) {
+                          const Json v = scheduler.view_of(r);
+                          std::string digest = event_digest(v);
+                          auto it = seen->find(id);
+                          if (it != seen->end() && it->second == digest) continue;
+                          // The first pass only records: the page lists the jobs after `ready`.
+                          if (*ticks > 0) msg += "event: job\ndata: " + dump_json(v) + "\n\n";
+                          (*seen)[id] = std::move(digest);
+                      }
+                      if (*ticks == 0)
+                          msg = "event: ready\ndata: {}\n\n";
+                      else if (msg.empty() && *ticks % 50 == 0)
+                          msg = ": keep-alive\n\n";
+                      ++*ticks;
+                      return msg.empty() || sink.write(msg.data(), msg.size());
+                  });
+          });
 }
 
 }  // namespace pbgi::server

@@ -13,6 +13,7 @@
 #include "http_response.h"
 #include "http_transport.h"
 #include "transport/asio_transport.h"
+#include "transport/connection_metrics.h"
 
 namespace pbgi::server {
 
@@ -21,7 +22,7 @@ HttpApi::HttpApi(const Config& config, Database& db, SceneStore& scenes, CloudCa
     : config_(config),
       metrics_(metrics),
       streams_(config.max_event_streams, config.max_streams_per_client),
-      context_{config, db, scenes, cache, scheduler, metrics, streams_, ready_, now_ms()} {
+      context_{config, db, scenes, cache, scheduler, metrics, streams_, ready_, now_ms(), {}} {
     add_ops_routes(table_, context_);
     add_scene_routes(table_, context_);
     add_job_routes(table_, context_);
@@ -31,6 +32,10 @@ HttpApi::HttpApi(const Config& config, Database& db, SceneStore& scenes, CloudCa
         asio_ = std::make_unique<AsioTransport>(*this);
     else
         transport_ = std::make_unique<HttplibTransport>(*this);
+    context_.transport_metrics = [this] {
+        const AsioServer::Counters t = asio_ ? asio_->counters() : AsioServer::Counters{};
+        return connection_metrics_text(asio_ ? &t : nullptr, streams_.open(), streams_.totals());
+    };
 }
 
 HttpApi::~HttpApi() = default;

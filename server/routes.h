@@ -4,6 +4,8 @@
 /// routes_render.cpp (the one-call POST /v1/render) and dashboard_routes.cpp (issue 15).
 #include <atomic>
 #include <cstdint>
+#include <functional>
+#include <string>
 
 #include "cloud_cache.h"
 #include "config.h"
@@ -27,6 +29,8 @@ struct ApiContext {
     StreamLimit& streams;      ///< open /events streams (--max-event-streams)
     std::atomic<bool>& ready;  ///< /readyz
     int64_t started_ms = 0;    ///< for pbgid_uptime_seconds
+    /// The transport's connection and stream figures as Prometheus text (set by HttpApi).
+    std::function<std::string()> transport_metrics;
 };
 
 void add_ops_routes(RouteTable& t, ApiContext& c);        ///< /livez ... /metrics, /v1/cache
@@ -38,6 +42,10 @@ void add_dashboard_routes(RouteTable& t, ApiContext& c);  ///< `/`, /dashboard/,
 /// Stores an uploaded scene body (checked, under the free-disk rule); `*created` says whether
 /// it was new. Shared by POST /v1/scenes and POST /v1/render.
 SceneRow upload_scene(ApiContext& c, const Request& req, const std::string& body, bool* created);
+
+/// A slot among the open event streams (--max-event-streams, --max-streams-per-client), held
+/// until the ticket is destroyed; 429 too_many_streams at a cap (routes_jobs.cpp).
+std::shared_ptr<void> stream_ticket(ApiContext& c, const Request& req);
 
 /// The job's estimated cost against --max-job-work / --max-job-memory (422 naming the setting
 /// to lower); the estimate is kept with the request and shown in the job's view.

@@ -107,16 +107,7 @@ void patch_job(ApiContext& c, const Request& req, Response& res) {
 void job_events(ApiContext& c, const Request& req, Response& res) {
     const std::string id = path_id(req, kJobIdLength, "job");
     if (!c.scheduler.view(id)) throw ApiError(404, "not_found", "job " + id + " not found", "id");
-    bool per_client = false;
-    std::shared_ptr<void> ticket = c.streams.acquire(req.remote_addr, &per_client);
-    if (!ticket)
-        throw ApiError(429, "too_many_streams",
-                       per_client
-                           ? "this client has " + std::to_string(c.config.max_streams_per_client) +
-                                 " event streams open (--max-streams-per-client)"
-                           : std::to_string(c.config.max_event_streams) +
-                                 " event streams are open (--max-event-streams)",
-                       "events", 5);
+    std::shared_ptr<void> ticket = stream_ticket(c, req);
     res.set_header("Cache-Control", "no-cache");
     auto last = std::make_shared<std::string>();
     auto idle = std::make_shared<int>(0);
@@ -174,6 +165,20 @@ void job_output(ApiContext& c, const Request& req, Response& res) {
 }
 
 }  // namespace
+
+std::shared_ptr<void> stream_ticket(ApiContext& c, const Request& req) {
+    bool per_client = false;
+    std::shared_ptr<void> ticket = c.streams.acquire(req.remote_addr, &per_client);
+    if (!ticket)
+        throw ApiError(429, "too_many_streams",
+                       per_client
+                           ? "this client has " + std::to_string(c.config.max_streams_per_client) +
+                                 " event streams open (--max-streams-per-client)"
+                           : std::to_string(c.config.max_event_streams) +
+                                 " event streams are open (--max-event-streams)",
+                       "events", 5);
+    return ticket;
+}
 
 void check_budget(ApiContext& c, Json& request, const Json& scene_info) {
     const RenderSettings s = apply_settings(settings_from_json(request.at("settings")));

@@ -58,6 +58,7 @@ std::string metrics_text(ApiContext& c) {
             "Scenes evicted to fit uploads under --scene-store-bytes.", c.scenes.evictions());
     gauge("pbgid_uptime_seconds", "Seconds since the daemon started.",
           (now_ms() - c.started_ms) / 1000);
+    if (c.transport_metrics) o << c.transport_metrics();
     o << c.metrics.render_text();
     return o.str();
 }

@@ -81,6 +81,12 @@ struct AsioServer::Impl {
         std::lock_guard<std::mutex> lock(counters_mutex);
         ++(counters.*field);
     }
+    /// A request head read; `reused`: not the connection's first.
+    void count_request(bool reused) {
+        std::lock_guard<std::mutex> lock(counters_mutex);
+        ++counters.requests;
+        if (reused) ++counters.keep_alive_requests;
+    }
 };
 
 namespace {
@@ -140,8 +146,11 @@ class Conn : public std::enable_shared_from_this<Conn> {
     void on_deadline() {
         switch (phase_) {
             case Phase::Head:
-                // Nothing of a next request yet: an idle keep-alive connection, closed quietly.
-                if (buf_.size() == 0 && !parser_->got_some()) return close();
+                // Not a byte of a request yet: an idle connection, closed quietly.
+                if (buf_.size() == 0 && !parser_->got_some()) {
+                    s_.count(&AsioServer::Counters::idle_closed);
+                    return close();
+                }
                 s_.count(&AsioServer::Counters::head_timeouts);
                 return abort_read(408, "the request head took longer than " +
                                            std::to_string(s_.opt.head_timeout.count()) + " ms");
@@ -150,8 +159,11 @@ class Conn : public std::enable_shared_from_this<Conn> {
                 return abort_read(408, "the body arrived slower than " +
                                            std::to_string(int64_t(s_.opt.min_body_rate)) +
                                            " bytes/s");
+            case Phase::Idle:  // kept alive, no next request within --keep-alive
+                s_.count(&AsioServer::Counters::idle_closed);
+                return close();
             default:
-                return close();  // idle, a stalled write, a lingering close
+                return close();  // a stalled write, a lingering close
         }
     }
 
@@ -212,6 +224,7 @@ class Conn : public std::enable_shared_from_this<Conn> {
             return close();  // the client went away
         }
         ++requests_;
+        s_.count_request(requests_ > 1);
         started_ = std::chrono::steady_clock::now();
         const auto& m = parser_->get();
         req_ = std::make_shared<httplib::Request>();
@@ -654,8 +667,17 @@ void AsioServer::stop() {
 }
 
 AsioServer::Counters AsioServer::counters() const {
-    std::lock_guard<std::mutex> lock(impl_->counters_mutex);
-    return impl_->counters;
+    Counters c;
+    {
+        std::lock_guard<std::mutex> lock(impl_->counters_mutex);
+        c = impl_->counters;
+    }
+    if (impl_->pool) {  // set in serve() before the loop runs, so before any handler asks
+        c.handler_threads = impl_->pool->threads();
+        c.handler_threads_peak = impl_->pool->peak();
+        c.handler_queue = impl_->pool->queued();
+    }
+    return c;
 }
 
 uint64_t raise_open_file_limit() {

@@ -27,11 +27,20 @@ class AsioServer {
     /// Stops accepting, lets requests being handled answer (5 s at most), closes the rest.
     void stop();
 
-    /// What the loop has refused and closed, for logs and tests.
+    /// What the loop has accepted, refused and closed (/metrics: pbgid_http_connections_*).
     struct Counters {
-        uint64_t accepted = 0, refused_per_client = 0, refused_total = 0, head_timeouts = 0,
-                 body_timeouts = 0;
+        uint64_t accepted = 0;
+        uint64_t refused_per_client = 0;  ///< 429, --max-connections-per-client
+        uint64_t refused_total = 0;       ///< 503, --max-connections
+        uint64_t head_timeouts = 0;       ///< 408, a head slower than --head-timeout
+        uint64_t body_timeouts = 0;       ///< 408, a body slower than its deadline
+        /// Closed before a byte of a request: idle past --keep-alive after one, or a new
+        /// connection silent for --head-timeout.
+        uint64_t idle_closed = 0;
+        uint64_t requests = 0;             ///< request heads read
+        uint64_t keep_alive_requests = 0;  ///< of those, on a connection after its first
         int open = 0, peak_open = 0;
+        size_t handler_threads = 0, handler_threads_peak = 0, handler_queue = 0;
     };
     Counters counters() const;
 

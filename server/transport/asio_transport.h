@@ -3,9 +3,10 @@
 /// (--http-transport=asio); http_transport.h is cpp-httplib's thread per connection.
 #include <memory>
 
+#include "asio_server.h"
+
 namespace pbgi::server {
 
-class AsioServer;
 class HttpApi;
 
 class AsioTransport {
@@ -20,6 +21,8 @@ class AsioTransport {
     /// Serves until stop(); returns false when the listener failed.
     bool serve();
     void stop();
+    /// The loop's connection counters (any thread).
+    AsioServer::Counters counters() const { return server_->counters(); }
 
   private:
     HttpApi& api_;

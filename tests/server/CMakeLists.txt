@@ -59,7 +59,7 @@ pbgid_script_tests(test_http.py "http_" 300 ${PBGID_HTTP_TESTS})
 # and 200 event streams with /livez answering and no thread each, cuts a head or body that
 # dribbles past its deadline with 408, and refuses a client's connections over its cap. The
 # 2,000 + 1,000 run is tests/server/bench_connections.py (docs/reliability.md, Connections).
-set(PBGID_CONNECTIONS_TESTS slow_and_streams head_deadline per_client_cap)
+set(PBGID_CONNECTIONS_TESTS slow_and_streams head_deadline per_client_cap counters)
 pbgid_script_tests(test_connections.py "connections_" 300 ${PBGID_CONNECTIONS_TESTS})
 
 # Issue 14's metrics and logs (tests/server/test_observability.py): process_* against /proc,

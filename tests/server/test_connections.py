@@ -15,7 +15,7 @@ import time
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import bench_connections as bc  # noqa: E402
 import scenes  # noqa: E402
-from harness import check, log, main  # noqa: E402
+from harness import check, log, main, parse_raw  # noqa: E402
 
 TESTS = {}
 
@@ -155,6 +155,158 @@ def test_per_client_cap(make, source):
         h.close()
     log("PER-CLIENT CAP: 8 held from 127.0.0.5, the 9th got %r; 127.0.0.6 served" %
         answer[:40])
+
+
+def scrape(port):
+    """/metrics over a connection of its own (Connection: close) as {"name{labels}": value}."""
+    s = socket.create_connection(("127.0.0.1", port), timeout=10)
+    s.sendall(b"GET /metrics HTTP/1.1\r\nHost: 127.0.0.1:%d\r\nConnection: close\r\n\r\n" % port)
+    got = read_answer(s, 10)
+    s.close()
+    check(got and got.startswith(b"HTTP/1.1 200"), "/metrics: %r" % (got or b"")[:200])
+    out = {}
+    for line in got.split(b"\r\n\r\n", 1)[1].decode().splitlines():
+        if line and not line.startswith("#"):
+            k, v = line.rsplit(" ", 1)
+            out[k] = float(v)
+    time.sleep(0.3)  # the daemon's side of the close (it lingers until our FIN) is done
+    return out
+
+
+def read_one(s):
+    """One whole answer (head and Content-Length body) from a kept-alive connection."""
+    s.settimeout(5)
+    got = b""
+    while b"\r\n\r\n" not in got:
+        c = s.recv(4096)
+        check(c, "closed mid-answer: %r" % got)
+        got += c
+    head, body = got.split(b"\r\n\r\n", 1)
+    n = int(parse_raw(got).header("content-length", "0"))
+    while len(body) < n:
+        c = s.recv(4096)
+        check(c, "closed mid-body: %r" % got)
+        body += c
+    return head + b"\r\n\r\n" + body
+
+
+def silent(ip, port):
+    return socket.create_connection(("127.0.0.1", port), timeout=5, source_address=(ip, 0))
+
+
+@test
+def test_counters(make, source):
+    """pbgid_http_connections_* and pbgid_http_event_streams_* on /metrics move by exactly what
+    the test did: a per-client refusal (429), a max-connections refusal (503), 16 silent
+    connections closed as idle, a head and a body cut by 408, one connection serving three
+    requests (two reused) then closed idle, two event streams admitted and a third refused per
+    client (429), and the gauges for what is open at the scrape."""
+    d = make(["--head-timeout", "2", "--keep-alive", "1", "--max-connections", "16",
+              "--max-connections-per-client", "4", "--max-streams-per-client", "2"]).start()
+    host = b"Host: 127.0.0.1:%d\r\n" % d.port
+    a = scrape(d.port)
+    # Four silent connections from one address, a fifth refused at the per-client cap.
+    held = [silent("127.0.0.7", d.port) for _ in range(4)]
+    time.sleep(0.3)
+    extra = silent("127.0.0.7", d.port)
+    got = read_answer(extra, 3)
+    extra.close()
+    check(got is not None and (got == b"" or got.startswith(b"HTTP/1.1 429")),
+          "a fifth connection from 127.0.0.7: %r" % got)
+    # Twelve more from three addresses fill --max-connections 16; the seventeenth gets 503.
+    held += [silent("127.0.0.%d" % (8 + i // 4), d.port) for i in range(12)]
+    time.sleep(0.3)
+    extra = silent("127.0.0.11", d.port)
+    got = read_answer(extra, 3)
+    extra.close()
+    check(got is not None and (got == b"" or got.startswith(b"HTTP/1.1 503")),
+          "a seventeenth connection: %r" % got)
+    # All 16 sent nothing: closed quietly once --head-timeout (2 s) passes.
+    for h in held:
+        got = read_answer(h, 6)
+        h.close()
+        check(got == b"", "a silent connection got %r" % got)
+    time.sleep(0.3)
+    # A head that stops half-way and a body that stops after 10 of 1,000 bytes: 408 each.
+    s = silent("127.0.0.12", d.port)
+    s.sendall(b"GET /livez HTTP/1.1\r\n" + host + b"X-Slow: ")
+    got = read_answer(s, 6)
+    s.close()
+    check(got and got.startswith(b"HTTP/1.1 408"), "half a head: %r" % got)
+    s = silent("127.0.0.12", d.port)
+    s.sendall(b"POST /v1/jobs HTTP/1.1\r\n" + host + b"Content-Type: application/json\r\n"
+              b"Content-Length: 1000\r\n\r\n{\"scene\": ")
+    got = read_answer(s, 6)
+    s.close()
+    check(got and got.startswith(b"HTTP/1.1 408"), "10 bytes of a body: %r" % got)
+    # Three requests on one kept-alive connection, then idle past --keep-alive (1 s).
+    s = silent("127.0.0.13", d.port)
+    for _ in range(3):
+        s.sendall(b"GET /livez HTTP/1.1\r\n" + host + b"\r\n")
+        got = read_one(s)
+        check(got.startswith(b"HTTP/1.1 200"), "a kept-alive /livez: %r" % got)
+    got = read_answer(s, 4)
+    s.close()
+    check(got == b"", "the kept-alive connection, idle: %r" % got)
+    # Two event streams held from one address, a third refused at --max-streams-per-client 2.
+    streams = []
+    for _ in range(2):
+        s = silent("127.0.0.14", d.port)
+        s.sendall(b"GET /v1/events HTTP/1.1\r\n" + host + b"\r\n")
+        s.settimeout(10)
+        got = b""
+        while b"event: ready" not in got:
+            c = s.recv(4096)
+            check(c, "an event stream closed: %r" % got)
+            got += c
+        check(got.startswith(b"HTTP/1.1 200"), "event stream: %r" % got[:200])
+        streams.append(s)
+    s = silent("127.0.0.14", d.port)
+    s.sendall(b"GET /v1/events HTTP/1.1\r\n" + host + b"Connection: close\r\n\r\n")
+    got = read_answer(s, 10)
+    s.close()
+    check(got and got.startswith(b"HTTP/1.1 429") and b"too_many_streams" in got,
+          "a third stream: %r" % (got or b"")[:300])
+    time.sleep(0.3)
+    b = scrape(d.port)
+
+    def delta(name):
+        return b.get(name, 0) - a.get(name, 0)
+    # The scrape itself is one more connection and request (counted before its answer).
+    want = {
+        "pbgid_http_connections_accepted_total": 16 + 2 + 1 + 3 + 1,
+        'pbgid_http_connections_refused_total{reason="per_client_cap"}': 1,
+        'pbgid_http_connections_refused_total{reason="max_connections"}': 1,
+        "pbgid_http_connections_idle_closed_total": 16 + 1,
+        'pbgid_http_connections_timed_out_total{phase="head"}': 1,
+        'pbgid_http_connections_timed_out_total{phase="body"}': 1,
+        "pbgid_http_connections_requests_total": 1 + 3 + 3 + 1,
+        "pbgid_http_connections_keep_alive_requests_total": 2,
+        "pbgid_http_event_streams_admitted_total": 2,
+        'pbgid_http_event_streams_refused_total{reason="per_client_cap"}': 1,
+        'pbgid_http_event_streams_refused_total{reason="max_event_streams"}': 0,
+    }
+    moved = {k: delta(k) for k in want}
+    log("moved: " + json.dumps(moved))
+    for k, v in want.items():
+        check(k in b and moved[k] == v, "%s moved by %s, not %d" % (k, moved.get(k), v))
+    check(b["pbgid_http_connections_open"] == 3, "open at the scrape (itself and 2 streams): %s"
+          % b["pbgid_http_connections_open"])
+    check(b["pbgid_http_connections_open_peak"] == 16, "peak: %s"
+          % b["pbgid_http_connections_open_peak"])
+    check(b["pbgid_http_event_streams_open"] == 2, "streams open: %s"
+          % b["pbgid_http_event_streams_open"])
+    check(b["pbgid_http_handler_threads"] >= 4, "handler threads: %s"
+          % b["pbgid_http_handler_threads"])
+    for s in streams:
+        s.close()
+    time.sleep(1.0)
+    c = scrape(d.port)
+    check(c["pbgid_http_event_streams_open"] == 0 and c["pbgid_http_connections_open"] == 1,
+          "after closing the streams: %d streams, %d connections open"
+          % (c["pbgid_http_event_streams_open"], c["pbgid_http_connections_open"]))
+    log("COUNTERS: every pbgid_http_connections_* and pbgid_http_event_streams_* counter moved "
+        "by exactly what was done: %s" % json.dumps(moved))
 
 
 if __name__ == "__main__":
