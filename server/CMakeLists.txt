@@ -18,8 +18,8 @@ target_link_libraries(pbgi_httplib INTERFACE ${PBGI_HTTPLIB_LIBRARY} OpenSSL::SS
 target_compile_definitions(pbgi_httplib INTERFACE CPPHTTPLIB_OPENSSL_SUPPORT
                            CPPHTTPLIB_ZLIB_SUPPORT CPPHTTPLIB_BROTLI_SUPPORT)
 
-# Everything but main() is a static library, so C++ tests (tests/server_unit, also built under
-# ThreadSanitizer) link the scheduler and the cloud cache without the HTTP listener.
+# Everything but main() is a static library, so C++ tests (tests/server_unit) link the scheduler
+# and the cloud cache without the HTTP listener.
 file(GLOB PBGID_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp
      ${CMAKE_CURRENT_SOURCE_DIR}/transport/*.cpp)
 list(REMOVE_ITEM PBGID_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
@@ -36,21 +36,6 @@ target_link_libraries(pbgid_server
            Threads::Threads Boost::headers
     PRIVATE pbgi_warnings)
 
-# The same library compiled with ThreadSanitizer, for tests/server_unit's TSan run in .ci/run
-# (built only when asked for; it links the uninstrumented core of this build).
-if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang" AND NOT PBGI_SANITIZE)
-    add_library(pbgid_server_tsan STATIC EXCLUDE_FROM_ALL ${PBGID_SOURCES})
-    target_include_directories(pbgid_server_tsan PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-    target_compile_definitions(pbgid_server_tsan PUBLIC PBGI_VERSION="${PROJECT_VERSION}")
-    target_link_libraries(pbgid_server_tsan
-        PUBLIC pbgi::core pbgi::json pbgi::store spdlog::spdlog nlohmann_json::nlohmann_json
-               CLI11::CLI11 pbgi_httplib SQLite::SQLite3 PkgConfig::PQXX OpenSSL::Crypto
-               Threads::Threads Boost::headers
-        PRIVATE pbgi_warnings)
-    target_compile_options(pbgid_server_tsan PUBLIC -fsanitize=thread -fno-omit-frame-pointer)
-    target_link_options(pbgid_server_tsan PUBLIC -fsanitize=thread)
-endif()
-
 # pbgid_build_info's commit label: git_commit.h is rewritten at every build, only when the
 # commit (or the tree's dirtiness) changed, so it recompiles build_info.cpp alone.
 set(PBGI_GIT_COMMIT_H ${CMAKE_CURRENT_BINARY_DIR}/generated/git_commit.h)
@@ -63,12 +48,8 @@ add_custom_target(pbgid_git_commit
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/build_info.cpp PROPERTIES
     COMPILE_DEFINITIONS "PBGI_BUILD_TYPE=\"${CMAKE_BUILD_TYPE}\""
     OBJECT_DEPENDS ${PBGI_GIT_COMMIT_H})
-foreach(t pbgid_server pbgid_server_tsan)
-    if(TARGET ${t})
-        add_dependencies(${t} pbgid_git_commit)
-        target_include_directories(${t} PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
-    endif()
-endforeach()
+add_dependencies(pbgid_server pbgid_git_commit)
+target_include_directories(pbgid_server PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 # The lock annotations checked alone: `cmake --build <clang build> --target pbgid_thread_safety`
 # compiles the daemon's sources with -Wthread-safety and links nothing, so it needs no clang
 # build of core (see server/thread_safety.h).
@@ -98,11 +79,7 @@ add_custom_command(
     DEPENDS ${PROJECT_SOURCE_DIR}/api/openapi.yaml ${CMAKE_CURRENT_SOURCE_DIR}/dashboard/embed.cmake
     COMMENT "Embedding api/openapi.yaml"
     VERBATIM)
-foreach(t pbgid_server pbgid_server_tsan)
-    if(TARGET ${t})
-        target_sources(${t} PRIVATE ${PBGI_OPENAPI_CPP})
-    endif()
-endforeach()
+target_sources(pbgid_server PRIVATE ${PBGI_OPENAPI_CPP})
 
 add_executable(pbgid main.cpp)
 target_link_libraries(pbgid PRIVATE pbgi::server pbgi_warnings)

@@ -1,6 +1,19 @@
 find_package(Catch2 2 REQUIRED)
 include(Catch)
 
+# Under ThreadSanitizer renders run several times slower: CTest's timeouts (here and in
+# tests/server) and the daemon harness's waits (tests/server/harness.py reads the environment
+# variable of the same name) grow by this integer factor, so the whole suite can pass there
+# (bench/tsan_full.sh). 1 in every other build.
+if(CMAKE_CXX_FLAGS MATCHES "-fsanitize=thread")
+    set(PBGI_TEST_TIME_SCALE_DEFAULT 8)
+else()
+    set(PBGI_TEST_TIME_SCALE_DEFAULT 1)
+endif()
+set(PBGI_TEST_TIME_SCALE ${PBGI_TEST_TIME_SCALE_DEFAULT} CACHE STRING
+    "integer factor on the test timeouts and the daemon tests' waits (8 under TSan)")
+math(EXPR PBGI_UNIT_TIMEOUT "600 * ${PBGI_TEST_TIME_SCALE}")
+
 # Unit and numeric tests: one Catch2 binary, each TEST_CASE registered with CTest.
 file(GLOB PBGI_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp
      ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
@@ -10,7 +23,7 @@ target_include_directories(pbgi_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(pbgi_tests PRIVATE pbgi::core pbgi::json pbgi_warnings Catch2::Catch2
                       nlohmann_json::nlohmann_json OpenEXR::OpenEXR stb)
 target_compile_definitions(pbgi_tests PRIVATE PBGI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-catch_discover_tests(pbgi_tests PROPERTIES TIMEOUT 600)
+catch_discover_tests(pbgi_tests PROPERTIES TIMEOUT ${PBGI_UNIT_TIMEOUT})
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/install/CMakeLists.txt)
     add_subdirectory(install)  # cmake --install into a temporary prefix
@@ -19,7 +32,8 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cli/CMakeLists.txt)
     add_subdirectory(cli)
 endif()
 # Concurrency tests of pbgid's queue and point-cloud cache (tests/server_unit, tag
-# [concurrency]): normal CTest tests here, and the ThreadSanitizer suite in .ci/run (tsan preset).
+# [concurrency]): normal CTest tests here; under the tsan preset (.ci/run, bench/tsan_full.sh) the
+# same tests with everything instrumented.
 if(TARGET pbgid_server AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/server_unit)
     file(GLOB PBGID_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/server_unit/*.cpp)
     add_executable(pbgid_unit_tests ${PBGID_UNIT_TESTS} ${CMAKE_CURRENT_SOURCE_DIR}/unit/main.cpp
@@ -27,23 +41,9 @@ if(TARGET pbgid_server AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/server_unit)
     target_include_directories(pbgid_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
     target_link_libraries(pbgid_unit_tests PRIVATE pbgi::server pbgi_warnings Catch2::Catch2)
     target_compile_definitions(pbgid_unit_tests PRIVATE PBGI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-    catch_discover_tests(pbgid_unit_tests TEST_PREFIX "server_unit." PROPERTIES TIMEOUT 300
-                         LABELS server_unit)
-
-    # The same tests with the server code (queue, cache, HTTP pool, SQLite calls) compiled with
-    # ThreadSanitizer and linked against this build's uninstrumented core, which the tests run on
-    # one thread: .ci/run builds it (not part of `all`) and runs it with halt_on_error=1. The
-    # `tsan` preset instruments everything instead (core, TBB callers and all), for local runs.
-    if(TARGET pbgid_server_tsan)
-        add_executable(pbgid_unit_tests_tsan EXCLUDE_FROM_ALL ${PBGID_UNIT_TESTS}
-                       ${CMAKE_CURRENT_SOURCE_DIR}/unit/main.cpp
-                       ${CMAKE_CURRENT_SOURCE_DIR}/support/scenes.cpp)
-        target_include_directories(pbgid_unit_tests_tsan PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-        target_link_libraries(pbgid_unit_tests_tsan PRIVATE pbgid_server_tsan pbgi_warnings
-                              Catch2::Catch2)
-        target_compile_definitions(pbgid_unit_tests_tsan
-                                   PRIVATE PBGI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-    endif()
+    math(EXPR PBGI_SERVER_UNIT_TIMEOUT "300 * ${PBGI_TEST_TIME_SCALE}")
+    catch_discover_tests(pbgid_unit_tests TEST_PREFIX "server_unit." PROPERTIES
+                         TIMEOUT ${PBGI_SERVER_UNIT_TIMEOUT} LABELS server_unit)
 endif()
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/server/CMakeLists.txt)

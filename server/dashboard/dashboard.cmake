@@ -1,6 +1,6 @@
 # The browser dashboard (issue 15): server/dashboard/*.{html,css,js} compiled into pbgid as byte
 # arrays (embed.cmake), so the binary serves it with no files beside it; included from
-# server/CMakeLists.txt after the pbgid_server targets. The previews and compare routes read EXR
+# server/CMakeLists.txt after the pbgid_server target. The previews and compare routes read EXR
 # layers, hence OpenEXR (core links it privately; found at the top level).
 set(PBGI_DASHBOARD_DIR ${CMAKE_CURRENT_SOURCE_DIR}/dashboard)
 file(GLOB PBGI_DASHBOARD_FILES CONFIGURE_DEPENDS RELATIVE ${PBGI_DASHBOARD_DIR}
@@ -17,9 +17,5 @@ add_custom_command(
     DEPENDS ${PBGI_DASHBOARD_DEPS} ${PBGI_DASHBOARD_DIR}/embed.cmake
     COMMENT "Embedding the dashboard (${PBGI_DASHBOARD_DIR})"
     VERBATIM)
-foreach(t pbgid_server pbgid_server_tsan)
-    if(TARGET ${t})
-        target_sources(${t} PRIVATE ${PBGI_DASHBOARD_CPP})
-        target_link_libraries(${t} PRIVATE OpenEXR::OpenEXR)
-    endif()
-endforeach()
+target_sources(pbgid_server PRIVATE ${PBGI_DASHBOARD_CPP})
+target_link_libraries(pbgid_server PRIVATE OpenEXR::OpenEXR)

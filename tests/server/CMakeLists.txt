@@ -7,14 +7,17 @@ find_package(Python3 REQUIRED COMPONENTS Interpreter)
 
 # One CTest test per name: server.<prefix><name> runs `<script> ... <name>` against the built
 # pbgid and pbgi. Exit code 77 is the harness's skip (a tool missing here, as systemd-analyze).
+# PBGI_TEST_TIME_SCALE (tests/CMakeLists.txt) stretches the timeout and the harness's waits.
 function(pbgid_script_tests script prefix timeout)
+    math(EXPR timeout "${timeout} * ${PBGI_TEST_TIME_SCALE}")
     foreach(name ${ARGN})
         add_test(NAME server.${prefix}${name}
                  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/${script}
                          --pbgid $<TARGET_FILE:pbgid> --source ${PROJECT_SOURCE_DIR}
                          --client $<TARGET_FILE:pbgi> ${name})
         set_tests_properties(server.${prefix}${name} PROPERTIES TIMEOUT ${timeout} LABELS server
-                             SKIP_RETURN_CODE 77)
+                             SKIP_RETURN_CODE 77
+                             ENVIRONMENT PBGI_TEST_TIME_SCALE=${PBGI_TEST_TIME_SCALE})
     endforeach()
 endfunction()
 

@@ -28,6 +28,18 @@ SANITIZER_REPORTS = ("ERROR: AddressSanitizer", "ERROR: LeakSanitizer", "WARNING
                      "runtime error:", "ERROR: UndefinedBehaviorSanitizer")
 
 
+# PBGI_TEST_TIME_SCALE multiplies the suite's own waits (for a job, a phase, a daemon's start and
+# stop, a curl, a drain) on a slow build: tests/server/CMakeLists.txt sets it, and CTest's
+# TIMEOUT, under ThreadSanitizer (PBGI_TEST_TIME_SCALE, 8 there). It never stretches a limit the
+# daemon enforces and a test checks (--head-timeout's 408, a job's --max-job-seconds).
+TIME_SCALE = float(os.environ.get("PBGI_TEST_TIME_SCALE") or 1)
+
+
+def scaled(seconds):
+    """`seconds` of waiting for the daemon, times PBGI_TEST_TIME_SCALE."""
+    return seconds * TIME_SCALE
+
+
 def check(cond, what):
     if not cond:
         raise TestFailure(what)
@@ -86,7 +98,7 @@ class Daemon:
                self.data, "--log-level", "debug"] + threads + args
         self.logf = open(self.log_path, "w")
         self.proc = subprocess.Popen(cmd, stdout=self.logf, stderr=subprocess.STDOUT)
-        deadline = time.time() + 20
+        deadline = time.time() + scaled(20)
         while time.time() < deadline:
             if self.proc.poll() is not None:
                 raise TestFailure("pbgid exited with %d:\n%s" % (self.proc.returncode, self.log()))
@@ -124,7 +136,7 @@ class Daemon:
         if self.proc and self.proc.poll() is None:
             self.proc.send_signal(signal.SIGTERM)
             try:
-                self.proc.wait(20)
+                self.proc.wait(scaled(20))
             except subprocess.TimeoutExpired:
                 self.proc.kill()
                 self.proc.wait()
@@ -145,6 +157,7 @@ class Daemon:
         tmp = tempfile.mkdtemp(prefix="pbgid-curl-")
         try:
             hdr, out = os.path.join(tmp, "h"), os.path.join(tmp, "b")
+            timeout = scaled(timeout)
             cmd = ["curl", "-sS", "-g", "--max-time", str(timeout), "-D", hdr, "-o", out,
                    "-w", "%{http_code}", "-H", "Expect:"]
             if method:
@@ -204,6 +217,7 @@ class Daemon:
         return r.json()
 
     def wait_job(self, job_id, states=("completed", "failed", "canceled"), timeout=90):
+        timeout = scaled(timeout)
         deadline = time.time() + timeout
         while time.time() < deadline:
             j = self.job(job_id)
@@ -213,7 +227,7 @@ class Daemon:
         raise TestFailure("job %s not %s after %ds: %s" % (job_id, states, timeout, j))
 
     def wait_phase(self, job_id, phase, timeout=60):
-        deadline = time.time() + timeout
+        deadline = time.time() + scaled(timeout)
         while time.time() < deadline:
             j = self.job(job_id)
             if j["state"] == "running" and j["phase"] == phase:

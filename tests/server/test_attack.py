@@ -18,7 +18,7 @@ import time
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import scenes  # noqa: E402
 from harness import (Skip, TestFailure, check, log, main, mount_tmpfs_data, parse_raw,  # noqa: E402
-                     raw_request, umount_data)
+                     raw_request, scaled, umount_data)
 
 TINY = {"surfel_count": 500, "bounces": 0, "direct_samples": 1}
 SMALL = {"surfel_count": 3000}
@@ -76,7 +76,7 @@ def test_host_check(make, source):
     # The listen address itself: a name that starts with 127. is not loopback, so it needs a
     # token like any other non-loopback address.
     r = subprocess.run([d.exe, "--listen", "127.evil.com:0", "--data-dir",
-                        os.path.join(d.dir, "x")], capture_output=True, timeout=20)
+                        os.path.join(d.dir, "x")], capture_output=True, timeout=scaled(20))
     check(r.returncode == 2 and b"token" in r.stderr,
           "--listen 127.evil.com without a token: %d %r" % (r.returncode, r.stderr[-300:]))
 
@@ -392,7 +392,7 @@ def test_disk_full_requeue(make, source):
         log("filled: %d bytes free" % (st.f_bavail * st.f_frsize))
         # The slow job ends (its output cannot be written) and the worker tries to record it,
         # then the others; every write meets the full disk.
-        deadline = time.time() + 120
+        deadline = time.time() + scaled(120)
         while time.time() < deadline and "disk is full" not in d.log() and \
                 "could not be recorded" not in d.log():
             time.sleep(0.2)
@@ -536,7 +536,7 @@ def test_event_streams(make, source):
     # Closing streams gives their slots back (the server notices at its next write, <= 0.2 s).
     for s in mine[:2]:
         s.close()
-    deadline = time.time() + 10
+    deadline = time.time() + scaled(10)
     while True:
         s, status, head = open_stream(d.port, waiting)
         if status == 200:

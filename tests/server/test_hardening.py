@@ -19,7 +19,7 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import scenes  # noqa: E402
-from harness import TestFailure, check, log, main, sha256  # noqa: E402
+from harness import TestFailure, check, log, main, scaled, sha256  # noqa: E402
 
 SMALL = {"surfel_count": 3000}
 TINY = {"surfel_count": 500, "bounces": 0, "direct_samples": 1}
@@ -41,7 +41,7 @@ class Conn:
         self.port, self.timeout, self.s, self.buf = port, timeout, None, b""
 
     def _connect(self):
-        self.s = socket.create_connection(("127.0.0.1", self.port), timeout=self.timeout)
+        self.s = socket.create_connection(("127.0.0.1", self.port), timeout=scaled(self.timeout))
         self.s.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
         self.buf = b""
 
@@ -719,7 +719,7 @@ def tiny_job(sid, **kw):
 
 def wait_all(d, ids, timeout):
     """Polls until every job in ids is terminal; returns {id: job}."""
-    conn, done, deadline = Conn(d.port), {}, time.time() + timeout
+    conn, done, deadline = Conn(d.port), {}, time.time() + scaled(timeout)
     pending = set(ids)
     while pending and time.time() < deadline:
         for jid in list(pending):
@@ -1049,7 +1049,7 @@ def test_dropped_download(make, source):
     t = time.time()
     check(d.get("/livez", timeout=5).status == 200, "/livez after the dropped downloads")
     livez_ms = (time.time() - t) * 1000
-    deadline = time.time() + 5
+    deadline = time.time() + scaled(5)
     while time.time() < deadline and proc_usage(d.proc.pid)[0] > base[0] + 2:
         time.sleep(0.1)
     check_near_baseline(d, base, "after 32 dropped downloads", rss_slack_kib=64 * 1024)

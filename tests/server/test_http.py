@@ -13,7 +13,7 @@ import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import scenes  # noqa: E402
-from harness import check, log, main  # noqa: E402
+from harness import check, log, main, scaled  # noqa: E402
 
 TINY = {"surfel_count": 500, "bounces": 1, "direct_samples": 1}
 TESTS = {}
@@ -202,7 +202,7 @@ def test_jobs_cursor(make, source):
     def pbgi_jobs(*args):
         before = d.log().count("GET /v1/jobs -> ")
         r = subprocess.run([harness.CLIENT, "jobs"] + list(args) + server, capture_output=True,
-                           text=True, timeout=60)
+                           text=True, timeout=scaled(60))
         check(r.returncode == 0, "pbgi jobs %s: %s" % (args, r.stderr))
         rows = [line.split()[0] for line in r.stdout.splitlines()[1:]]
         return rows, d.log().count("GET /v1/jobs -> ") - before

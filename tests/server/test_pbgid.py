@@ -17,7 +17,7 @@ import time
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import scenes  # noqa: E402
 from harness import (Skip, check, log, main, parse_raw, raw_request, raw_request_on,  # noqa: E402
-                     sha256)
+                     scaled, sha256)
 
 SMALL = {"surfel_count": 3000}
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -107,10 +107,10 @@ def test_job_states(make, source):
 
     # Follow the second job's server-sent events while it goes through its states.
     events_file = os.path.join(d.dir, "events")
-    sse = subprocess.Popen(["curl", "-sN", "--max-time", "60", "-o", events_file,
+    sse = subprocess.Popen(["curl", "-sN", "--max-time", str(scaled(60)), "-o", events_file,
                             d.url("/v1/jobs/%s/events" % job["id"])])
     seen_states, seen_phases = [], []
-    deadline = time.time() + 60
+    deadline = time.time() + scaled(60)
     while time.time() < deadline:
         j = d.job(job["id"])
         if not seen_states or seen_states[-1] != j["state"]:
@@ -120,7 +120,7 @@ def test_job_states(make, source):
         if j["state"] == "completed":
             break
         time.sleep(0.01)
-    sse.wait(30)
+    sse.wait(scaled(30))
     log("states seen:", seen_states, "phases seen:", seen_phases)
     check(seen_states[0] == "queued" and seen_states[-1] == "completed", str(seen_states))
     check("running" in seen_states, "never saw running: %s" % seen_states)
@@ -678,7 +678,7 @@ def test_client(make, source):
     for camera in ("0", "1"):
         r = subprocess.run([exe, "submit", scene, "-o", out, "--camera", camera, "--width", "24",
                             "--height", "24", "--set", "surfel_count=3000"] + server,
-                           capture_output=True, text=True, timeout=120)
+                           capture_output=True, text=True, timeout=scaled(120))
         check(r.returncode == 0, "pbgi submit: %s" % r.stderr)
         with open(out, "rb") as f:
             check(f.read(8) == PNG_MAGIC, "pbgi submit wrote no PNG")

@@ -21,7 +21,8 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import scenes  # noqa: E402
-from harness import Skip, check, log, main, mount_tmpfs_data, sha256, umount_data  # noqa: E402
+from harness import (Skip, check, log, main, mount_tmpfs_data, scaled, sha256,  # noqa: E402
+                     umount_data)
 from test_hardening import (Conn, cache_corruptions, check_near_baseline, cloud_fields,  # noqa: E402
                             env_int, proc_usage, reseal, tiny_job, wait_all)
 
@@ -125,7 +126,7 @@ def test_slow_headers(make, source):
             other[type(e).__name__] = other.get(type(e).__name__, 0) + 1
         s.close()
     check(answered == n, "slow requests once finished: %s (expected %d x 200)" % (other, n))
-    deadline = time.time() + 10
+    deadline = time.time() + scaled(10)
     while time.time() < deadline and proc_usage(d.proc.pid)[0] > base[0] + 2:
         time.sleep(0.1)
     check_near_baseline(d, base, "after %d slow-header clients" % n, rss_slack_kib=64 * 1024)
@@ -176,7 +177,7 @@ def test_livez_load(make, source):
              "outputs": ["png"]}).encode(), {"Content-Type": "application/json"})
         check(s == 202, "submit %d %r" % (s, b[:200]))
         jobs.append(json.loads(b)["id"])
-    deadline = time.time() + 30
+    deadline = time.time() + scaled(30)
     while d.job(jobs[0])["state"] == "queued" and time.time() < deadline:
         time.sleep(0.02)
     check(d.job(jobs[0])["state"] == "running", "the first render did not start")
@@ -194,8 +195,9 @@ def test_livez_load(make, source):
     sampler = threading.Thread(target=sample_running)
     sampler.start()
     try:
-        r = subprocess.run([wrk, "-t2", "-c64", "-d%ds" % seconds, "--timeout", "5s", "--latency",
-                            d.url("/livez")], capture_output=True, text=True, timeout=seconds + 60)
+        r = subprocess.run([wrk, "-t2", "-c64", "-d%ds" % seconds, "--timeout",
+                            "%ds" % scaled(5), "--latency", d.url("/livez")],
+                           capture_output=True, text=True, timeout=seconds + scaled(60))
     finally:
         wrk_done.set()
         sampler.join()
@@ -227,7 +229,7 @@ def test_port_exclusive(make, source):
     b = make(["--listen", "127.0.0.1:%d" % a.port], "second")
     os.makedirs(b.data, exist_ok=True)
     r = subprocess.run([b.exe, "--listen", "127.0.0.1:%d" % a.port, "--data-dir", b.data],
-                       capture_output=True, text=True, timeout=30)
+                       capture_output=True, text=True, timeout=scaled(30))
     check(r.returncode != 0, "a second daemon started on port %d: %s" % (a.port, r.stderr[-300:]))
     check("cannot listen" in r.stdout + r.stderr, "no clear message: %r" % (r.stderr[-300:]))
     check(livez_ms(a.port) < 1000, "the first daemon stopped answering")
