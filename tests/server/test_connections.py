@@ -15,7 +15,7 @@ import time
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import bench_connections as bc  # noqa: E402
 import scenes  # noqa: E402
-from harness import check, log, main, parse_raw  # noqa: E402
+from harness import check, log, main, parse_raw, scaled  # noqa: E402
 
 TESTS = {}
 
@@ -159,9 +159,9 @@ def test_per_client_cap(make, source):
 
 def scrape(port):
     """/metrics over a connection of its own (Connection: close) as {"name{labels}": value}."""
-    s = socket.create_connection(("127.0.0.1", port), timeout=10)
+    s = socket.create_connection(("127.0.0.1", port), timeout=scaled(10))
     s.sendall(b"GET /metrics HTTP/1.1\r\nHost: 127.0.0.1:%d\r\nConnection: close\r\n\r\n" % port)
-    got = read_answer(s, 10)
+    got = read_answer(s, scaled(10))
     s.close()
     check(got and got.startswith(b"HTTP/1.1 200"), "/metrics: %r" % (got or b"")[:200])
     out = {}
@@ -169,13 +169,13 @@ def scrape(port):
         if line and not line.startswith("#"):
             k, v = line.rsplit(" ", 1)
             out[k] = float(v)
-    time.sleep(0.3)  # the daemon's side of the close (it lingers until our FIN) is done
+    time.sleep(scaled(0.3))  # the daemon's side of the close (it lingers until our FIN) is done
     return out
 
 
 def read_one(s):
     """One whole answer (head and Content-Length body) from a kept-alive connection."""
-    s.settimeout(5)
+    s.settimeout(scaled(5))
     got = b""
     while b"\r\n\r\n" not in got:
         c = s.recv(4096)
@@ -191,7 +191,7 @@ def read_one(s):
 
 
 def silent(ip, port):
-    return socket.create_connection(("127.0.0.1", port), timeout=5, source_address=(ip, 0))
+    return socket.create_connection(("127.0.0.1", port), timeout=scaled(5), source_address=(ip, 0))
 
 
 @test
@@ -201,42 +201,44 @@ def test_counters(make, source):
     connections closed as idle, a head and a body cut by 408, one connection serving three
     requests (two reused) then closed idle, two event streams admitted and a third refused per
     client (429), and the gauges for what is open at the scrape."""
-    d = make(["--head-timeout", "2", "--keep-alive", "1", "--max-connections", "16",
+    # The silent connections must outlive the steps that need them open (slow under TSan).
+    head_timeout = int(scaled(2))
+    d = make(["--head-timeout", str(head_timeout), "--keep-alive", "1", "--max-connections", "16",
               "--max-connections-per-client", "4", "--max-streams-per-client", "2"]).start()
     host = b"Host: 127.0.0.1:%d\r\n" % d.port
     a = scrape(d.port)
     # Four silent connections from one address, a fifth refused at the per-client cap.
     held = [silent("127.0.0.7", d.port) for _ in range(4)]
-    time.sleep(0.3)
+    time.sleep(scaled(0.3))
     extra = silent("127.0.0.7", d.port)
-    got = read_answer(extra, 3)
+    got = read_answer(extra, scaled(3))
     extra.close()
     check(got is not None and (got == b"" or got.startswith(b"HTTP/1.1 429")),
           "a fifth connection from 127.0.0.7: %r" % got)
     # Twelve more from three addresses fill --max-connections 16; the seventeenth gets 503.
     held += [silent("127.0.0.%d" % (8 + i // 4), d.port) for i in range(12)]
-    time.sleep(0.3)
+    time.sleep(scaled(0.3))
     extra = silent("127.0.0.11", d.port)
-    got = read_answer(extra, 3)
+    got = read_answer(extra, scaled(3))
     extra.close()
     check(got is not None and (got == b"" or got.startswith(b"HTTP/1.1 503")),
           "a seventeenth connection: %r" % got)
-    # All 16 sent nothing: closed quietly once --head-timeout (2 s) passes.
+    # All 16 sent nothing: closed quietly once --head-timeout passes.
     for h in held:
-        got = read_answer(h, 6)
+        got = read_answer(h, head_timeout + scaled(4))
         h.close()
         check(got == b"", "a silent connection got %r" % got)
-    time.sleep(0.3)
+    time.sleep(scaled(0.3))
     # A head that stops half-way and a body that stops after 10 of 1,000 bytes: 408 each.
     s = silent("127.0.0.12", d.port)
     s.sendall(b"GET /livez HTTP/1.1\r\n" + host + b"X-Slow: ")
-    got = read_answer(s, 6)
+    got = read_answer(s, head_timeout + scaled(4))
     s.close()
     check(got and got.startswith(b"HTTP/1.1 408"), "half a head: %r" % got)
     s = silent("127.0.0.12", d.port)
     s.sendall(b"POST /v1/jobs HTTP/1.1\r\n" + host + b"Content-Type: application/json\r\n"
               b"Content-Length: 1000\r\n\r\n{\"scene\": ")
-    got = read_answer(s, 6)
+    got = read_answer(s, head_timeout + scaled(4))
     s.close()
     check(got and got.startswith(b"HTTP/1.1 408"), "10 bytes of a body: %r" % got)
     # Three requests on one kept-alive connection, then idle past --keep-alive (1 s).
@@ -245,7 +247,7 @@ def test_counters(make, source):
         s.sendall(b"GET /livez HTTP/1.1\r\n" + host + b"\r\n")
         got = read_one(s)
         check(got.startswith(b"HTTP/1.1 200"), "a kept-alive /livez: %r" % got)
-    got = read_answer(s, 4)
+    got = read_answer(s, scaled(4))
     s.close()
     check(got == b"", "the kept-alive connection, idle: %r" % got)
     # Two event streams held from one address, a third refused at --max-streams-per-client 2.
@@ -253,7 +255,7 @@ def test_counters(make, source):
     for _ in range(2):
         s = silent("127.0.0.14", d.port)
         s.sendall(b"GET /v1/events HTTP/1.1\r\n" + host + b"\r\n")
-        s.settimeout(10)
+        s.settimeout(scaled(10))
         got = b""
         while b"event: ready" not in got:
             c = s.recv(4096)
@@ -263,11 +265,11 @@ def test_counters(make, source):
         streams.append(s)
     s = silent("127.0.0.14", d.port)
     s.sendall(b"GET /v1/events HTTP/1.1\r\n" + host + b"Connection: close\r\n\r\n")
-    got = read_answer(s, 10)
+    got = read_answer(s, scaled(10))
     s.close()
     check(got and got.startswith(b"HTTP/1.1 429") and b"too_many_streams" in got,
           "a third stream: %r" % (got or b"")[:300])
-    time.sleep(0.3)
+    time.sleep(scaled(0.3))
     b = scrape(d.port)
 
     def delta(name):
@@ -300,7 +302,7 @@ def test_counters(make, source):
           % b["pbgid_http_handler_threads"])
     for s in streams:
         s.close()
-    time.sleep(1.0)
+    time.sleep(scaled(1.0))
     c = scrape(d.port)
     check(c["pbgid_http_event_streams_open"] == 0 and c["pbgid_http_connections_open"] == 1,
           "after closing the streams: %d streams, %d connections open"
