@@ -28,12 +28,19 @@ cmake --build --preset tsan -j "$jobs" --target pbgid pbgi pbgid_unit_tests pbgi
 export TSAN_OPTIONS="halt_on_error=0 exitcode=66 second_deadlock_stack=1 suppressions=$root/tests/tsan.supp"
 export PBGI_TEST_THREADS=2
 log="$root/build-tsan/tsan_full.log"
-# Not run: fuzz (its own clang ASan build), browser (Chromium), cluster (PostgreSQL nodes),
-# install (cmake --install).
-/usr/bin/time -f "tsan_full: %e s wall, %U+%S s CPU (ctest and children)" \
-    nice -n "${PBGI_TSAN_NICE:-10}" ctest --test-dir build-tsan -j "$jobs" \
-    -LE '^(fuzz|browser|cluster|install)$' --output-on-failure "$@" 2>&1 | tee "$log"
-status=${PIPESTATUS[0]}
-echo "tsan_full: ThreadSanitizer reports in the daemon logs and test output:" \
+: >"$log"
+status=0
+# The daemon side first (server unit tests and tests/server, where the threads are), then core's
+# unit and numeric tests and the CLI's. Not run: fuzz (its own clang ASan build), browser
+# (Chromium), cluster (PostgreSQL nodes), install (cmake --install).
+for part in "-L ^(server|server_unit)$" "-LE ^(fuzz|browser|cluster|install|server|server_unit)$"; do
+    read -r -a sel <<<"$part"
+    echo "tsan_full: ctest ${sel[*]} ($(date -u +%H:%M:%S))" | tee -a "$log"
+    /usr/bin/time -f "tsan_full: %e s wall, %U+%S s CPU (ctest and its children)" \
+        nice -n "${PBGI_TSAN_NICE:-10}" ctest --test-dir build-tsan -j "$jobs" "${sel[@]}" \
+        --output-on-failure "$@" 2>&1 | tee -a "$log"
+    [ "${PIPESTATUS[0]}" -eq 0 ] || status=1
+done
+echo "tsan_full: ThreadSanitizer reports in the output:" \
     "$(grep -c 'WARNING: ThreadSanitizer' "$log")" | tee -a "$log"
 exit "$status"
