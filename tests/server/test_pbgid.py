@@ -248,7 +248,9 @@ def test_cancel(make, source):
     took = time.time() - t0
     log("running job canceled in %.2f s" % took)
     check(j["state"] == "canceled", "state after cancel: %s" % j["state"])
-    check(took < 5, "cancel took %.1f s" % took)
+    # Core polls the cancel token per work item, so the bound is a few items' time, which a
+    # slower build (TSan) stretches like the rest.
+    check(took < scaled(5), "cancel took %.1f s" % took)
     check(j["error"]["code"] == "canceled", str(j["error"]))
     check_error(d.get("/v1/jobs/%s/output.png" % running["id"]), 409, "not_completed")
     # The queued job then runs; canceling a finished job is a conflict.
