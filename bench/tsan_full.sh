@@ -9,7 +9,8 @@
 #
 #   bench/tsan_full.sh [ctest -j, default 2] [extra ctest arguments, e.g. -R '^server\.']
 #
-# Environment: PBGI_TSAN_NICE (default 10) for the tests. With ccache:
+# Environment: PBGI_TSAN_NICE (default 10) for the tests, PBGI_TSAN_PARTS (below), PBGI_TSAN_LOG
+# (default build-tsan/tsan_full.log, appended to). With ccache:
 #   CCACHE_BASEDIR=/work CCACHE_DIR=/work/.ccache bench/tsan_full.sh
 # Log: build-tsan/tsan_full.log; the tests' wall and CPU time at its end.
 set -uo pipefail
@@ -27,16 +28,24 @@ cmake --build --preset tsan -j "$jobs" --target pbgid pbgi pbgid_unit_tests pbgi
 # harness fails the test on any. exitcode=66: a Catch2 binary with a report fails its test.
 export TSAN_OPTIONS="halt_on_error=0 exitcode=66 second_deadlock_stack=1 suppressions=$root/tests/tsan.supp"
 export PBGI_TEST_THREADS=2
-log="$root/build-tsan/tsan_full.log"
-: >"$log"
+log="${PBGI_TSAN_LOG:-$root/build-tsan/tsan_full.log}"
+: >>"$log"
 status=0
-# The daemon side first (server unit tests and tests/server, where the threads are), then core's
-# unit and numeric tests and the CLI's. Not run: fuzz (its own clang ASan build), browser
-# (Chromium), cluster (PostgreSQL nodes), install (cmake --install).
-for part in "-L ^(server|server_unit)$" "-LE ^(fuzz|browser|cluster|install|server|server_unit)$"; do
-    read -r -a sel <<<"$part"
-    echo "tsan_full: ctest ${sel[*]} ($(date -u +%H:%M:%S))" | tee -a "$log"
-    /usr/bin/time -f "tsan_full: %e s wall, %U+%S s CPU (ctest and its children)" \
+# Three parts: 1, the daemon side (server unit tests and tests/server, where the threads are);
+# 2, core's cases that compare thread counts; 3, the rest of core's unit and numeric tests and
+# the CLI's (hours under TSan on 2 cores: each numeric case is minutes). PBGI_TSAN_PARTS picks
+# (default "1 2 3"). Not run: fuzz (its own clang ASan build), browser (Chromium), cluster
+# (PostgreSQL nodes), install (cmake --install).
+threads='thread|bit-identical'
+core='^(fuzz|browser|cluster|install|server|server_unit)$'
+for part in ${PBGI_TSAN_PARTS:-1 2 3}; do
+    case "$part" in
+        1) sel=(-L '^(server|server_unit)$') ;;
+        2) sel=(-LE "$core" -R "$threads") ;;
+        3) sel=(-LE "$core" -E "$threads") ;;
+    esac
+    echo "tsan_full: part $part, ctest ${sel[*]} ($(date -u +%H:%M:%S))" | tee -a "$log"
+    /usr/bin/time -f "tsan_full: part $part: %e s wall, %U+%S s CPU (ctest and its children)" \
         nice -n "${PBGI_TSAN_NICE:-10}" ctest --test-dir build-tsan -j "$jobs" "${sel[@]}" \
         --output-on-failure "$@" 2>&1 | tee -a "$log"
     [ "${PIPESTATUS[0]}" -eq 0 ] || status=1
