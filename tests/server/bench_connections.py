@@ -69,16 +69,17 @@ async def http(port, method, path, body=b"", ctype="application/json", timeout=1
         return 0, b""
 
 
-def probe_livez(port, stop, results):
+def probe_livez(port, stop, results, timeout=5.0):
     """In its own process, so the load generator's event loop does not delay the probes: /livez
-    every 100 ms on a fresh connection; puts [(time, ms)] on `results` once `stop` is set."""
+    every 100 ms on a fresh connection; puts [(time, ms)] on `results` once `stop` is set. An
+    answer not in within `timeout` s counts as that long, and failed."""
     out = []
     while not stop.is_set():
         t0 = time.monotonic()
-        ms = 5000.0
+        ms = timeout * 1000
         try:
-            s = socket.create_connection(("127.0.0.1", port), timeout=5)
-            s.settimeout(5)
+            s = socket.create_connection(("127.0.0.1", port), timeout=timeout)
+            s.settimeout(timeout)
             s.sendall(b"GET /livez HTTP/1.1\r\nHost: 127.0.0.1:%d\r\nConnection: close\r\n\r\n"
                       % port)
             got = b""
@@ -221,6 +222,7 @@ def pct(xs, p):
 
 
 async def run(a, d):
+    probe_timeout = getattr(a, "probe_timeout", 5.0)
     port, pid = d.port, d.proc.pid
     sid = json.loads((await http(port, "POST", "/v1/scenes", scenes.box_glb(),
                                  "model/gltf-binary"))[1])["id"]
@@ -239,7 +241,7 @@ async def run(a, d):
     watched = await submit(dict(width=8, height=8, settings={"bounces": 0}))
     st, stop, stop_slow = Stats(), asyncio.Event(), asyncio.Event()
     probe_stop, probe_out = multiprocessing.Event(), multiprocessing.Queue()
-    prober = multiprocessing.Process(target=probe_livez, args=(port, probe_stop, probe_out),
+    prober = multiprocessing.Process(target=probe_livez, args=(port, probe_stop, probe_out, probe_timeout),
                                      daemon=True)
     prober.start()
     tasks = [asyncio.create_task(sampler(pid, st, stop))]
@@ -305,7 +307,7 @@ async def run(a, d):
         "slow_lifetime_max_s": round(max(st.slow_lifetimes or [0]), 1),
         "slow_answers": st.slow_answers, "sse_peak": st.sse_peak, "sse_status": st.sse_status,
         "sse_terminal": st.sse_terminal, "sse_ended_early": st.sse_ended,
-        "livez_probes": len(lat), "livez_failed": sum(1 for x in lat if x >= 5000),
+        "livez_probes": len(lat), "livez_failed": sum(1 for x in lat if x >= probe_timeout * 1000),
         "livez_p50_ms": round(pct(lat, 50), 1), "livez_p99_ms": round(pct(lat, 99), 1),
         "livez_max_ms": round(max(lat or [0]), 1),
         "hold_livez_p50_ms": round(pct(hold_livez, 50), 1),

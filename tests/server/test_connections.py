@@ -51,21 +51,25 @@ def test_slow_and_streams(make, source):
     """300 slow-header clients and 200 event streams (above the old transport's 256-thread
     cap, where both took /livez down) from 16 addresses: every /livez probe answers 200 within
     2 s, a job submitted meanwhile completes, every stream sees its job's terminal event, and
-    the daemon holds the 500 connections with fewer than 100 threads (no thread each)."""
+    the daemon holds the 500 connections with fewer than 100 threads (no thread each).
+    Under PBGI_TEST_TIME_SCALE (TSan) the waits and the 2 s grow by the factor, and the handler
+    pool grows (requests wait past its 50 ms grow delay on a starved CPU), so the thread bound
+    there is the claim itself: fewer threads than connections."""
     d = make(["--workers", "1"]).start()
     a = type("Args", (), dict(slow=300, streams=200, sources=16, byte_every=1.0, duration=6.0,
-                              events_share=10, blocker_size=96, job_timeout=120.0,
-                              goal_p99_ms=2000.0))()
+                              events_share=10, blocker_size=96, job_timeout=scaled(120.0),
+                              goal_p99_ms=scaled(2000.0), probe_timeout=scaled(5.0)))()
     r = asyncio.run(bc.run(a, d))
     log(json.dumps(r))
-    check(r["livez_failed"] == 0 and r["livez_max_ms"] < 2000,
+    check(r["livez_failed"] == 0 and r["livez_max_ms"] < scaled(2000),
           "/livez failed %d of %d probes, worst %.0f ms" % (r["livez_failed"], r["livez_probes"],
                                                             r["livez_max_ms"]))
     check(r["held_at_end"]["slow"] >= 280, "slow clients held: %s" % r["held_at_end"])
     check(r["sse_status"].get(200, 0) == 200, "streams admitted: %s" % r["sse_status"])
     check(r["sse_terminal"] == 200, "streams that saw the terminal event: %d" % r["sse_terminal"])
     check(all(s == "completed" for s in r["jobs"].values()), "jobs: %s" % r["jobs"])
-    check(r["threads"]["peak"] < 100, "threads with 500 connections: %s" % r["threads"])
+    check(r["threads"]["peak"] < (100 if scaled(1) == 1 else 500),
+          "threads with 500 connections: %s" % r["threads"])
     check(d.get("/livez").status == 200, "daemon died")
     log("SLOW AND STREAMS: 300 slow + 200 streams: /livez p50 %.1f ms p99 %.1f ms worst %.1f ms "
         "(%d probes); threads %s; RSS %s MiB" % (r["livez_p50_ms"], r["livez_p99_ms"],
