@@ -54,7 +54,8 @@ def test_slow_and_streams(make, source):
     the daemon holds the 500 connections with fewer than 100 threads (no thread each).
     Under PBGI_TEST_TIME_SCALE (TSan) the waits and the 2 s grow by the factor, and the handler
     pool grows (requests wait past its 50 ms grow delay on a starved CPU), so the thread bound
-    there is the claim itself: fewer threads than connections."""
+    there is the claim itself: fewer threads than connections; and the slow clients all held
+    at once at some point, none refused (at the end many are reconnecting after their 408)."""
     d = make(["--workers", "1"]).start()
     a = type("Args", (), dict(slow=300, streams=200, sources=16, byte_every=1.0, duration=6.0,
                               events_share=10, blocker_size=96, job_timeout=scaled(120.0),
@@ -64,7 +65,13 @@ def test_slow_and_streams(make, source):
     check(r["livez_failed"] == 0 and r["livez_max_ms"] < scaled(2000),
           "/livez failed %d of %d probes, worst %.0f ms" % (r["livez_failed"], r["livez_probes"],
                                                             r["livez_max_ms"]))
-    check(r["held_at_end"]["slow"] >= 280, "slow clients held: %s" % r["held_at_end"])
+    # Held at the last look; on a starved TSan run many are between their 408 and their
+    # reconnect then, so there: all 300 held at once at some point, none refused.
+    if scaled(1) == 1:
+        check(r["held_at_end"]["slow"] >= 280, "slow clients held: %s" % r["held_at_end"])
+    else:
+        check(r["slow_peak"] == 300 and r["slow_refused_connects"] == 0,
+              "slow clients: peak %d, refused %d" % (r["slow_peak"], r["slow_refused_connects"]))
     check(r["sse_status"].get(200, 0) == 200, "streams admitted: %s" % r["sse_status"])
     check(r["sse_terminal"] == 200, "streams that saw the terminal event: %d" % r["sse_terminal"])
     check(all(s == "completed" for s in r["jobs"].values()), "jobs: %s" % r["jobs"])
