@@ -7,14 +7,17 @@ find_package(Python3 REQUIRED COMPONENTS Interpreter)
 
 # One CTest test per name: server.<prefix><name> runs `<script> ... <name>` against the built
 # pbgid and pbgi. Exit code 77 is the harness's skip (a tool missing here, as systemd-analyze).
+# PBGI_TEST_TIME_SCALE (tests/CMakeLists.txt) stretches the timeout and the harness's waits.
 function(pbgid_script_tests script prefix timeout)
+    math(EXPR timeout "${timeout} * ${PBGI_TEST_TIME_SCALE}")
     foreach(name ${ARGN})
         add_test(NAME server.${prefix}${name}
                  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/${script}
                          --pbgid $<TARGET_FILE:pbgid> --source ${PROJECT_SOURCE_DIR}
                          --client $<TARGET_FILE:pbgi> ${name})
         set_tests_properties(server.${prefix}${name} PROPERTIES TIMEOUT ${timeout} LABELS server
-                             SKIP_RETURN_CODE 77)
+                             SKIP_RETURN_CODE 77
+                             ENVIRONMENT PBGI_TEST_TIME_SCALE=${PBGI_TEST_TIME_SCALE})
     endforeach()
 endfunction()
 
@@ -59,7 +62,7 @@ pbgid_script_tests(test_http.py "http_" 300 ${PBGID_HTTP_TESTS})
 # and 200 event streams with /livez answering and no thread each, cuts a head or body that
 # dribbles past its deadline with 408, and refuses a client's connections over its cap. The
 # 2,000 + 1,000 run is tests/server/bench_connections.py (docs/reliability.md, Connections).
-set(PBGID_CONNECTIONS_TESTS slow_and_streams head_deadline per_client_cap)
+set(PBGID_CONNECTIONS_TESTS slow_and_streams head_deadline per_client_cap counters)
 pbgid_script_tests(test_connections.py "connections_" 300 ${PBGID_CONNECTIONS_TESTS})
 
 # Issue 14's metrics and logs (tests/server/test_observability.py): process_* against /proc,
