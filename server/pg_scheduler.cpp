@@ -242,12 +242,7 @@ Json Scheduler::cluster_cancel(const std::string& id) {
 
 Json Scheduler::cluster_set_priority(const std::string& id, int priority) {
     if (!shared_->set_priority_if_queued(id, priority)) {
-        auto row = db_.get_job(id);
-        if (!row) throw ApiError(404, "not_found", "job " + id + " not found", "id");
-        throw ApiError(409, "conflict",
-                       std::string("only a queued job's priority can change; this one is ") +
-                           state_name(row->state),
-                       "state");
+        refuse_priority_change(id);
     }
     auto row = db_.get_job(id);
     if (!row) throw ApiError(404, "not_found", "job " + id + " not found", "id");

@@ -424,18 +424,22 @@ Json Scheduler::cancel(const std::string& id) {
     return view_of(*row);
 }
 
+void Scheduler::refuse_priority_change(const std::string& id) {
+    auto row = db_.get_job(id);
+    if (!row) throw ApiError(404, "not_found", "job " + id + " not found", "id");
+    throw ApiError(409, "conflict",
+                   std::string("only a queued job's priority can change; this one is ") +
+                       state_name(row->state),
+                   "state");
+}
+
 Json Scheduler::set_priority(const std::string& id, int priority) {
     if (shared_) return cluster_set_priority(id, priority);
     MutexLock lock(mutex_);
     auto it = active_.find(id);
     if (it == active_.end() || it->second->running || it->second->row.state != JobState::Queued) {
         lock.unlock();
-        auto row = db_.get_job(id);
-        if (!row) throw ApiError(404, "not_found", "job " + id + " not found", "id");
-        throw ApiError(409, "conflict",
-                       std::string("only a queued job's priority can change; this one is ") +
-                           state_name(row->state),
-                       "state");
+        refuse_priority_change(id);
     }
     Active& a = *it->second;
     JobRow row = a.row;

@@ -115,6 +115,8 @@ class Scheduler {
     void overlay_remote_progress(JobRow& row);
     Json cluster_cancel(const std::string& id);
     Json cluster_set_priority(const std::string& id, int priority);
+    // 404 when the job is unknown, else 409 naming the state it is in (only queued jobs move).
+    [[noreturn]] void refuse_priority_change(const std::string& id);
     bool cluster_wait_terminal(const std::string& id, int timeout_ms);
     PgDatabase* shared_ = nullptr;
     int64_t lease_ms_ = 10000;
