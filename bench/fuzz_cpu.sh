@@ -10,8 +10,10 @@
 #   bench/fuzz_cpu.sh [cpu-seconds-per-target] [deadline]    defaults: 3600, none
 #   e.g. bench/fuzz_cpu.sh 3600 '20:55 UTC'
 #
-# Corpus: build-fuzz/corpus-long/<target>/ (kept between runs); logs build-fuzz/fuzz_cpu_<t>.log;
-# crashes build-fuzz/artifacts/; summary table build-fuzz/fuzz_cpu_summary.txt (also printed).
+# Corpus: build-fuzz/corpus-long/<target>/ (kept between runs), first filled from the archives in
+# tests/fuzz/corpus-long/ that `bench/fuzz_corpus.sh save` wrote after the last long run, so a
+# fresh machine goes on from the coverage reached; logs build-fuzz/fuzz_cpu_<t>.log; crashes
+# build-fuzz/artifacts/; summary table build-fuzz/fuzz_cpu_summary.txt (also printed).
 # PBGI_FUZZ_TARGETS picks a subset of "gltf settings cloud_file". Needs what tests/fuzz needs.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -28,6 +30,7 @@ if [ ! -f "$build/CMakeCache.txt" ]; then
 fi
 cmake --build "$build" -j "${PBGI_FUZZ_JOBS:-2}"
 mkdir -p "$build/artifacts"
+PBGI_FUZZ_CORPUS="$corpus" PBGI_FUZZ_TARGETS="$targets" "$root/bench/fuzz_corpus.sh" restore
 
 declare -A pid done_cpu start runs
 cpu_of() {  # user+sys seconds of a live process (fields 14, 15 after the ")" of the name)
@@ -103,3 +106,4 @@ summary="$build/fuzz_cpu_summary.txt"
         echo "  $t: $(find "$corpus/$t" -type f | wc -l) files, $(du -sb "$corpus/$t" | cut -f1) bytes"
     done
 } | tee "$summary"
+echo "keep the grown corpus for the next run: bench/fuzz_corpus.sh save, then commit tests/fuzz/corpus-long/"
