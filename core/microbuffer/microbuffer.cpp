@@ -166,6 +166,9 @@ bool Microbuffer::interior(int px) const {
         const float a = luminance(p.mean()), b = luminance(pixel.second.mean());
         contrast = std::max(a, b) > MicrobufferLayout::kSilhouetteContrast * std::min(a, b);
     }
+    // A speck of a contrasting surface (a dark cluster's footprint, under half the pixel) is no
+    // surface with a hole: filling the pixel with it hid the lit wall behind indirect's panel.
+    if (contrast && p.cover < MicrobufferLayout::kSolidCoverage) return false;
     const int r2 = L.res * L.res;
     const int face = px / r2, j = (px / L.res) % L.res, i = px % L.res;
     const int around[4][2] = {{i - 1, j}, {i + 1, j}, {i, j - 1}, {i, j + 1}};
@@ -288,6 +291,17 @@ void Microbuffer::settle() {
                 // The same surface: depth ranges that overlap.
                 if (n.first > from.far || from.first > n.far) continue;
                 want[k] = 1.0f - n.cover;
+                // Over a contrasting surface behind, at most the neighbour's own coverage: the
+                // excess is filter spill only where the surface goes on. Coplanar surfaces stacked
+                // in one layer (indirect's panel 1 mm over its box's top) are overfull for real,
+                // and their excess, moved into the speck of them a neighbour holds, hid the lit
+                // wall behind it.
+                const Layer& behind = pixels_[size_t(to[k])].second;
+                if (behind.cover > 0.0f) {
+                    const float a = luminance(from.mean()), b = luminance(behind.mean());
+                    if (std::max(a, b) > MicrobufferLayout::kSilhouetteContrast * std::min(a, b))
+                        want[k] = std::min(want[k], n.cover);
+                }
                 total += want[k];
             }
             if (!(total > 0.0f)) continue;

@@ -128,7 +128,8 @@ class Microbuffer {
     void splat_triangle(const Vec3& a, const Vec3& b, const Vec3& c, const Color& radiance);
     /// Returns coverage that the splat filter spilled across a silhouette or crease to where it
     /// shows: a surface's coverage that is overfull or hidden in a pixel moves to the 4-neighbours
-    /// where the same surface (overlapping depth) is nearest and not yet full. Call once, after
+    /// where the same surface (overlapping depth) is nearest and not yet full (over a contrasting
+    /// surface behind, up to the neighbour's own coverage of it at most). Call once, after
     /// the last splat; it changes no pixel whose surfaces stay within their pixel.
     void settle();
     /// Sets every pixel to `radiance` at full coverage (tests: the integral of a uniform sky).
@@ -184,7 +185,8 @@ class Microbuffer {
     Color resolve(int pixel) const;
     /// True when the four neighbours' nearest surfaces cover at least kSolidCoverage each and,
     /// where the surface behind contrasts (kSilhouetteContrast), none lies behind this pixel's
-    /// nearest surface (that neighbour sees past its silhouette).
+    /// nearest surface (that neighbour sees past its silhouette) and this pixel's own nearest
+    /// surface covers at least kSolidCoverage (a speck is no surface with a hole).
     bool interior(int pixel) const;
     /// True when the four neighbours are each covered at least kSolidCoverage by all surfaces.
     bool enclosed(int pixel) const;

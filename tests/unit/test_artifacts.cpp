@@ -67,3 +67,34 @@ TEST_CASE("microbuffer: a dark plate's edge in front of a bright plane hides onl
         REQUIRE(got == Approx(exact).epsilon(0.04));
     }
 }
+
+TEST_CASE("artifacts: indirect at preview is not dark against the path tracer", "[artifacts][pbgi]") {
+    // indirect's emitter lies 1 mm over its box's top, the lit wall right above it: seen from the
+    // back wall, the panel and the box top form one layer at twice its coverage, and its dark
+    // clusters' specks spread over the wall's brightest pixels. Three microbuffer rules filled
+    // those pixels with the dark speck (Microbuffer::interior, settle): the whole image 5.0%
+    // dark, now 3.9% (64x64, bounces 1, against 16384-spp path tracing). Metric: the image's
+    // mean against 1024-spp path tracing (its own noise in the mean about 0.1%).
+    const Scene scene = load_gltf_file(std::string(PBGI_SOURCE_DIR) + "/examples/indirect.gltf");
+    const Camera camera = select_camera(scene, 0);
+    RenderSettings s;
+    apply_preset(s, "preview");
+    s.bounces = 1;
+    const RenderResult pbgi = render_scene(scene, camera, 64, 64, s);
+    RenderSettings pt;
+    pt.method = RenderMethod::PathTrace;
+    pt.bounces = 1;
+    pt.spp = 1024;
+    pt.seed = 7;
+    const RenderResult reference = render_scene(scene, camera, 64, 64, pt);
+    REQUIRE(image_finite(pbgi.image));
+    double sum = 0.0, sum_ref = 0.0;
+    for (int y = 0; y < 64; ++y)
+        for (int x = 0; x < 64; ++x) {
+            sum += double(luminance(pbgi.image.at(x, y)));
+            sum_ref += double(luminance(reference.image.at(x, y)));
+        }
+    CAPTURE(sum / sum_ref);
+    REQUIRE(sum / sum_ref > 0.955);
+    REQUIRE(count_fireflies(pbgi.image, reference.image) == 0);
+}
