@@ -68,13 +68,14 @@ TEST_CASE("microbuffer: a dark plate's edge in front of a bright plane hides onl
     }
 }
 
-TEST_CASE("artifacts: indirect at preview is not dark against the path tracer", "[artifacts][pbgi]") {
+TEST_CASE("artifacts: indirect at preview is not dark against the path tracer",
+          "[artifacts][pbgi]") {
     // indirect's emitter lies 1 mm over its box's top, the lit wall right above it: seen from the
     // back wall, the panel and the box top form one layer at twice its coverage, and its dark
-    // clusters' specks spread over the wall's brightest pixels. Three microbuffer rules filled
-    // those pixels with the dark speck (Microbuffer::interior, settle): the whole image 5.0%
-    // dark, now 3.9% (64x64, bounces 1, against 16384-spp path tracing). Metric: the image's
-    // mean against 1024-spp path tracing (its own noise in the mean about 0.1%).
+    // clusters' specks spread over the wall's brightest pixels. Two microbuffer rules filled
+    // those pixels with the dark speck (Microbuffer::interior, settle). Metric: the image's mean
+    // against 1024-spp path tracing (64x64, bounces 1; its own noise in the mean about 0.1%):
+    // 0.947 before, 0.959 now.
     const Scene scene = load_gltf_file(std::string(PBGI_SOURCE_DIR) + "/examples/indirect.gltf");
     const Camera camera = select_camera(scene, 0);
     RenderSettings s;
