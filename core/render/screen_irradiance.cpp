@@ -19,6 +19,11 @@ constexpr float kMaxFootprints = 1.5f;   ///< x spacing, in pixel footprints
 // most a pixel or two.
 constexpr float kCoarseMinWeight = 0.8f;
 constexpr float kFineMinWeight = 0.3f;
+// ... except where an anchor on the sample's own surface is there but farther than its radius
+// allows: its gather saw the irradiance change within that distance, so the others would carry
+// their light past the change (sun_room final: a wall's base beside a shadowed floor strip, 2 px
+// of anchors from 0.27 to 0.014, interpolated 30% high). The finest level then gathers itself.
+// sun_room final worst 8x8 block 11.9% -> 7.8%, relMSE -10%, for +15% CPU (docs/artifacts.md).
 // A cell whose anchors' irradiance differs by more than this ratio is refined too: bilinear
 // interpolation cannot follow the fall-off into a contact where the cache radius does not catch it
 // (draft's tolerance 100). Worst 8x8 block of the Cornell draft 11.3% -> 8.7%, sun_room draft
@@ -149,6 +154,7 @@ bool ScreenIrradiance::lookup(Vec2 film, const Vec3& p, const Vec3& n, float dis
         // gathers, and the mean indirect by 0.5% at spacing 2.
         const float reach = kMaxFootprints * float(s) * footprint;
         float weight = 0.0f, lo = INFINITY, hi = 0.0f;
+        bool out_of_radius = false;  // a same-surface anchor whose radius excludes the sample
         Color sum(0.0f), schlick_sum(0.0f);
         for (int b = 0; b < 2; ++b) {
             for (int a = 0; a < 2; ++a) {
@@ -158,7 +164,10 @@ bool ScreenIrradiance::lookup(Vec2 film, const Vec3& p, const Vec3& n, float dis
                                           stats, anchor_stats);
                 if (!an || !same_surface(p, n, an->position, an->normal, reach)) continue;
                 // Within the anchor's irradiance-cache radius only.
-                if (glm::length(p - an->position) > an->valid_radius) continue;
+                if (glm::length(p - an->position) > an->valid_radius) {
+                    out_of_radius = true;
+                    continue;
+                }
                 weight += w;
                 sum += w * an->irradiance;
                 schlick_sum += w * an->schlick;
@@ -167,7 +176,7 @@ bool ScreenIrradiance::lookup(Vec2 film, const Vec3& p, const Vec3& n, float dis
                 hi = std::max(hi, y);
             }
         }
-        if (weight < (s > 2 ? kCoarseMinWeight : kFineMinWeight) ||
+        if (weight < (s > 2 ? kCoarseMinWeight : kFineMinWeight) || (s == 2 && out_of_radius) ||
             (s > 2 && hi > kMaxAnchorContrast * lo)) {
             if (anchor_stats) ++anchor_stats->refined;
             continue;
