@@ -99,3 +99,31 @@ TEST_CASE("artifacts: indirect at preview is not dark against the path tracer",
     REQUIRE(sum / sum_ref > 0.955);
     REQUIRE(count_fireflies(pbgi.image, reference.image) == 0);
 }
+
+TEST_CASE("artifacts: the screen cache does not carry a wall's light past its base",
+          "[artifacts][pbgi]") {
+    // sun_room's back wall is lit by the sun patch but not at its base, beside the shadowed floor
+    // strip: within two pixels its irradiance falls from 0.27 to 0.014. The cache against a gather
+    // at every sample (gather_spacing 1), cheap gathers so that costs a second: worst 8x8 block
+    // 11.3% at the wall's base (40, 72) when the finest level renormalised the upper anchors over
+    // the cell, 5.5% elsewhere now that it gathers itself past a same-surface anchor's radius.
+    const Scene scene = load_gltf_file(std::string(PBGI_SOURCE_DIR) + "/examples/sun_room.gltf");
+    const Camera camera = select_camera(scene, 0);
+    RenderSettings s;
+    s.bounces = 1;
+    s.microbuffer_res = 4;
+    s.surfel_count = 5000;
+    s.max_solid_angle = 0.3;
+    s.gather_tolerance = 0.3;
+    s.spp = 4;
+    s.direct_samples = 1;
+    s.gather_spacing = 4;
+    const RenderResult cached = render_scene(scene, camera, 128, 128, s);
+    s.gather_spacing = 1;
+    const RenderResult exact = render_scene(scene, camera, 128, 128, s);
+    REQUIRE(image_finite(cached.image));
+
+    const BlockMetrics blocks = block_metrics(cached.image, exact.image, 8);
+    CAPTURE(blocks.worst, blocks.worst_x, blocks.worst_y, blocks.p90);
+    REQUIRE(blocks.worst < 0.08);
+}
