@@ -9,7 +9,7 @@
 # Usage: bench/suite/run.sh [--scenes a,b] [--bounces 1,4] [--presets draft,preview,final,defaults]
 #            [--quick] [--large] [--size 128] [--ref-spp 4096] [--ref-threads 2] [--repeats 3]
 #            [--build DIR | --pbgi EXE --pbgid EXE] [--compare EXE] [--no-warm] [--refs-only]
-#            [--fresh-cycles] [--cycles-only]
+#            [--fresh-cycles] [--cycles-only] [--pt-ref glossy] [--pt-ref-seeds 4]
 #            [--nice 10] [--md-only]
 #   --scenes       comma-separated (default: cornell,cornell_small,bright_emitter,sun_room,
 #                  indirect,interior,glossy,caustic; examples/<name>.gltf)
@@ -21,6 +21,8 @@
 #   --compare      the pbgi binary whose `compare --json` measures the errors (default: --pbgi)
 #   --no-warm      skip the daemon (warm) measurement
 #   --refs-only    only make the missing references (start them early, in the background)
+#   --pt-ref       scenes whose pbgi rows are judged against pbgi's path tracer (the glTF BRDF),
+#                  --pt-ref-seeds seeds of --ref-spp averaged; Cycles' ladder keeps its reference
 #   --fresh-cycles re-time Cycles' ladder instead of reusing cached points
 #   --cycles-only  only make the references and time Cycles' ladder (start it early, like
 #                  --refs-only; the pbgi rows come later and reuse the cached points)

@@ -7,6 +7,13 @@ For each scene and bounce count:
   reference  Cycles at --ref-spp (4096) with --ref-threads (2), cached under
              build/bench/cache/cycles_<scene>_<sha12>_<size>_b<N>_<spp>spp.exr (never remade
              while the scene's bytes are the same);
+  pt-ref     with --pt-ref SCENES, those scenes' pbgi rows are judged against pbgi's own path
+             tracer instead (the glTF BRDF exactly; Cycles' Principled BSDF is another model):
+             --pt-ref-seeds (4) renders of --ref-spp each (seeds 7, 8, ...), averaged by oiiotool,
+             cached as build/bench/cache/pt_<scene>_<sha12>_<size>_b<N>_<spp>x<seeds>.exr (by scene
+             bytes, like Cycles'; delete it after a path tracer change). Cycles' ladder stays
+             against its own reference, so the ratio compares each renderer's time to its error
+             against its own model's converged image;
   cycles     one thread: an spp ladder (16 ... 512) and adaptive sampling (thresholds 0.1 ...
              0.003, at most 1024 spp) as a second curve; time = the CPU time of Cycles' render
              call (RENDER_CPU_SECONDS: scene sync + path tracing, not Blender's start-up), the
@@ -149,6 +156,28 @@ def reference(a, name, scene, bounces):
     os.replace(tmp + ".json", ref + ".json")
     os.replace(tmp, ref)
     log("  reference done: %.0f s CPU, %.0f s wall" % (cpu, wall))
+    return ref
+
+
+def pt_reference(a, name, scene, bounces):
+    ref = os.path.join(a.cache, "pt_%s_%s_%d_b%d_%dx%d.exr" % (
+        name, sha12(scene), a.size, bounces, a.ref_spp, a.pt_ref_seeds))
+    if os.path.exists(ref):
+        return ref
+    log("  reference: pbgi path tracer %d x %d spp -> %s" % (a.pt_ref_seeds, a.ref_spp, ref))
+    parts = []
+    for k in range(a.pt_ref_seeds):
+        parts.append(ref + ".%d.exr" % k)
+        rc, _, text = run_rusage(nice_cmd(a) + [
+            a.pbgi, "render", scene, "-o", parts[-1], "--width", str(a.size), "--height",
+            str(a.size), "--threads", str(a.ref_threads), "-q", "--method", "pathtrace", "--spp",
+            str(a.ref_spp), "--set", "bounces=%d" % bounces, "--set", "seed=%d" % (7 + k)])
+        if rc != 0:
+            raise RuntimeError("pbgi path tracer failed (%d) on %s:\n%s" % (rc, scene, text))
+    cmd = ["oiiotool"] + parts[:1] + sum([[p, "--add"] for p in parts[1:]], [])
+    subprocess.run(cmd + ["--mulc", repr(1.0 / len(parts)), "-d", "float", "-o", ref], check=True)
+    for p in parts:
+        os.remove(p)
     return ref
 
 
@@ -444,11 +473,13 @@ def pick(cands):
 
 def bench_scene(a, name, bounces, daemon):
     scene = scene_file(a, name)
-    ref = reference(a, name, scene, bounces)
+    ref = cycles_ref = reference(a, name, scene, bounces)
+    if name in a.pt_ref:
+        ref = pt_reference(a, name, scene, bounces)
     if a.refs_only:
         return None
     log("%s, bounces %d (reference %s)" % (name, bounces, os.path.basename(ref)))
-    cyc = cycles_points(a, name, scene, bounces, ref)
+    cyc = cycles_points(a, name, scene, bounces, cycles_ref)
     if a.cycles_only:
         return None
     ladder = [p for p in cyc if p["curve"] == "spp"]
@@ -642,6 +673,8 @@ def main():
     ap.add_argument("--size", type=int, default=128)
     ap.add_argument("--ref-spp", type=int, default=4096)
     ap.add_argument("--ref-threads", type=int, default=2)
+    ap.add_argument("--pt-ref", default="", help="scenes judged against pbgi's path tracer")
+    ap.add_argument("--pt-ref-seeds", type=int, default=4)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--build", default="build")
     ap.add_argument("--pbgi")
@@ -670,6 +703,7 @@ def main():
     names = [s for s in a.scenes.split(",") if s] + (["large"] if a.large else [])
     wanted = a.presets.split(",")
     a.presets = [p for p in PRESETS if p[0] in wanted]
+    a.pt_ref = [s for s in a.pt_ref.split(",") if s]
     if a.md_only:
         write_md(a)
         return

@@ -55,7 +55,7 @@ void GlossyShading::shade(const SurfaceHit& hit, const Vec3& wo, const Bsdf& bsd
         if (gatherer) l_indirect = gatherer->reflected(p, n, wo, bsdf, stats);
         return;
     }
-    const int rays = specular_rays_for(bsdf.alpha(), specular_rays);
+    const int rays = specular_rays_per_sample(bsdf.alpha(), first_round, specular_rays);
     // Emitters by light sampling too, MIS-weighted against the traced rays below: a narrow lobe
     // finds a large emitter by its rays, a wider one a small emitter by its points, and neither
     // leaves the fireflies of one strategy alone. Punctual lights are exact.

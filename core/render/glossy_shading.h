@@ -9,6 +9,7 @@
 #include "lighting/direct.h"
 #include "material/bsdf.h"
 #include "raytrace/raytracer.h"
+#include "render/adaptive_sampling.h"
 #include "scene/scene.h"
 
 namespace pbgi {
@@ -50,6 +51,17 @@ inline int specular_rays_for(float alpha, int base = kSpecularRays) {
     return std::max(std::max(1, base), std::min(rays, kMaxSpecularRays));
 }
 
+/// Rays per camera sample in a pixel whose first (or only) round takes `first_round` samples:
+/// specular_rays_for(alpha) x kFirstRound / first_round (rounded up to a power of two), so a pixel
+/// traces at least an adaptive first round's rays. At 1 spp without adaptive sampling (the
+/// defaults) 16 rays per floor pixel of examples/glossy.gltf let one ray into the tall block's
+/// grazing reflection of the lamp (~1% of the lobe, 5-10x the pixel) make a firefly: 2 per frame.
+inline int specular_rays_per_sample(float alpha, int first_round, int base = kSpecularRays) {
+    int scale = 1;
+    while (scale * std::max(1, first_round) < AdaptiveSchedule::kFirstRound) scale *= 2;
+    return specular_rays_for(alpha, base) * scale;
+}
+
 /// Shading of glossy (non-Lambertian) camera points; Lambertian ones keep the irradiance path.
 struct GlossyShading {
     const Scene& scene;
@@ -60,12 +72,14 @@ struct GlossyShading {
     float smooth_alpha;
     int bounces;
     int specular_rays = kSpecularRays;  ///< GGX rays per camera sample at alpha 0 (see above)
+    /// Samples of a pixel's first round (AdaptiveSchedule::first_round; spp without adaptive).
+    int first_round = AdaptiveSchedule::kFirstRound;
 
     bool smooth(const Bsdf& bsdf) const { return gatherer && bsdf.alpha() < smooth_alpha; }
 
     /// Direct and indirect radiance towards wo (unit, world) at `hit`. Rough lobes convolve the
-    /// microbuffer; smooth ones take the diffuse part from it and trace specular_rays_for(alpha)
-    /// low-discrepancy GGX rays for the specular part, each shaded at its hit with direct light,
+    /// microbuffer; smooth ones take the diffuse part from it and trace
+    /// specular_rays_per_sample(alpha, first_round) low-discrepancy GGX rays for the specular part, each shaded at its hit with direct light,
     /// one of them (in turn over the samples, weighted to stay unbiased) plus a PBGI gather at
     /// bounces >= 2; no further tracing. Emitters count as direct light, by those rays and by
     /// light sampling, combined by MIS (DirectLighting::area_reflected_mis). At bounces >= 2 the

@@ -83,7 +83,8 @@ RenderResult render(const PreparedScene& prepared, const RenderJob& job,
         const GlossyShading glossy{scene,           tracer,
                                    lights,          direct,
                                    gatherer.get(),  traced_alpha(gopt.microbuffer_res),
-                                   settings.bounces};
+                                   settings.bounces,
+                                   kSpecularRays,   schedule.first_round()};
         ScreenIrradiance cache(settings.gather_spacing, float(settings.gather_tolerance));
         const bool cached = gather && settings.gather_spacing > 1;
         // Per pixel of the tile: its sums and its variance (the gathers it made itself are

@@ -359,3 +359,37 @@ TEST_CASE("the Lambert rule in both renderers: roughness >= 0.9 dielectrics rend
         REQUIRE(one.pixels != glossy.pixels);
     }
 }
+
+TEST_CASE("pbgi glossy floor at 1 spp: a pixel traces an adaptive first round's rays",
+          "[bsdf][pbgi][glossy]") {
+    // The defaults take 1 spp without adaptive sampling, so a traced pixel had only
+    // specular_rays_for(alpha) rays (16 on the roughness-0.3 floor), where the presets' first
+    // round takes kFirstRound samples of them: on examples/glossy.gltf one of 16 rays in the tall
+    // block's grazing reflection of the lamp made 2 fireflies per 128x128 frame. Metric: the
+    // floor's pixel noise at 1 spp, the RMS of (a - b) / (a + b) over two seeds (the same primary
+    // hits: one spp is the pixel centre), which halves with 4x the rays.
+    const int size = 32;
+    const Scene scene = glossy_floor_box(1.0f, 0.3f);
+    REQUIRE(specular_rays_per_sample(0.09f, 1) == 64);
+    REQUIRE(specular_rays_per_sample(0.09f, 2) == 32);
+    REQUIRE(specular_rays_per_sample(0.09f, AdaptiveSchedule::kFirstRound) == 16);
+    RenderSettings s = glossy_pbgi_settings(8);
+    s.spp = 1;
+    s.direct_samples = 1;
+    Image im[2];
+    for (int k = 0; k < 2; ++k) {
+        s.seed = uint32_t(5 + k);
+        im[k] = render_scene(scene, glossy_floor_camera(), size, size, s).image;
+        REQUIRE(image_finite(im[k]));
+    }
+    double sum = 0.0;
+    int n = 0;
+    for (int y = size / 2 + 2; y < size; ++y)
+        for (int x = 0; x < size; ++x, ++n) {
+            const double a = luminance(im[0].at(x, y)), b = luminance(im[1].at(x, y));
+            sum += (a - b) * (a - b) / ((a + b) * (a + b) + 1e-12);
+        }
+    const double noise = std::sqrt(sum / n);
+    CAPTURE(noise);
+    REQUIRE(noise < 0.018);
+}
