@@ -500,7 +500,8 @@ def bench_scene(a, name, bounces, daemon):
                "cpu_process_s": st["cpu_ms"]["process"] / 1000.0,
                "wall_s": st["timings_ms"].get("wall", 0) / 1000.0,
                "peak_mib": st.get("peak_memory_bytes", 0) / 2**20,
-               "surfels": st.get("counts", {}).get("surfels")}
+               "surfels": st.get("counts", {}).get("surfels"),
+               "reference": os.path.basename(ref)}
         row.update(metrics_row(m))
         if daemon is not None:
             wexr = os.path.join(d, label + "_warm.exr")

@@ -79,12 +79,13 @@ struct GlossyShading {
 
     /// Direct and indirect radiance towards wo (unit, world) at `hit`. Rough lobes convolve the
     /// microbuffer; smooth ones take the diffuse part from it and trace
-    /// specular_rays_per_sample(alpha, first_round) low-discrepancy GGX rays for the specular part, each shaded at its hit with direct light,
-    /// one of them (in turn over the samples, weighted to stay unbiased) plus a PBGI gather at
-    /// bounces >= 2; no further tracing. Emitters count as direct light, by those rays and by
-    /// light sampling, combined by MIS (DirectLighting::area_reflected_mis). At bounces >= 2 the
-    /// gather there sees the cloud's B - 1 bounces, one more than the receiver's own gather would
-    /// (the cloud holds no B - 2 level), a slight excess that vanishes as B grows.
+    /// specular_rays_per_sample(alpha, first_round) low-discrepancy GGX rays for the specular part,
+    /// each shaded at its hit with direct light, one of them (in turn over the samples, weighted
+    /// to stay unbiased) plus a PBGI gather at bounces >= 2; no further tracing. Emitters count as
+    /// direct light, by those rays and by light sampling, combined by MIS
+    /// (DirectLighting::area_reflected_mis). At bounces >= 2 the gather there sees the cloud's
+    /// B - 1 bounces, one more than the receiver's own gather would (the cloud holds no B - 2
+    /// level), a slight excess that vanishes as B grows.
     /// `diffuse_indirect`: a smooth receiver's diffuse indirect part when the caller has it (the
     /// screen cache); otherwise it is gathered here.
     /// `sequence`: the pixel's Sobol sequence and this camera sample's index in it; ray j of

@@ -80,11 +80,15 @@ RenderResult render(const PreparedScene& prepared, const RenderJob& job,
     for_each_tile(grid, progress, [&](const TileRange& range) {
         std::unique_ptr<Gatherer> gatherer;
         if (gather) gatherer = std::make_unique<Gatherer>(baked->octree, baked->cloud, gopt);
-        const GlossyShading glossy{scene,           tracer,
-                                   lights,          direct,
-                                   gatherer.get(),  traced_alpha(gopt.microbuffer_res),
+        const GlossyShading glossy{scene,
+                                   tracer,
+                                   lights,
+                                   direct,
+                                   gatherer.get(),
+                                   traced_alpha(gopt.microbuffer_res),
                                    settings.bounces,
-                                   kSpecularRays,   schedule.first_round()};
+                                   kSpecularRays,
+                                   schedule.first_round()};
         ScreenIrradiance cache(settings.gather_spacing, float(settings.gather_tolerance));
         const bool cached = gather && settings.gather_spacing > 1;
         // Per pixel of the tile: its sums and its variance (the gathers it made itself are
