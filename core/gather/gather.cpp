@@ -53,9 +53,11 @@ Color Gatherer::irradiance(const Vec3& p, const Vec3& n, GatherStats* stats) {
 }
 
 void Gatherer::irradiance(const GatherReceiver* receivers, size_t count, Color* out,
-                          GatherStats* stats) {
-    for (size_t i = 0; i < count; ++i)
+                          GatherStats* stats, Color* schlick) {
+    for (size_t i = 0; i < count; ++i) {
         out[i] = irradiance(receivers[i].position, receivers[i].normal, stats);
+        if (schlick) schlick[i] = schlick_moment();
+    }
 }
 
 void Gatherer::rasterize(const Vec3& p, const Vec3& n, GatherStats* stats) {

@@ -54,8 +54,9 @@ class Gatherer {
     /// neighbouring receivers (a chunk of Morton-ordered surfels, a tile's anchors) can share the
     /// upper cut of the octree and a SIMD or GPU backend plugs in. Today's one CPU backend
     /// gathers them one by one, so each result equals irradiance() of that receiver exactly.
+    /// With `schlick`, also each gather's Schlick moment into schlick[0, count).
     void irradiance(const GatherReceiver* receivers, size_t count, Color* out,
-                    GatherStats* stats = nullptr);
+                    GatherStats* stats = nullptr, Color* schlick = nullptr);
     /// The last irradiance() gather's Schlick moment (Microbuffer::schlick_moment).
     Color schlick_moment() const {
         return octree_.empty() ? Color(0.0f) : buffer_.schlick_moment();

@@ -147,6 +147,18 @@ Color glossy_surfel_diffuse_direct(const Scene& scene, const LightSet& set,
     return l * (20.0f / 21.0f);
 }
 
+void glossy_diffuse_indirect(const Scene& scene, const PointCloud& cloud,
+                             const std::vector<Color>& e, const std::vector<Color>& e5,
+                             std::vector<Color>& reflected) {
+    const Vec3 up(0.0f, 0.0f, 1.0f);  // wo = n, then the outgoing weight's mean (20/21)
+    for (uint32_t i : cloud.glossy) {
+        const Bsdf bsdf(surfel_material(scene, cloud, i));
+        reflected[i] = max_component(bsdf.diffuse_color()) > 0.0f
+                           ? bsdf.diffuse_reflected(up, e[i], e5[i]) * (20.0f / 21.0f)
+                           : Color(0.0f);
+    }
+}
+
 GgxLobe glossy_specular(const Scene& scene, const PointCloud& cloud, uint32_t i) {
     return surfel_brdf(surfel_material(scene, cloud, i)).specular;
 }

@@ -64,6 +64,13 @@ void glossy_diffuse_direct(const Scene& scene, const LightSet& set, const Direct
                            const DirectOptions& direct, const PointCloud& cloud, StreamOf stream_of,
                            std::vector<Color>& reflected);
 
+/// Indirect light (irradiance e, its Schlick moment e5) that glossy surfels with a diffuse part
+/// reflect diffusely, written over reflected[i]: c_diff (1 - f0) / pi x (e - e5) x 20/21, as
+/// glossy_diffuse_direct does for direct light (bounces >= 2; albedo / pi x e before).
+void glossy_diffuse_indirect(const Scene& scene, const PointCloud& cloud,
+                             const std::vector<Color>& e, const std::vector<Color>& e5,
+                             std::vector<Color>& reflected);
+
 /// The GGX lobe of glossy surfel i's BRDF (at its shading point).
 GgxLobe glossy_specular(const Scene& scene, const PointCloud& cloud, uint32_t i);
 

@@ -54,14 +54,17 @@ class StageProgress {
 
 // Gathers at the surfels `at` (all when null): out[k] = irradiance at surfel at[k] from the
 // octree's current radiance.
+// With `schlick`, also each gather's Schlick moment.
 void gather_irradiance(const BakedCloud& baked, const GatherOptions& options,
                        const std::vector<uint32_t>* at, std::vector<Color>& out, GatherStats& stats,
-                       Progress* progress, StageProgress& stage) {
+                       Progress* progress, StageProgress& stage,
+                       std::vector<Color>* schlick = nullptr) {
     const PointCloud& cloud = baked.cloud;
     const int64_t n = at ? int64_t(at->size()) : int64_t(cloud.size());
     const int64_t chunks = (n + kGatherChunk - 1) / kGatherChunk;
     std::vector<GatherStats> per_chunk(static_cast<size_t>(chunks));
     out.resize(size_t(n));
+    if (schlick) schlick->resize(size_t(n));
     parallel_for(chunks, 1, [&](int64_t cb, int64_t ce) {
         Gatherer gatherer(baked.octree, cloud, options);
         std::vector<GatherReceiver> batch;
@@ -75,7 +78,7 @@ void gather_irradiance(const BakedCloud& baked, const GatherOptions& options,
                 batch.push_back({cloud.positions[i], cloud.normals[i]});
             }
             gatherer.irradiance(batch.data(), batch.size(), out.data() + begin,
-                                &per_chunk[size_t(c)]);
+                                &per_chunk[size_t(c)], schlick ? schlick->data() + begin : nullptr);
             stage.add(1);
         }
     });
@@ -230,19 +233,24 @@ std::shared_ptr<const BakedCloud> light_point_cloud(const PreparedScene& prepare
         const DirectLobes direct_lobes{cloud.lobe_offset, cloud.lobes};
         const int64_t bounce_chunks =
             (int64_t(receivers.receivers().size()) + kGatherChunk - 1) / kGatherChunk;
-        std::vector<Color> at_receivers;
+        std::vector<Color> at_receivers, e5, at_receivers5;
+        std::vector<Color>* moment = cloud.has_glossy() ? (all ? &e5 : &at_receivers5) : nullptr;
         for (int b = 1; b < settings.bounces; ++b) {
             t = Timer();
             StageProgress stage(progress, at, at + per_gather, bounce_chunks);
             at += per_gather;
             if (all) {
-                gather_irradiance(*baked, gopt, nullptr, gathered, gstats, progress, stage);
+                gather_irradiance(*baked, gopt, nullptr, gathered, gstats, progress, stage, moment);
             } else {
                 gather_irradiance(*baked, gopt, &receivers.receivers(), at_receivers, gstats,
-                                  progress, stage);
+                                  progress, stage, moment);
                 receivers.interpolate(at_receivers, gathered);
+                if (moment) receivers.interpolate(at_receivers5, e5);
             }
+            const std::vector<Color> e = moment ? gathered : std::vector<Color>{};
             reflect(cloud, gathered);
+            // Glossy surfels' diffuse part weights incident light by 1 - F (glossy_radiance.h).
+            if (moment) glossy_diffuse_indirect(scene, cloud, e, e5, gathered);
             refit_glossy_lobes(scene, baked->octree, gopt, direct_lobes, settings.vmf_lobes, cloud,
                                progress);
             for (size_t i = 0; i < cloud.size(); ++i)

@@ -70,7 +70,9 @@ PhotonDensity::PhotonDensity(const PhotonMap& map, const std::vector<Vec3>& surf
 
 PhotonDensity::~PhotonDensity() = default;
 
-Color PhotonDensity::irradiance(const Vec3& p, const Vec3& n, const DensityOptions& options) const {
+Color PhotonDensity::irradiance(const Vec3& p, const Vec3& n, const DensityOptions& options,
+                                Color* schlick) const {
+    if (schlick) *schlick = Color(0.0f);
     if (!impl_ || options.k < 1) return Color(0.0f);
     const size_t k = size_t(options.k);
     thread_local std::vector<uint32_t> index;
@@ -101,11 +103,13 @@ Color PhotonDensity::irradiance(const Vec3& p, const Vec3& n, const DensityOptio
     }
     if (!(r2 > 0.0f)) return Color(0.0f);
     const float max_offset = options.max_plane_offset * std::sqrt(r2);
-    Color power(0.0f);
+    Color power(0.0f), power5(0.0f);
     for (const auto& [j, d2] : near) {
         if (!Impl::same_surface(map.positions[j], map.normals[j], p, n, max_offset, options))
             continue;
-        power += map.power[j] * kernel(d2, r2);
+        const Color w = map.power[j] * kernel(d2, r2);
+        power += w;
+        power5 += w * map.schlick[j];
     }
     if (!(max_component(power) > 0.0f)) return Color(0.0f);
     // The surface area in the same ball, weighted alike.
@@ -121,6 +125,7 @@ Color PhotonDensity::irradiance(const Vec3& p, const Vec3& n, const DensityOptio
     // The receiver itself is always inside (weight 1), so the area is never 0 but for a bad
     // surfel.
     if (!(area > 0.0)) return Color(0.0f);
+    if (schlick) *schlick = power5 / float(area);
     return power / float(area);
 }
 

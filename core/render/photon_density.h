@@ -38,8 +38,10 @@ class PhotonDensity {
     PhotonDensity(const PhotonDensity&) = delete;
     PhotonDensity& operator=(const PhotonDensity&) = delete;
 
-    /// Irradiance (W/m^2, RGB) arriving at p on the side of unit normal n.
-    Color irradiance(const Vec3& p, const Vec3& n, const DensityOptions& options) const;
+    /// Irradiance (W/m^2, RGB) arriving at p on the side of unit normal n; with `schlick`, also
+    /// its Schlick moment (the same estimate of the photons' power x (1 - cos)^5).
+    Color irradiance(const Vec3& p, const Vec3& n, const DensityOptions& options,
+                     Color* schlick = nullptr) const;
     /// Bytes of the trees' indices (not the points).
     size_t bytes() const;
 

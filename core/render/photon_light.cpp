@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "pointcloud/glossy_radiance.h"
 #include "render/bounce_receivers.h"
 #include "render/photon_density.h"
 #include "render/photon_trace.h"
@@ -38,18 +39,24 @@ std::vector<Color> photon_indirect(const PreparedScene& prepared, const PointClo
     // 1.58e-4 at 1).
     const BounceReceivers receivers = BounceReceivers::plan(cloud, settings.photon_spacing);
     const std::vector<uint32_t>& at = receivers.receivers();
-    std::vector<Color> at_receivers(at.size(), Color(0.0f));
+    std::vector<Color> at_receivers(at.size(), Color(0.0f)), at_receivers5(at.size(), Color(0.0f));
     parallel_for(int64_t(at.size()), 64, [&](int64_t b, int64_t e) {
         check_canceled(progress);
         for (int64_t r = b; r < e; ++r) {
             const size_t k = at[size_t(r)];
-            at_receivers[size_t(r)] =
-                density.irradiance(cloud.positions[k], cloud.normals[k], estimate);
+            at_receivers[size_t(r)] = density.irradiance(cloud.positions[k], cloud.normals[k],
+                                                         estimate, &at_receivers5[size_t(r)]);
         }
     });
-    std::vector<Color> out;
-    receivers.interpolate(at_receivers, out);
-    for (size_t i = 0; i < cloud.size(); ++i) out[i] = cloud.albedo[i] * kInvPi * out[i];
+    std::vector<Color> e, out;
+    receivers.interpolate(at_receivers, e);
+    out.resize(e.size());
+    for (size_t i = 0; i < cloud.size(); ++i) out[i] = cloud.albedo[i] * kInvPi * e[i];
+    if (cloud.has_glossy()) {
+        std::vector<Color> e5;
+        receivers.interpolate(at_receivers5, e5);
+        glossy_diffuse_indirect(prepared.scene(), cloud, e, e5, out);
+    }
     stats.timings_ms["photon_density"] = t.ms();
     stats.counts["photon_estimates"] = double(at.size());
     stats.counts["photons_emitted"] = double(trace.emitted);

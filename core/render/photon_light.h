@@ -18,7 +18,8 @@
 namespace pbgi {
 
 /// Per surfel of `cloud`: albedo / pi x the photon map's indirect irradiance (light that has
-/// reflected 1 .. bounces - 1 times before reaching it). photon_radius scales with the mean
+/// reflected 1 .. bounces - 1 times before reaching it); glossy surfels' diffuse part weighted by
+/// the Fresnel terms (glossy_diffuse_indirect). photon_radius scales with the mean
 /// surfel spacing, sqrt(mean surfel area). Adds photon counts and timings to `stats`. Bit-identical
 /// for any thread count. Throws Canceled.
 std::vector<Color> photon_indirect(const PreparedScene& scene, const PointCloud& cloud,

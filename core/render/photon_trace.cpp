@@ -215,6 +215,10 @@ PhotonMap trace_photons(const LightSet& lights, const PhotonOptions& options,
                         out.positions.push_back(hit.position);
                         out.normals.push_back(hit.geometric_normal);
                         out.power.push_back(power);
+                        const float c =
+                            std::min(1.0f, std::abs(glm::dot(ray.direction, hit.geometric_normal)));
+                        const float s = 1.0f - c, s2 = s * s;
+                        out.schlick.push_back(s2 * s2 * s);
                     }
                     if (hit_index >= options.max_hits) break;
                     const SurfaceSample m = evaluate_material(scene, hit.triangle, hit.uv);
@@ -245,11 +249,13 @@ PhotonMap trace_photons(const LightSet& lights, const PhotonOptions& options,
     map.positions.reserve(stored);
     map.normals.reserve(stored);
     map.power.reserve(stored);
+    map.schlick.reserve(stored);
     for (size_t c = 0; c < per_chunk.size(); ++c) {
         const PhotonMap& m = per_chunk[c];
         map.positions.insert(map.positions.end(), m.positions.begin(), m.positions.end());
         map.normals.insert(map.normals.end(), m.normals.begin(), m.normals.end());
         map.power.insert(map.power.end(), m.power.begin(), m.power.end());
+        map.schlick.insert(map.schlick.end(), m.schlick.begin(), m.schlick.end());
         st.rays += chunk_rays[c];
         st.emitted_power += chunk_power[c];
     }

@@ -21,9 +21,12 @@ struct PhotonMap {
     std::vector<Vec3> positions;
     std::vector<Vec3> normals;  ///< unit geometric normal on the side the photon arrived from
     std::vector<Color> power;   ///< flux the photon carries onto the surface
+    /// (1 - cos)^5 of its arrival angle: its weight in the Schlick moment of the irradiance,
+    /// which a glossy surfel's diffuse lobe needs (Bsdf::diffuse_reflected)
+    std::vector<float> schlick;
     size_t size() const { return positions.size(); }
     /// Bytes held by the arrays.
-    size_t bytes() const { return size() * (2 * sizeof(Vec3) + sizeof(Color)); }
+    size_t bytes() const { return size() * (2 * sizeof(Vec3) + sizeof(Color) + sizeof(float)); }
 };
 
 /// How many photons, and how far they go.

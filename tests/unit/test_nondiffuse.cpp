@@ -416,3 +416,67 @@ TEST_CASE("nondiffuse: a glossy dielectric surfel's diffuse direct light carries
     REQUIRE(ref > 0.0);
     REQUIRE(sum == Approx(ref).epsilon(0.02));
 }
+
+TEST_CASE("nondiffuse: a glossy dielectric surfel's indirect diffuse light carries Fresnel",
+          "[vmf][nondiffuse]") {
+    // The dielectric floor of glossy_floor_box at bounces 2: a floor surfel's second bounce is
+    // the diffusely lit walls' and ceiling's light. Reference, independent of the gather and the
+    // photon map: over 100 floor surfels away from the walls, the sum over every other surfel j of
+    // c_diff (1 - f0) / pi x 20/21 x (1 - (1 - cos_r)^5) x L_j cos_r cos_e A_j / d^2, shadow
+    // tested, with L_j the surfels' direct light (the bounces-1 bake). The bake's part is its
+    // bounces-2 radiance minus its bounces-1 radiance. Metric: relative difference of the sums;
+    // gather route within 3%, photon route within 5%. Measured +2.7% and -0.2%; albedo / pi x E
+    // (before) read +12.3% on the gather route.
+    const Scene scene = glossy_floor_box(0.0f, 0.3f);
+    PreparedScene prepared(scene);
+    RenderSettings s;
+    s.surfel_count = 4000;
+    s.direct_samples = 16;
+    s.bounces = 1;
+    auto one = bake_point_cloud(prepared, s, nullptr);
+    const PointCloud& cloud = one->cloud;
+    std::vector<size_t> floor;
+    for (uint32_t i : cloud.glossy)
+        if (std::abs(cloud.positions[i].x) < 0.6f && std::abs(cloud.positions[i].y) < 0.6f)
+            floor.push_back(i);
+    REQUIRE(floor.size() > 200);
+    const size_t stride = floor.size() / 100;
+    double ref = 0.0;
+    for (size_t f = 0; f < floor.size(); f += stride) {
+        const uint32_t i = uint32_t(floor[f]);
+        const Vec3 p = cloud.positions[i], n = cloud.normals[i];
+        const Bsdf bsdf(glossy_surfel_material(scene, cloud, i));
+        const double kd = double(bsdf.diffuse_color().x) * (1.0 - double(bsdf.f0().x)) / M_PI;
+        double e = 0.0;
+        for (size_t j = 0; j < cloud.size(); ++j) {
+            const Vec3 d = cloud.positions[j] - p;
+            const float d2 = glm::dot(d, d);
+            if (!(d2 > 1e-6f)) continue;
+            const Vec3 l = d / std::sqrt(d2);
+            const float cr = glm::dot(n, l), ce = -glm::dot(cloud.normals[j], l);
+            if (cr <= 0.0f || ce <= 0.0f) continue;
+            if (prepared.tracer().occluded(p, n, cloud.positions[j] + 1e-4f * cloud.normals[j]))
+                continue;
+            const double fres = 1.0 - std::pow(1.0 - double(cr), 5.0);
+            e += fres * double(cloud.reflected[j].x) * cr * ce * cloud.areas[j] / d2;
+        }
+        ref += kd * e * 20.0 / 21.0;
+    }
+    for (CloudLight route : {CloudLight::Gather, CloudLight::Photons}) {
+        RenderSettings s2 = s;
+        s2.bounces = 2;
+        s2.bounce_spacing = 1.0;
+        s2.cloud_light = route;
+        s2.photon_count = 400'000;
+        auto two = bake_point_cloud(prepared, s2, nullptr);
+        REQUIRE(two->cloud.size() == cloud.size());
+        double sum = 0.0;
+        for (size_t f = 0; f < floor.size(); f += stride) {
+            const size_t i = floor[f];
+            sum += two->cloud.reflected[i].x - cloud.reflected[i].x;
+        }
+        CAPTURE(int(route), sum, ref);
+        REQUIRE(ref > 0.0);
+        REQUIRE(sum == Approx(ref).epsilon(route == CloudLight::Gather ? 0.03 : 0.05));
+    }
+}
