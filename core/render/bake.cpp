@@ -221,6 +221,18 @@ std::shared_ptr<const BakedCloud> light_point_cloud(const PreparedScene& prepare
         // The photon route: all the bounces from one photon map (render/photon_light.h).
         const std::vector<Color> indirect =
             photon_indirect(prepared, cloud, settings, stats, progress);
+        if (settings.bounces > 1 && cloud.has_glossy()) {
+            // Photons light the surfels' diffuse part only; glossy surfels' lobes take their
+            // indirect light from one gather of the direct-lit cloud, as the gather route's first
+            // bounce does (without it a metal floor reflected no indirect light: the glossy
+            // scene's tall block, which sees the walls in it, was 29% short of its second
+            // bounce). Before the radiance changes, so leaves and clusters agree.
+            t = Timer();
+            const DirectLobes direct_lobes{cloud.lobe_offset, cloud.lobes};
+            gstats.gathers += refit_glossy_lobes(scene, baked->octree, gopt, direct_lobes,
+                                                 settings.vmf_lobes, cloud, progress);
+            stats.timings_ms["glossy_refit"] = t.ms();
+        }
         for (size_t i = 0; i < cloud.size(); ++i)
             cloud.reflected[i] = direct_reflected[i] + indirect[i];
         baked->octree.update_radiance(cloud, false);

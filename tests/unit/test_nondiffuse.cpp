@@ -480,3 +480,35 @@ TEST_CASE("nondiffuse: a glossy dielectric surfel's indirect diffuse light carri
         REQUIRE(sum == Approx(ref).epsilon(route == CloudLight::Gather ? 0.03 : 0.05));
     }
 }
+
+TEST_CASE("nondiffuse: on the photon route glossy surfels' lobes carry indirect light",
+          "[vmf][nondiffuse][photons]") {
+    // The metal floor (roughness 0.3) of glossy_floor_box at bounces 2. Photons light the
+    // surfels' diffuse part only, so the floor's lobes (its only outgoing light) must take their
+    // indirect light from a gather of the direct-lit cloud, as the gather route's first bounce
+    // does. Metric: the lobes' energy (sum of luminance x area over the glossy surfels), photon
+    // route against gather route, within 1% (the same refit of the same cloud: measured 0.0%);
+    // without the refit the photon route kept the direct lobes only, 24.6% less.
+    const Scene scene = glossy_floor_box(1.0f, 0.3f);
+    PreparedScene prepared(scene);
+    auto lobe_energy = [&](int bounces, CloudLight route) {
+        RenderSettings s;
+        s.surfel_count = 4000;
+        s.bounces = bounces;
+        s.cloud_light = route;
+        s.bounce_spacing = 1.0;
+        auto baked = bake_point_cloud(prepared, s, nullptr);
+        const PointCloud& c = baked->cloud;
+        double sum = 0.0;
+        for (size_t g = 0; g < c.glossy.size(); ++g)
+            for (uint32_t j = c.lobe_offset[g]; j < c.lobe_offset[g + 1]; ++j)
+                sum += double(luminance(c.lobes[j].amplitude)) * c.areas[c.glossy[g]];
+        return sum;
+    };
+    const double direct = lobe_energy(1, CloudLight::Gather);
+    const double gather = lobe_energy(2, CloudLight::Gather);
+    const double photons = lobe_energy(2, CloudLight::Photons);
+    CAPTURE(direct, gather, photons);
+    REQUIRE(gather > 1.05 * direct);
+    REQUIRE(photons == Approx(gather).epsilon(0.01));
+}
