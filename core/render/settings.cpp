@@ -57,16 +57,24 @@ void apply_preset(RenderSettings& s, const std::string& name) {
     // the bench suite (bench/suite: 7 scenes, 128x128, bounces 1, against 4096-spp Cycles), where
     // error falls and time rises draft -> preview -> final on every scene. Cornell, bounces 1,
     // cold CPU, one thread, loaded machine: draft 0.28 s / 3.4e-4, preview 0.78 s / 1.1e-4,
-    // final 1.9 s / 3.5e-5 (bench/results/suite.md).
+    // final 1.9 s / 3.5e-5 (bench/results/suite.md; draft's predates issue 13's change below).
     if (name == "draft") {
         s.spp = 64;
         s.noise_threshold = 0.08;
-        s.gather_spacing = 16;
+        // Draft's worst 8x8 blocks had three causes (docs/artifacts.md): res 4's 22-degree pixels
+        // and msa 0.3's clusters (indirect's floor by the tall box), 5000 surfels (sun_room's
+        // floor by the lit box) and spacing 16's anchors (interior's wall under the ceiling).
+        // Res 6 / 10000 / spacing 8 / msa 0.25, against 4096-spp Cycles (bounces 1, 128x128, one
+        // thread): Cornell 10.7 -> 5.5%, sun_room 17.2 -> 12.0%, indirect 33.3 -> 21.8%, interior
+        // 18.3 -> 5.8%; cornell_small 12.0 -> 5.4%, bright_emitter 4.7 -> 1.8% (checked, not
+        // tuned); median CPU 0.17-0.31 -> 0.23-0.40 s, 0.39-0.51x preview's (glossy 0.56x).
+        // Res 5 was as good but its horizon row straddles the side faces: +6.8% in the furnace.
+        s.gather_spacing = 8;
         s.gather_tolerance = 100.0;  // coarse anchors wherever they lie on the same surface
         s.direct_samples = 1;
-        s.surfel_count = 5000;
-        s.microbuffer_res = 4;
-        s.max_solid_angle = 0.3;
+        s.surfel_count = 10000;
+        s.microbuffer_res = 6;
+        s.max_solid_angle = 0.25;
         s.bounce_spacing = 2.0;
     } else if (name == "preview") {
         s.spp = 256;

@@ -22,7 +22,7 @@ struct GatherCase {
     double max_solid_angle;
 };
 // The presets' pairs: draft, preview, final.
-constexpr GatherCase kCases[] = {{4, 0.3}, {6, 0.1}, {8, 0.03}};
+constexpr GatherCase kCases[] = {{6, 0.25}, {6, 0.1}, {8, 0.03}};
 
 // E / pi at every surfel of `scene` with every surfel's outgoing radiance set to 1.
 struct UniformGather {
@@ -75,18 +75,20 @@ Scene open_box() {
 TEST_CASE("energy: a closed box of radiance 1 gathers E / pi = 1 at every surfel",
           "[energy][gather]") {
     // Metric: E / pi - 1 over all ~3000 surfels, its mean and its largest magnitude, per
-    // microbuffer: res 2 (4 pixels a face) 1% / 4%, draft's 0.1% / 1%, preview's 0.015% / 0.3%,
-    // final's 0.005% / 0.5% (measured: -0.61% / 3.5%, -0.071% / 0.79%, -0.0068% / 0.17%,
-    // -0.0006% / 0.32%). Before the footprints kept their energy (triangles normalised to their
-    // exact irradiance, no taps below the horizon, holes beside crease pixels filled) the means
-    // were -2.5%, -0.28%, -0.077%, -0.016%, the worst receivers -8.4%, -3.4%, -0.92%, -0.40%.
+    // microbuffer: res 2 (4 pixels a face) 1% / 4%, draft's 0.04% / 0.6%, preview's 0.015% / 0.3%,
+    // final's 0.005% / 0.5% (measured: -0.61% / 3.5%, -0.017% / 0.35%, -0.0068% / 0.17%,
+    // -0.0006% / 0.32%; res 4 at msa 0.3, draft's before issue 13, 0.1% / 1%: -0.071% / 0.79%).
+    // Before the footprints kept their energy (triangles normalised to their exact irradiance, no
+    // taps below the horizon, holes beside crease pixels filled) the means were -2.5%, -0.28%,
+    // -0.077%, -0.016%, the worst receivers -8.4%, -3.4%, -0.92%, -0.40%.
     const Scene scene = furnace_box(0.5f, 0.0f);
     struct Limit {
         GatherCase gather;
         double mean, worst;
     };
-    for (const Limit& c : {Limit{{2, 0.1}, 0.01, 0.04}, Limit{{4, 0.3}, 1e-3, 0.01},
-                           Limit{{6, 0.1}, 1.5e-4, 0.003}, Limit{{8, 0.03}, 5e-5, 0.005}}) {
+    for (const Limit& c :
+         {Limit{{2, 0.1}, 0.01, 0.04}, Limit{{4, 0.3}, 1e-3, 0.01}, Limit{{6, 0.25}, 4e-4, 0.006},
+          Limit{{6, 0.1}, 1.5e-4, 0.003}, Limit{{8, 0.03}, 5e-5, 0.005}}) {
         const UniformGather g = gather_uniform(scene, c.gather, 3000);
         double sum = 0.0, worst = 0.0;
         for (double e : g.e_over_pi) sum += e - 1.0, worst = std::max(worst, std::abs(e - 1.0));
@@ -105,7 +107,8 @@ TEST_CASE("energy: an open box gathers no more than its walls' share of the hemi
     // here). Metric: the mean over receivers of E / pi - (1 - F), and its largest, below the
     // figures of the code before this (res 4: +1.09% / +6.6%, res 6: +0.37% / +2.7%, res 8:
     // +0.11% / +1.14%); measured +0.86% / +4.8%, +0.31% / +2.3%, +0.12% / +0.93% (the solid angle
-    // of a facing disk, not area / d^2, and splats at their own cosine). res 2, not a preset, is
+    // of a facing disk, not area / d^2, and splats at their own cosine). Draft is now res 6 at
+    // msa 0.25: +0.64% / +4.0%, held below res 4's limits (0.8% / 5%). res 2, not a preset, is
     // left out: with 2 x 2 pixels a face the hole filling lights part of the opening.
     const Scene scene = open_box();
     const Vec3 opening[4] = {Vec3(-1, -1, 1), Vec3(1, -1, 1), Vec3(1, 1, 1), Vec3(-1, 1, 1)};
@@ -113,8 +116,8 @@ TEST_CASE("energy: an open box gathers no more than its walls' share of the hemi
         GatherCase gather;
         double mean, worst;
     };
-    for (const Limit& c : {Limit{{4, 0.3}, 0.0095, 0.063}, Limit{{6, 0.1}, 0.0035, 0.028},
-                           Limit{{8, 0.03}, 0.0013, 0.0115}}) {
+    for (const Limit& c : {Limit{{4, 0.3}, 0.0095, 0.063}, Limit{{6, 0.25}, 0.008, 0.05},
+                           Limit{{6, 0.1}, 0.0035, 0.028}, Limit{{8, 0.03}, 0.0013, 0.0115}}) {
         const UniformGather g = gather_uniform(scene, c.gather, 3000);
         double sum = 0.0, hi = -1e30;
         for (size_t i = 0; i < g.e_over_pi.size(); ++i) {
@@ -137,8 +140,9 @@ TEST_CASE("energy: furnace of albedo 0.999 at 50 bounces within 0.5% at every pr
     // Sum of 0.999^k, k = 0..51 = 50.70. 50 surfel bounces compound any loss per gather about
     // 25-fold: the old gathers lost 0.28% (res 4), 0.077% (res 6) and 0.016% (res 8) each.
     // Metric: the image mean within 0.5% of the sum, every pixel within 1%, at the draft,
-    // preview and final microbuffers (measured means 50.871, 50.655, 50.701: +0.35%, -0.08%,
-    // +0.01%). 3000 surfels and 8 x 8 pixels keep it to seconds.
+    // preview and final microbuffers (measured means 50.768, 50.655, 50.701: +0.14%, -0.08%,
+    // +0.01%; draft's old res 4 / msa 0.3 gave 50.871; res 5 gave 54.15, res 6 / msa 0.3 a pixel
+    // 1.01% low). 3000 surfels and 8 x 8 pixels keep it to seconds.
     const double expected = furnace_expected(0.999, 50);
     const Scene scene = furnace_box(0.999f, 1.0f);
     Camera cam;
