@@ -67,7 +67,7 @@ void apply_preset(RenderSettings& s, const std::string& name) {
         // Res 6 / 10000 / spacing 8 / msa 0.25, against 4096-spp Cycles (bounces 1, 128x128, one
         // thread): Cornell 10.7 -> 5.5%, sun_room 17.2 -> 12.0%, indirect 33.3 -> 21.8%, interior
         // 18.3 -> 5.8%; cornell_small 12.0 -> 5.4%, bright_emitter 4.7 -> 1.8% (checked, not
-        // tuned); median CPU 0.17-0.31 -> 0.23-0.40 s, 0.39-0.51x preview's (glossy 0.56x).
+        // tuned); median CPU 0.17-0.33 -> 0.22-0.41 s, 0.40-0.50x preview's (glossy 0.57x).
         // Res 5 was as good but its horizon row straddles the side faces: +6.8% in the furnace.
         s.gather_spacing = 8;
         s.gather_tolerance = 100.0;  // coarse anchors wherever they lie on the same surface
