@@ -343,7 +343,7 @@ def test_settings_view(make, source):
     for k, v in typed.items():
         check(by_query[k] == v and type(by_query[k]) is type(v), "%s: %r" % (k, by_query[k]))
     # Every setting is shown (the preset's values included), typed.
-    check(by_query["surfel_count"] == 5000 and by_query["gather_spacing"] == 16,
+    check(by_query["surfel_count"] == 10000 and by_query["gather_spacing"] == 8,
           "the draft preset's values: %s" % by_query)
     check(isinstance(by_query["sh_tolerance"], float), "sh_tolerance: %r" % by_query)
     rows = json.loads(subprocess.run([harness_client(), "settings", "--json"], capture_output=True,
