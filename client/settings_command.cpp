@@ -41,8 +41,8 @@ CLI::App* add_settings_command(CLI::App& app, SettingsArgs& args) {
     auto* oa = cmd->add_flag("--openapi", args.openapi, "as api/openapi.yaml's Settings schema");
     auto* js = cmd->add_flag("--json", args.json, "as JSON rows");
     auto* up = cmd->add_option("--update-docs", args.update_docs,
-                               "rewrite the generated blocks of DIR/docs/settings.md and "
-                               "DIR/api/openapi.yaml");
+                               "rewrite the generated blocks of DIR/docs/settings.md (settings "
+                               "and presets tables) and DIR/api/openapi.yaml");
     md->excludes(oa)->excludes(js)->excludes(up);
     oa->excludes(js)->excludes(up);
     js->excludes(up);
@@ -53,6 +53,8 @@ int run_settings_command(const SettingsArgs& args) {
     if (!args.update_docs.empty()) {
         update_file(args.update_docs + "/docs/settings.md", kMarkdownBegin, kMarkdownEnd,
                     settings_markdown());
+        update_file(args.update_docs + "/docs/settings.md", kPresetsBegin, kPresetsEnd,
+                    presets_markdown());
         update_file(args.update_docs + "/api/openapi.yaml", kOpenapiBegin, kOpenapiEnd,
                     settings_openapi_yaml());
     } else if (args.markdown) {

@@ -176,4 +176,32 @@ std::string settings_markdown() {
     return o;
 }
 
+std::string presets_markdown() {
+    const std::vector<std::string>& names = preset_names();
+    std::vector<RenderSettings> presets(names.size());
+    for (size_t i = 0; i < names.size(); ++i) apply_preset(presets[i], names[i]);
+    std::string o = "| key | default |";
+    std::string rule = "| --- | --- |";
+    for (const std::string& n : names) {
+        o += " " + n + " |";
+        rule += " --- |";
+    }
+    o += "\n" + rule + "\n";
+    for (const SettingSpec& r : settings_table()) {
+        const SettingValue def = r.default_value();
+        bool differs = false;
+        for (const RenderSettings& p : presets) differs = differs || r.get(p) != def;
+        if (!differs) continue;
+        // Doubles as %.5g (setting_text's round-trip form writes 100 as 1e+02); enums quoted.
+        auto text = [&](const SettingValue& v) {
+            if (const double* d = std::get_if<double>(&v)) return short_number(*d);
+            return r.type == SettingType::Enum ? "`" + setting_text(v) + "`" : setting_text(v);
+        };
+        o += "| `" + r.key + "` | " + text(def) + " |";
+        for (const RenderSettings& p : presets) o += " " + text(r.get(p)) + " |";
+        o += "\n";
+    }
+    return o;
+}
+
 }  // namespace pbgi

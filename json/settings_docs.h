@@ -11,6 +11,8 @@ namespace pbgi {
 /// is a prefix of its line).
 inline constexpr const char* kMarkdownBegin = "<!-- settings table: generated";
 inline constexpr const char* kMarkdownEnd = "<!-- end of the settings table -->";
+inline constexpr const char* kPresetsBegin = "<!-- presets table: generated";
+inline constexpr const char* kPresetsEnd = "<!-- end of the presets table -->";
 inline constexpr const char* kOpenapiBegin = "    # Settings: generated";
 inline constexpr const char* kOpenapiEnd = "    # End of the generated Settings";
 
@@ -28,5 +30,9 @@ std::string settings_openapi_yaml();
 
 /// docs/settings.md's settings table (markdown).
 std::string settings_markdown();
+
+/// docs/settings.md's presets table (markdown): every key a preset sets to other than its
+/// default, with each preset's value, read from apply_preset itself.
+std::string presets_markdown();
 
 }  // namespace pbgi

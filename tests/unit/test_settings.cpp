@@ -367,6 +367,8 @@ TEST_CASE("settings docs: docs/settings.md and api/openapi.yaml hold the generat
     const std::string root = PBGI_SOURCE_DIR;
     CHECK(generated_block(root + "/docs/settings.md", kMarkdownBegin, kMarkdownEnd) ==
           settings_markdown());
+    CHECK(generated_block(root + "/docs/settings.md", kPresetsBegin, kPresetsEnd) ==
+          presets_markdown());
     CHECK(generated_block(root + "/api/openapi.yaml", kOpenapiBegin, kOpenapiEnd) ==
           settings_openapi_yaml());
     // `pbgi settings --update-docs` (replace_generated) rewrites the block and nothing else.
