@@ -118,6 +118,19 @@ std::vector<uint8_t> encode_cloud(const BakedCloud& baked, const CloudFileMeta& 
     w.array(c.glossy);
     w.array(c.lobe_offset);
     w.array(c.lobes);
+    // The cloud one bounce back (BakedCloud::one_back): its radiance and lobes; the geometry and
+    // the glossy table are the cloud's.
+    const CloudLevel* back = baked.one_back.get();
+    w.pod(uint8_t(back ? 1 : 0));
+    if (back) {
+        if (back->cloud.reflected.size() != n ||
+            back->cloud.lobe_offset.size() != c.lobe_offset.size())
+            throw std::runtime_error("the cloud one bounce back differs in length");
+        w.array(back->cloud.reflected);
+        w.pod(uint64_t(back->cloud.lobes.size()));
+        w.array(back->cloud.lobe_offset);
+        w.array(back->cloud.lobes);
+    }
     w.pod(uint32_t(baked.stats.timings_ms.size()));
     for (const auto& [k, v] : baked.stats.timings_ms) {
         w.str(k);
@@ -200,6 +213,29 @@ std::shared_ptr<const BakedCloud> decode_cloud(const uint8_t* data, size_t size,
         if (!finite3(l.amplitude) || !finite3(l.mean) || !std::isfinite(l.sharpness) ||
             l.sharpness < 0.0f)
             throw CorruptCloudFile("non-finite lobe");
+    std::shared_ptr<CloudLevel> back;
+    if (r.pod<uint8_t>() != 0) {
+        back = std::make_shared<CloudLevel>();
+        PointCloud& b = back->cloud;
+        b = c;
+        r.array(b.reflected, size_t(n));
+        for (const Vec3& v : b.reflected)
+            if (!finite3(v)) throw CorruptCloudFile("non-finite radiance one bounce back");
+        const uint64_t bl = r.pod<uint64_t>();
+        if (bl > r.left() / sizeof(VmfLobe) || (ng == 0 && bl != 0))
+            throw CorruptCloudFile("lobes one bounce back past the end of the file");
+        r.array(b.lobe_offset, ng == 0 ? 0 : size_t(ng + 1));
+        r.array(b.lobes, size_t(bl));
+        for (size_t g = 0; g < ng; ++g)
+            if (b.lobe_offset[g + 1] < b.lobe_offset[g] || b.lobe_offset[g + 1] > bl)
+                throw CorruptCloudFile("bad lobe offsets one bounce back at " + std::to_string(g));
+        if (ng > 0 && (b.lobe_offset[0] != 0 || b.lobe_offset[ng] != bl))
+            throw CorruptCloudFile("lobe offsets one bounce back do not cover the lobes");
+        for (const VmfLobe& l : b.lobes)
+            if (!finite3(l.amplitude) || !finite3(l.mean) || !std::isfinite(l.sharpness) ||
+                l.sharpness < 0.0f)
+                throw CorruptCloudFile("non-finite lobe one bounce back");
+    }
     for (int section = 0; section < 2; ++section) {
         auto& map = section == 0 ? baked->stats.timings_ms : baked->stats.counts;
         uint32_t count = r.pod<uint32_t>();
@@ -211,6 +247,10 @@ std::shared_ptr<const BakedCloud> decode_cloud(const uint8_t* data, size_t size,
     }
     if (r.left() != 0) throw CorruptCloudFile("trailing bytes");
     baked->octree = Octree::build(c, options, include_emission);
+    if (back) {
+        back->octree = Octree::build(back->cloud, options, include_emission);
+        baked->one_back = std::move(back);
+    }
     return baked;
 }
 

@@ -9,8 +9,9 @@
 ///   payload: str key | u8 include_emission | i32 leaf_size | u8 cluster_sh | f32 sh_tolerance |
 ///            u64 n | positions | normals | areas | albedo | emission | reflected | triangle |
 ///            edge1 | edge2 | i32 max_lobes | u64 glossy count g | u64 lobe count l | glossy (g x
-///            u32) | lobe_offset ((g + 1) x u32, none when g = 0) | lobes (l x VmfLobe) | u32
-///            timing count, (str, f64)... | u32 count count, (str, f64)...
+///            u32) | lobe_offset ((g + 1) x u32, none when g = 0) | lobes (l x VmfLobe) | u8
+///            one_back | (when 1: reflected | u64 lobe count | lobe_offset | lobes, as above) |
+///            u32 timing count, (str, f64)... | u32 count count, (str, f64)...
 /// where str = u32 length + bytes.
 #include <cstdint>
 #include <memory>
@@ -23,7 +24,7 @@
 namespace pbgi::server {
 
 /// Bumped whenever the layout or the meaning of a cached cloud changes; part of the cache key.
-constexpr uint32_t kCloudFormatVersion = 2;
+constexpr uint32_t kCloudFormatVersion = 3;
 
 /// What the decoder needs to rebuild the octree exactly as the bake left it.
 struct CloudFileMeta {

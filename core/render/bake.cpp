@@ -3,6 +3,7 @@
 #include <atomic>
 
 #include "gather/gather.h"
+#include "material/bsdf.h"
 #include "pointcloud/glossy_radiance.h"
 #include "render/bounce_receivers.h"
 #include "render/glossy_bounce.h"
@@ -217,6 +218,19 @@ std::shared_ptr<const BakedCloud> light_point_cloud(const PreparedScene& prepare
         stats.timings_ms["surfel_area_lights"] = t.ms();
     }
     baked->octree.update_radiance(cloud, false);
+    // The cloud one bounce back, for traced specular rays' hit gathers (BakedCloud::one_back).
+    bool keep_one_back = false;
+    for (const Material& m : scene.materials) keep_one_back |= is_nondiffuse(m);
+    keep_one_back &= settings.bounces >= 2;
+    auto snapshot_one_back = [&] {
+        auto level = std::make_shared<CloudLevel>();
+        level->cloud = cloud;
+        level->octree = baked->octree;
+        if (area_as_surfels) level->octree.update_radiance(level->cloud, true);
+        baked->one_back = std::move(level);
+    };
+    // Bounces 2: the direct-lit cloud; above, each route keeps the level before its last bounce.
+    if (keep_one_back && settings.bounces == 2) snapshot_one_back();
     if (bake_photons(settings)) {
         // The photon route: all the bounces from one photon map (render/photon_light.h).
         const std::vector<Color> indirect =
@@ -232,6 +246,20 @@ std::shared_ptr<const BakedCloud> light_point_cloud(const PreparedScene& prepare
             gstats.gathers += refit_glossy_lobes(scene, baked->octree, gopt, direct_lobes,
                                                  settings.vmf_lobes, cloud, progress);
             stats.timings_ms["glossy_refit"] = t.ms();
+        }
+        if (keep_one_back && settings.bounces >= 3) {
+            // B - 2 bounces from a photon map of one bounce less (the lobes keep their refit).
+            t = Timer();
+            RenderSettings back = settings;
+            back.bounces = settings.bounces - 1;
+            RenderStats back_stats;
+            const std::vector<Color> back_indirect =
+                photon_indirect(prepared, cloud, back, back_stats, progress);
+            for (size_t i = 0; i < cloud.size(); ++i)
+                cloud.reflected[i] = direct_reflected[i] + back_indirect[i];
+            baked->octree.update_radiance(cloud, false);
+            snapshot_one_back();
+            stats.timings_ms["photon_one_back"] = t.ms();
         }
         for (size_t i = 0; i < cloud.size(); ++i)
             cloud.reflected[i] = direct_reflected[i] + indirect[i];
@@ -249,6 +277,7 @@ std::shared_ptr<const BakedCloud> light_point_cloud(const PreparedScene& prepare
         std::vector<Color>* moment = cloud.has_glossy() ? (all ? &e5 : &at_receivers5) : nullptr;
         for (int b = 1; b < settings.bounces; ++b) {
             t = Timer();
+            if (keep_one_back && b == settings.bounces - 1 && b > 1) snapshot_one_back();
             StageProgress stage(progress, at, at + per_gather, bounce_chunks);
             at += per_gather;
             if (all) {

@@ -18,13 +18,27 @@
 
 namespace pbgi {
 
+/// A lit cloud and its octree at one bounce count.
+struct CloudLevel {
+    PointCloud cloud;
+    Octree octree;
+    /// Bytes of the cloud and the octree.
+    size_t bytes() const { return cloud.bytes() + octree.stats().bytes; }
+};
+
 /// A baked, clustered, lit point cloud ready for camera gathers. Immutable once built.
 struct BakedCloud {
     PointCloud cloud;
     Octree octree;
     RenderStats stats;
-    /// Bytes of the cloud and the octree.
-    size_t bytes() const { return cloud.bytes() + octree.stats().bytes; }
+    /// The cloud one bounce back (B - 2 bounces of indirect light), kept where bounces >= 2 and
+    /// the scene has a non-diffuse material: a traced specular ray is itself one bounce, so what
+    /// its hit gathers must carry one less than `cloud` (B - 1). Null otherwise.
+    std::shared_ptr<const CloudLevel> one_back;
+    /// Bytes of the cloud and the octree (and the level one bounce back).
+    size_t bytes() const {
+        return cloud.bytes() + octree.stats().bytes + (one_back ? one_back->bytes() : 0);
+    }
 };
 
 /// The lighting-independent half of Step I: surfels in Morton order (albedo set, emission and

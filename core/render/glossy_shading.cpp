@@ -114,16 +114,18 @@ void GlossyShading::shade(const SurfaceHit& hit, const Vec3& wo, const Bsdf& bsd
         const Bsdf b(regularised);
         const Vec3 back = -wi, nn = next.shading_normal;
         // The ray stands in for one microbuffer direction, so what it meets carries one bounce
-        // less than the receiver: direct light only at bounces 1; a gather there adds the rest.
+        // less than the receiver: direct light only at bounces 1; a gather there adds the rest,
+        // from the cloud one bounce back (B - 2), or the hit would carry B and the path B + 1.
         const uint32_t hit_stream = hash_u32(stream + 1u + uint32_t(j) * 0x68E31DA4u);
         const Color seen = b.lambert_only()
                                ? lights.reflected(next.position, nn, back, b, direct, hit_stream)
                                : glossy_direct(next, back, b, hit_stream);
         l_indirect += inv_rays * s.weight * seen;
         if (j != gathered) continue;
-        const Color more =
-            b.lambert_only() ? mat.albedo * kInvPi * gatherer->irradiance(next.position, nn, stats)
-                             : gatherer->reflected(next.position, nn, back, b, stats);
+        Gatherer& at_hit = hit_gatherer ? *hit_gatherer : *gatherer;
+        const Color more = b.lambert_only()
+                               ? mat.albedo * kInvPi * at_hit.irradiance(next.position, nn, stats)
+                               : at_hit.reflected(next.position, nn, back, b, stats);
         l_indirect += s.weight * more;
     }
 }

@@ -74,6 +74,9 @@ struct GlossyShading {
     int specular_rays = kSpecularRays;  ///< GGX rays per camera sample at alpha 0 (see above)
     /// Samples of a pixel's first round (AdaptiveSchedule::first_round; spp without adaptive).
     int first_round = AdaptiveSchedule::kFirstRound;
+    /// Gathers the cloud one bounce back (BakedCloud::one_back) at traced rays' hits; null: the
+    /// gatherer.
+    Gatherer* hit_gatherer = nullptr;
 
     bool smooth(const Bsdf& bsdf) const { return gatherer && bsdf.alpha() < smooth_alpha; }
 

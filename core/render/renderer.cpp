@@ -80,6 +80,10 @@ RenderResult render(const PreparedScene& prepared, const RenderJob& job,
     for_each_tile(grid, progress, [&](const TileRange& range) {
         std::unique_ptr<Gatherer> gatherer;
         if (gather) gatherer = std::make_unique<Gatherer>(baked->octree, baked->cloud, gopt);
+        std::unique_ptr<Gatherer> hit_gatherer;
+        if (gather && baked->one_back)
+            hit_gatherer =
+                std::make_unique<Gatherer>(baked->one_back->octree, baked->one_back->cloud, gopt);
         const GlossyShading glossy{scene,
                                    tracer,
                                    lights,
@@ -88,7 +92,8 @@ RenderResult render(const PreparedScene& prepared, const RenderJob& job,
                                    traced_alpha(gopt.microbuffer_res),
                                    settings.bounces,
                                    kSpecularRays,
-                                   schedule.first_round()};
+                                   schedule.first_round(),
+                                   hit_gatherer.get()};
         ScreenIrradiance cache(settings.gather_spacing, float(settings.gather_tolerance));
         const bool cached = gather && settings.gather_spacing > 1;
         // Per pixel of the tile: its sums and its variance (the gathers it made itself are

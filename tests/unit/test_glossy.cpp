@@ -393,3 +393,44 @@ TEST_CASE("pbgi glossy floor at 1 spp: a pixel traces an adaptive first round's 
     CAPTURE(noise);
     REQUIRE(noise < 0.018);
 }
+
+TEST_CASE("pbgi traced glossy floor at bounces 2 and 3: as many bounces as the path tracer",
+          "[pbgi][glossy][bounces]") {
+    // The roughness-0.3 metal floor (traced at res 6) of the test box: its traced rays meet the
+    // walls, whose hit gather must see the cloud one bounce back (B - 2), not the cloud's B - 1,
+    // or the floor carries B + 1 bounces. Metric: the floor's (rows below the middle) indirect
+    // AOV mean against the path tracer at the same bounces, 512 spp, both routes. Measured,
+    // gather / photon route: bounces 2 -0.8% / -1.4% (+3.9% / +3.0% with the B - 1 cloud at the
+    // hits), bounces 3 -2.3% / -4.9% (-0.4% / -3.8%).
+    const int size = 32;
+    const Scene scene = glossy_floor_box(1.0f, 0.3f);
+    REQUIRE(0.09f < traced_alpha(6));
+    auto floor_indirect = [&](const Image& im) {
+        const Aov* a = im.find_aov("indirect");
+        REQUIRE(a);
+        double sum = 0.0;
+        for (int y = size / 2 + 2; y < size; ++y)
+            for (int x = 0; x < size; ++x) {
+                const size_t i = size_t(y) * size_t(size) + size_t(x);
+                sum += double(a->data[3 * i]) + a->data[3 * i + 1] + a->data[3 * i + 2];
+            }
+        return sum;
+    };
+    for (int bounces : {2, 3}) {
+        RenderSettings r = glossy_reference_settings(512);
+        r.bounces = bounces;
+        const double ref =
+            floor_indirect(render_scene(scene, glossy_floor_camera(), size, size, r).image);
+        for (CloudLight route : {CloudLight::Gather, CloudLight::Photons}) {
+            RenderSettings s = glossy_pbgi_settings(6);
+            s.bounces = bounces;
+            s.cloud_light = route;
+            s.spp = 8;
+            const Image img = render_scene(scene, glossy_floor_camera(), size, size, s).image;
+            REQUIRE(image_finite(img));
+            const double err = floor_indirect(img) / ref - 1.0;
+            CAPTURE(bounces, int(route), err);
+            CHECK(std::abs(err) < (bounces == 2 ? 0.025 : 0.07));
+        }
+    }
+}
