@@ -95,9 +95,11 @@ def fnv1a64(data):
     return h
 
 
-def cloud_file(key, n, include_emission=True, leaf_size=2, position=None, glossy=()):
-    """A valid cache file (format 2): n surfels on the unit square (or at position(i)), normals
-    +z; the surfels listed in `glossy` carry one vMF lobe each."""
+def cloud_file(key, n, include_emission=True, leaf_size=2, position=None, glossy=(),
+               one_back=False):
+    """A valid cache file (format 3): n surfels on the unit square (or at position(i)), normals
+    +z; the surfels listed in `glossy` carry one vMF lobe each; with `one_back`, the cloud one
+    bounce back too (its own radiance and lobes)."""
     def s(text):
         b = text.encode()
         return struct.pack("<I", len(b)) + b
@@ -118,14 +120,21 @@ def cloud_file(key, n, include_emission=True, leaf_size=2, position=None, glossy
     g = sorted(glossy)
     p += struct.pack("<iQQ", 3, len(g), len(g))  # max_lobes, glossy surfels, lobes
     p += struct.pack("<%dI" % len(g), *g)
-    if g:
-        p += struct.pack("<%dI" % (len(g) + 1), *range(len(g) + 1))  # lobe offsets
-    for _ in g:
-        p += struct.pack("<3f3ff", 0.2, 0.2, 0.2, 0.0, 0.6, 0.8, 30.0)  # amplitude, mean, kappa
+    def lobes():
+        out = b""
+        if g:
+            out += struct.pack("<%dI" % (len(g) + 1), *range(len(g) + 1))  # lobe offsets
+        for _ in g:
+            out += struct.pack("<3f3ff", 0.2, 0.2, 0.2, 0.0, 0.6, 0.8, 30.0)  # amplitude, mean, kappa
+        return out
+    p += lobes()
+    p += struct.pack("<B", int(one_back))
+    if one_back:
+        p += vec3s(lambda i: (0.05, 0.1, 0.15)) + struct.pack("<Q", len(g)) + lobes()
     p += struct.pack("<I", 1) + s("bake") + struct.pack("<d", 1.5)
     p += struct.pack("<I", 2) + s("surfels") + struct.pack("<d", n) + s("triangles") + \
         struct.pack("<d", 2)
-    return b"PBGICLD\0" + struct.pack("<IIQQ", 2, 0, len(p), fnv1a64(p)) + p
+    return b"PBGICLD\0" + struct.pack("<IIQQ", 3, 0, len(p), fnv1a64(p)) + p
 
 
 def main():
@@ -149,6 +158,8 @@ def main():
     write("cloud_file", "one.pbgicld", cloud_file("scene/abc|bake", 1))
     write("cloud_file", "sixteen.pbgicld", cloud_file("v1|0123456789abcdef", 16, leaf_size=3))
     write("cloud_file", "glossy.pbgicld", cloud_file("glossy", 16, leaf_size=3, glossy=(1, 5, 6)))
+    write("cloud_file", "one_back.pbgicld",
+          cloud_file("back", 16, leaf_size=3, glossy=(1, 5, 6), one_back=True))
     # Regression: finite positions whose extent overflows to +inf (NaN Morton input, octree.cpp).
     write("cloud_file", "inf_extent.pbgicld",
           cloud_file("wide", 3, position=lambda i: ((i - 1) * 3e38, 0.0, 0.0)))
