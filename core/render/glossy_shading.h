@@ -25,6 +25,20 @@ constexpr float kSmoothAlphaPerRes = 0.6f;
 /// CPU, relMSE 8.3e-4 -> 6.8e-4, worst 8x8 block 19.9% -> 9.8% (on the floor 19.9% -> 4.4%).
 constexpr float kTracedAlpha = 0.1f;
 
+/// A traced ray's hit is seen through the receiver's lobe, which blurs it, and its gather carries
+/// one bounce less than the receiver's: it takes at most draft's microbuffer and cut
+/// (hit_gather_options), not final's. examples/glossy.gltf, 128x128, one thread, against pbgi's
+/// path tracer, the preset's own gather -> this: bounces 4 final 68.3 -> 22.1 s CPU, relMSE
+/// 8.76e-4 -> 8.32e-4; preview 7.2 -> 4.5 s, 8.39e-4 -> 8.24e-4; bounces 2 final 54.3 -> 18.0 s,
+/// 6.49e-4 -> 6.57e-4 (res 6 and 0.1 sr gave 34 s at bounces 4 final). Bounces 1 gathers no hit.
+constexpr int kHitGatherMaxRes = 4;
+constexpr float kHitGatherMinSolidAngle = 0.3f;
+inline GatherOptions hit_gather_options(GatherOptions o) {
+    o.microbuffer_res = std::min(o.microbuffer_res, kHitGatherMaxRes);
+    o.max_solid_angle = std::max(o.max_solid_angle, kHitGatherMinSolidAngle);
+    return o;
+}
+
 /// The alpha below which a receiver's specular part is traced (GlossyShading::smooth_alpha).
 inline float traced_alpha(int microbuffer_res) {
     return std::max(kTracedAlpha, kSmoothAlphaPerRes / float(std::max(1, microbuffer_res)));

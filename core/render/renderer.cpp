@@ -83,7 +83,8 @@ RenderResult render(const PreparedScene& prepared, const RenderJob& job,
         std::unique_ptr<Gatherer> hit_gatherer;
         if (gather && baked->one_back)
             hit_gatherer =
-                std::make_unique<Gatherer>(baked->one_back->octree, baked->one_back->cloud, gopt);
+                std::make_unique<Gatherer>(baked->one_back->octree, baked->one_back->cloud,
+                                           hit_gather_options(gopt));
         const GlossyShading glossy{scene,
                                    tracer,
                                    lights,
