@@ -82,9 +82,8 @@ RenderResult render(const PreparedScene& prepared, const RenderJob& job,
         if (gather) gatherer = std::make_unique<Gatherer>(baked->octree, baked->cloud, gopt);
         std::unique_ptr<Gatherer> hit_gatherer;
         if (gather && baked->one_back)
-            hit_gatherer =
-                std::make_unique<Gatherer>(baked->one_back->octree, baked->one_back->cloud,
-                                           hit_gather_options(gopt));
+            hit_gatherer = std::make_unique<Gatherer>(
+                baked->one_back->octree, baked->one_back->cloud, hit_gather_options(gopt));
         const GlossyShading glossy{scene,
                                    tracer,
                                    lights,
