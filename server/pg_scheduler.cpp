@@ -77,8 +77,13 @@ void Scheduler::cluster_worker_loop(int index) {
             spdlog::error("worker {}: job {}: {}", index, a->row.id, e.what());
         }
         // The end could not be written (the database is down): retry while the lease thread
-        // keeps renewing, until it is written or refused, or we stop (then the lease runs out
-        // and another node reruns the job).
+        // keeps renewing (end_pending), until it is written or refused, or we stop (then the
+        // lease runs out and another node reruns the job). Without the renewals a retry after
+        // the lease ran out was refused and the finished job ran again (cluster.pg_restart).
+        if (outcome == Outcome::EndNotRecorded) {
+            MutexLock lock(mutex_);
+            a->end_pending = true;
+        }
         for (auto backoff = std::chrono::milliseconds(250); outcome == Outcome::EndNotRecorded;
              backoff = std::min<std::chrono::milliseconds>(backoff * 2, std::chrono::seconds(5))) {
             {
@@ -180,7 +185,7 @@ void Scheduler::cluster_lease_loop() {
         };
         std::vector<Lease> leases;
         for (auto& [id, a] : active_) {
-            if (!a->running || is_finished(a->row.state)) continue;
+            if (!a->end_pending && (!a->running || is_finished(a->row.state))) continue;
             Json live = Json::object();
             for (const auto& [k, v] : a->live.items()) live[k] = v;
             live["phases"] = a->progress.phases();
