@@ -76,8 +76,8 @@ class Scheduler {
         JobRow row;
         JobProgress progress;
         bool running = false;
-        bool shutdown = false;       ///< interrupted by stop(): requeue, do not count the attempt
-        bool timed_out = false;      ///< canceled by the watchdog (--max-job-seconds)
+        bool shutdown = false;   ///< interrupted by stop(): requeue, do not count the attempt
+        bool timed_out = false;  ///< canceled by the watchdog (--max-job-seconds)
         /// cluster: the run ended but its end could not be written yet; its lease is still renewed
         bool end_pending = false;
         int64_t deadline_ms = 0;     ///< when the watchdog cancels this run; 0 = never
