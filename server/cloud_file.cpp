@@ -78,6 +78,21 @@ bool finite3(const Vec3& v) {
     return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
 }
 
+// A glossy table's lobes: offsets rising from 0 to the lobe count, every lobe finite. `where`
+// names the table in the error (the cloud's, or the one a bounce back).
+void check_lobe_table(const std::vector<uint32_t>& offset, const std::vector<VmfLobe>& lobes,
+                      const std::string& where) {
+    for (size_t g = 0; g + 1 < offset.size(); ++g)
+        if (offset[g + 1] < offset[g] || offset[g + 1] > lobes.size())
+            throw CorruptCloudFile("bad lobe offsets" + where + " at entry " + std::to_string(g));
+    if (!offset.empty() && (offset.front() != 0 || offset.back() != lobes.size()))
+        throw CorruptCloudFile("lobe offsets" + where + " do not cover the lobes");
+    for (const VmfLobe& l : lobes)
+        if (!finite3(l.amplitude) || !finite3(l.mean) || !std::isfinite(l.sharpness) ||
+            l.sharpness < 0.0f)
+            throw CorruptCloudFile("non-finite lobe" + where);
+}
+
 }  // namespace
 
 std::vector<uint8_t> encode_cloud(const BakedCloud& baked, const CloudFileMeta& meta) {
@@ -204,15 +219,9 @@ std::shared_ptr<const BakedCloud> decode_cloud(const uint8_t* data, size_t size,
     r.array(c.lobe_offset, ng == 0 ? 0 : size_t(ng + 1));
     r.array(c.lobes, size_t(nl));
     for (size_t g = 0; g < ng; ++g)
-        if (c.glossy[g] >= n || (g > 0 && c.glossy[g] <= c.glossy[g - 1]) ||
-            c.lobe_offset[g + 1] < c.lobe_offset[g] || c.lobe_offset[g + 1] > nl)
+        if (c.glossy[g] >= n || (g > 0 && c.glossy[g] <= c.glossy[g - 1]))
             throw CorruptCloudFile("bad glossy table at entry " + std::to_string(g));
-    if (ng > 0 && (c.lobe_offset[0] != 0 || c.lobe_offset[ng] != nl))
-        throw CorruptCloudFile("lobe offsets do not cover the lobes");
-    for (const VmfLobe& l : c.lobes)
-        if (!finite3(l.amplitude) || !finite3(l.mean) || !std::isfinite(l.sharpness) ||
-            l.sharpness < 0.0f)
-            throw CorruptCloudFile("non-finite lobe");
+    check_lobe_table(c.lobe_offset, c.lobes, "");
     std::shared_ptr<CloudLevel> back;
     if (r.pod<uint8_t>() != 0) {
         back = std::make_shared<CloudLevel>();
@@ -226,15 +235,7 @@ std::shared_ptr<const BakedCloud> decode_cloud(const uint8_t* data, size_t size,
             throw CorruptCloudFile("lobes one bounce back past the end of the file");
         r.array(b.lobe_offset, ng == 0 ? 0 : size_t(ng + 1));
         r.array(b.lobes, size_t(bl));
-        for (size_t g = 0; g < ng; ++g)
-            if (b.lobe_offset[g + 1] < b.lobe_offset[g] || b.lobe_offset[g + 1] > bl)
-                throw CorruptCloudFile("bad lobe offsets one bounce back at " + std::to_string(g));
-        if (ng > 0 && (b.lobe_offset[0] != 0 || b.lobe_offset[ng] != bl))
-            throw CorruptCloudFile("lobe offsets one bounce back do not cover the lobes");
-        for (const VmfLobe& l : b.lobes)
-            if (!finite3(l.amplitude) || !finite3(l.mean) || !std::isfinite(l.sharpness) ||
-                l.sharpness < 0.0f)
-                throw CorruptCloudFile("non-finite lobe one bounce back");
+        check_lobe_table(b.lobe_offset, b.lobes, " one bounce back");
     }
     for (int section = 0; section < 2; ++section) {
         auto& map = section == 0 ? baked->stats.timings_ms : baked->stats.counts;
