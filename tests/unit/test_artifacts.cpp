@@ -13,24 +13,35 @@
 using namespace pbgi;
 using namespace pbgi::test;
 
+namespace {
+
+// A bundled scene at `preset=preview`, bounces 1, 64x64, and its 1024-spp path-traced reference.
+struct PreviewAndReference {
+    RenderResult pbgi, reference;
+};
+PreviewAndReference preview_against_path_tracer(const std::string& name) {
+    const Scene scene = load_gltf_file(std::string(PBGI_SOURCE_DIR) + "/examples/" + name);
+    const Camera camera = select_camera(scene, 0);
+    RenderSettings s;
+    apply_preset(s, "preview");
+    s.bounces = 1;
+    RenderSettings pt;
+    pt.method = RenderMethod::PathTrace;
+    pt.bounces = 1;
+    pt.spp = 1024;
+    pt.seed = 7;
+    return {render_scene(scene, camera, 64, 64, s), render_scene(scene, camera, 64, 64, pt)};
+}
+
+}  // namespace
+
 TEST_CASE("artifacts: sun_room at preview, worst 8x8 block against the path tracer",
           "[artifacts][pbgi]") {
     // 64x64, bounces 1, against 1024-spp path tracing (its own worst block against 4096 spp:
     // 2.5% at 32x32). Measured worst block 9.9% (14.2% before a partly covered pixel at a
     // silhouette stopped being filled with its near surface, which lit the shadowed floor past
     // the sunlit box's edge and hid the sun patch behind the box's side); relMSE 4.4e-3.
-    const Scene scene = load_gltf_file(std::string(PBGI_SOURCE_DIR) + "/examples/sun_room.gltf");
-    const Camera camera = select_camera(scene, 0);
-    RenderSettings s;
-    apply_preset(s, "preview");
-    s.bounces = 1;
-    const RenderResult pbgi = render_scene(scene, camera, 64, 64, s);
-    RenderSettings pt;
-    pt.method = RenderMethod::PathTrace;
-    pt.bounces = 1;
-    pt.spp = 1024;
-    pt.seed = 7;
-    const RenderResult reference = render_scene(scene, camera, 64, 64, pt);
+    const auto [pbgi, reference] = preview_against_path_tracer("sun_room.gltf");
     REQUIRE(image_finite(pbgi.image));
 
     const BlockMetrics blocks = block_metrics(pbgi.image, reference.image, 8);
@@ -76,18 +87,7 @@ TEST_CASE("artifacts: indirect at preview is not dark against the path tracer",
     // those pixels with the dark speck (Microbuffer::interior, settle). Metric: the image's mean
     // against 1024-spp path tracing (64x64, bounces 1; its own noise in the mean about 0.1%):
     // 0.947 before, 0.959 now.
-    const Scene scene = load_gltf_file(std::string(PBGI_SOURCE_DIR) + "/examples/indirect.gltf");
-    const Camera camera = select_camera(scene, 0);
-    RenderSettings s;
-    apply_preset(s, "preview");
-    s.bounces = 1;
-    const RenderResult pbgi = render_scene(scene, camera, 64, 64, s);
-    RenderSettings pt;
-    pt.method = RenderMethod::PathTrace;
-    pt.bounces = 1;
-    pt.spp = 1024;
-    pt.seed = 7;
-    const RenderResult reference = render_scene(scene, camera, 64, 64, pt);
+    const auto [pbgi, reference] = preview_against_path_tracer("indirect.gltf");
     REQUIRE(image_finite(pbgi.image));
     double sum = 0.0, sum_ref = 0.0;
     for (int y = 0; y < 64; ++y)

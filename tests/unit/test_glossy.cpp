@@ -182,16 +182,15 @@ TEST_CASE("pbgi smooth metal floor under an area light: no fireflies, bounded pi
     REQUIRE(blocks.worst < 0.08);
 }
 
-TEST_CASE(
-    "pbgi glossy floor at microbuffer_res 8 (final) and 4: traced, no grain, no fireflies",
-    "[bsdf][pbgi][glossy]") {
+TEST_CASE("pbgi glossy floor at microbuffer_res 8 (final) and 4: traced, no grain, no fireflies",
+          "[bsdf][pbgi][glossy]") {
     // The roughness-0.3 metal floor (alpha 0.09) under the box's small bright lamp, at res 8
     // (preset final; convolved by a full gather per camera sample before kTracedAlpha) and res 4
-    // (draft's until it moved to res 6), 16 spp: specular_rays_for(0.09) = 16 Sobol rays per sample. Metric against a
-    // 1024-spp path-traced reference: the floor's (rows below the middle) mean, the worst 8x8
-    // block's relative error, fireflies (image/metrics.h); and bit-identical images at 1 and 2
-    // threads. Thresholds from the measured values with margin: res 8 mean -0.5%, worst block
-    // 3.2% (p90 2.8%); res 4 -0.9%, 2.5%; no fireflies.
+    // (draft's until it moved to res 6), 16 spp: specular_rays_for(0.09) = 16 Sobol rays per
+    // sample. Metric against a 1024-spp path-traced reference: the floor's (rows below the middle)
+    // mean, the worst 8x8 block's relative error, fireflies (image/metrics.h); and bit-identical
+    // images at 1 and 2 threads. Thresholds from the measured values with margin: res 8 mean -0.5%,
+    // worst block 3.2% (p90 2.8%); res 4 -0.9%, 2.5%; no fireflies.
     const int size = 32;
     const Scene scene = glossy_floor_box(1.0f, 0.3f);
     const Image ref =
